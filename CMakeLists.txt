@@ -1,0 +1,51 @@
+# Sky-Ear: acoustic search and rescue from drones. Top-level build.
+cmake_minimum_required(VERSION 3.25)
+project(skyear VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(SKYEAR_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(SKYEAR_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(SKYEAR_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+
+if(SKYEAR_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)
+pkg_check_modules(SOXR REQUIRED IMPORTED_TARGET soxr)
+pkg_check_modules(FFTW3F REQUIRED IMPORTED_TARGET fftw3f)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(Eigen3 REQUIRED NO_MODULE)
+find_package(spdlog REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(Threads REQUIRED)
+find_package(Torch REQUIRED)
+
+include(cmake/SkyearTorch.cmake)
+
+configure_file(core/version.h.in ${CMAKE_BINARY_DIR}/generated/skyear/version.h @ONLY)
+
+# The folder layout is the architecture: one folder, one job, one library.
+add_subdirectory(core)       # errors, options/YAML, files, RNG, logging
+add_subdirectory(audio)      # decode/encode, resample, level calibration
+add_subdirectory(frontend)   # STFT, mel filterbank, log-Mel, patches
+add_subdirectory(datasets)   # corpora, mixer, test audio, synthetic corpus, feature store, loader
+add_subdirectory(apps)       # the `skyear` program
+
+if(SKYEAR_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(SKYEAR_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

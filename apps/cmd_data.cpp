@@ -1,0 +1,213 @@
+// Data-pipeline subcommands: synth-corpus, corpus, features, mix.
+#include <spdlog/spdlog.h>
+
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+
+#include "apps/commands.h"
+#include "core/error.h"
+#include "core/files.h"
+#include "core/options.h"
+#include "datasets/audio_pool.h"
+#include "datasets/corpus.h"
+#include "datasets/corpus_report.h"
+#include "datasets/data_config.h"
+#include "datasets/feature_extraction.h"
+#include "datasets/feature_store.h"
+#include "datasets/mixer.h"
+#include "datasets/synth_corpus.h"
+#include "datasets/test_audio_set.h"
+#include "frontend/log_mel.h"
+#include "skyear/version.h"
+
+namespace skyear {
+namespace fs = std::filesystem;
+
+void AddConfigOptions(CLI::App* cmd, std::string* config, GlobalOptions* global) {
+  cmd->add_option("--config", *config, "configuration YAML (e.g. configs/default.yaml)")->check(CLI::ExistingFile);
+  cmd->add_option("--set", global->overrides, "override a config value: section.key=value (repeatable)");
+}
+
+namespace {
+
+struct SynthArgs {
+  std::string out;
+  double seconds = 40.0;
+  uint64_t seed = 0;
+};
+
+struct CorpusArgs {
+  std::string manifest, dir, scenario, config, json;
+};
+
+struct FeatureArgs {
+  std::string config, input, manifest, output, scenario, split = "train";
+  int64_t count = 512;
+  int64_t first_index = 0;
+  int channel = -1;
+  double hop = 0.0;
+};
+
+struct MixArgs {
+  std::string config, manifest, scenario, out;
+  double height = 0.0;
+  int count = 0;
+  bool victim_free = false;
+  bool write_components = false;
+  uint64_t seed = 0;
+};
+
+Corpus LoadCorpus(const std::string& manifest, const std::string& dir) {
+  return manifest.empty() ? ScanCorpusFolder(dir) : LoadManifest(manifest);
+}
+
+void RunSynth(const SynthArgs& a) {
+  SynthCorpusOptions o;
+  o.seconds_per_class = a.seconds;
+  o.seed = a.seed;
+  const auto entries = WriteSyntheticCorpus(a.out, o);
+  std::cout << "synth-corpus: wrote " << entries.size() << " files (" << a.seconds << " s per class, "
+            << o.file_seconds << " s files, " << o.sample_rate << " Hz, seed " << a.seed << ") and "
+            << (fs::path(a.out) / "manifest.csv").string() << "\n";
+}
+
+void RunCorpus(const CorpusArgs& a, const GlobalOptions& g) {
+  DataConfig data;
+  if (!a.config.empty()) data = LoadOptionsFile<DataConfig>(a.config, g.overrides);
+  Corpus corpus = LoadCorpus(a.manifest, a.dir);
+  if (!a.scenario.empty()) corpus = corpus.ForScenario(a.scenario);
+  const CorpusReport report = InspectCorpus(corpus, data.corpus, {}, g.threads);
+  std::cout << report.ToText();
+  const CorpusSplit split = SplitByRecording(corpus.entries, data.corpus.split);
+  std::cout << "split by recording (group_regex '" << data.corpus.split.group_regex << "', seed "
+            << data.corpus.split.seed << ", validation fraction " << data.corpus.split.validation_fraction
+            << "): train " << split.train.size() << " files, validation " << split.validation.size() << " files\n";
+  if (!a.json.empty()) WriteTextFileAtomic(a.json, report.ToJson());
+}
+
+void RunFeatures(const FeatureArgs& a, const GlobalOptions& g) {
+  const LoadedConfig config = LoadConfig(a.config, g.overrides);
+  const auto frontend = std::make_shared<LogMel>(config.data.frontend);
+  FeatureStore store;
+  nlohmann::json prov;
+  prov["toolkit_version"] = SKYEAR_VERSION;
+  prov["config"] = config.file.string();
+  prov["overrides"] = config.overrides;
+  if (!a.input.empty()) {
+    store = FeaturesFromAudioFile(*frontend, a.input, a.channel, a.hop);
+    prov["input"] = a.input;
+    prov["channel"] = a.channel;
+    prov["hop_seconds"] = a.hop > 0 ? a.hop : config.data.frontend.ClipSeconds();
+  } else {
+    if (a.scenario.empty()) throw ConfigError("features --manifest: --scenario is required to mix training samples");
+    const ScenarioConfig scenario = config.LoadScenario(a.scenario);
+    const Corpus corpus = LoadManifest(a.manifest).ForScenario(scenario.name);
+    const CorpusSplit split = SplitByRecording(corpus.entries, config.data.corpus.split);
+    const auto& chosen = a.split == "validation" ? split.validation : split.train;
+    std::vector<CorpusEntry> uav_e, amb_e;
+    for (const auto& e : chosen) {
+      if (e.role == Role::kUav) uav_e.push_back(e);
+      if (e.role == Role::kAmbience) amb_e.push_back(e);
+    }
+    const int sr = config.data.frontend.stft.sample_rate;
+    const AudioPool uav(uav_e, sr, config.data.corpus, g.threads), amb(amb_e, sr, config.data.corpus, g.threads);
+    const TrainingMixer mixer(uav, amb, scenario, config.array.full_scale_db_spl, config.data.mixer,
+                              config.data.frontend.ClipSamples());
+    store = FeaturesFromMixer(*frontend, mixer, a.first_index, a.count, g.threads);
+    prov["manifest"] = a.manifest;
+    prov["scenario"] = scenario.name;
+    prov["split"] = a.split;
+    prov["mixer_seed"] = config.data.mixer.seed;
+    prov["first_index"] = a.first_index;
+    prov["recordings"] = {{"uav", uav.size()}, {"ambience", amb.size()}};
+  }
+  store.provenance_json = prov.dump();
+  WriteFeatureStore(a.output, store);
+  std::cout << "features: " << store.clips << " clips of [" << config.data.frontend.mel.n_mels << " x "
+            << config.data.frontend.n_frames << "] log-Mel (" << config.data.frontend.mel.mel_scale << " scale, "
+            << config.data.frontend.stft.sample_rate << " Hz) -> " << a.output << "; norm mean " << store.norm_mean
+            << " dB, std " << store.norm_std << " dB; provenance " << store.provenance_json << "\n";
+}
+
+void RunMix(const MixArgs& a, const GlobalOptions& g) {
+  const LoadedConfig config = LoadConfig(a.config, g.overrides);
+  const Corpus corpus = LoadManifest(a.manifest);
+  MixRequest r;
+  r.scenario = a.scenario;
+  r.height_m = a.height;
+  r.count = a.count;
+  r.victim_free = a.victim_free;
+  r.seed = a.seed;
+  r.out_dir = a.out;
+  r.write_components = a.write_components;
+  r.threads = g.threads;
+  const MixSummary s = WriteTestAudioSet(config, corpus, r);
+  std::cout << "mix: wrote " << s.files << " x " << config.data.test_audio.duration_seconds << " s "
+            << (a.victim_free ? "victim-free" : "victim") << " test audio to " << a.out << " (" << s.describe << ")";
+  if (!a.victim_free)
+    std::printf("; victim-span SNR mean %.2f dB, range [%.2f, %.2f] dB", s.mean_snr_db, s.min_snr_db, s.max_snr_db);
+  std::cout << "\n";
+}
+
+}  // namespace
+
+void RegisterDataCommands(CLI::App& app, GlobalOptions& global) {
+  static SynthArgs synth;
+  auto* s = app.add_subcommand("synth-corpus", "write the built-in synthetic corpus (WAV + manifest.csv)");
+  s->add_option("--out", synth.out, "output folder")->required();
+  s->add_option("--seconds", synth.seconds, "seconds per sound class (uav, wind, birds, insects, cry, shout)")
+      ->check(CLI::PositiveNumber)->capture_default_str();
+  s->add_option("--seed", synth.seed, "random seed")->capture_default_str();
+  s->callback([] { RunSynth(synth); });
+
+  static CorpusArgs corpus;
+  auto* c = app.add_subcommand("corpus", "inspect a corpus: files, seconds per role and scenario, problems");
+  auto* m = c->add_option("--manifest", corpus.manifest, "manifest CSV (file,role,scenario,source,licence)");
+  auto* d = c->add_option("--dir", corpus.dir, "folder laid out as uav/, ambience/<scenario>/, victim/");
+  m->excludes(d);
+  c->add_option("--scenario", corpus.scenario, "only what a scenario uses");
+  c->add_option("--json", corpus.json, "also write the report as JSON");
+  AddConfigOptions(c, &corpus.config, &global);
+  c->callback([c, &global] {
+    if (corpus.manifest.empty() && corpus.dir.empty()) throw CLI::RequiredError("--manifest or --dir");
+    RunCorpus(corpus, global);
+  });
+
+  static FeatureArgs feat;
+  auto* f = app.add_subcommand("features", "log-Mel features to an HDF5 store, from one file or mixed from a corpus");
+  AddConfigOptions(f, &feat.config, &global);
+  f->get_option("--config")->required();
+  auto* in = f->add_option("--input", feat.input, "one audio file: its clips")->check(CLI::ExistingFile);
+  auto* man = f->add_option("--manifest", feat.manifest, "corpus manifest: training mixes of UAV + ambience")
+                  ->check(CLI::ExistingFile);
+  in->excludes(man);
+  f->add_option("--output", feat.output, "output HDF5 file")->required();
+  f->add_option("--scenario", feat.scenario, "scenario (with --manifest)");
+  f->add_option("--count", feat.count, "mixed samples (with --manifest)")->check(CLI::PositiveNumber)->capture_default_str();
+  f->add_option("--first-index", feat.first_index, "first mixer sample index (with --manifest)")->capture_default_str();
+  f->add_option("--split", feat.split, "corpus side (with --manifest)")->check(CLI::IsMember({"train", "validation"}))
+      ->capture_default_str();
+  f->add_option("--channel", feat.channel, "channel of --input; -1 averages channels")->capture_default_str();
+  f->add_option("--hop", feat.hop, "seconds between clips of --input; 0: one clip length")->capture_default_str();
+  f->callback([&global] {
+    if (feat.input.empty() && feat.manifest.empty()) throw CLI::RequiredError("--input or --manifest");
+    RunFeatures(feat, global);
+  });
+
+  static MixArgs mix;
+  auto* x = app.add_subcommand("mix", "test audio by the paper's protocol: 12 s background, 2 s victim, labels.csv");
+  AddConfigOptions(x, &mix.config, &global);
+  x->get_option("--config")->required();
+  x->add_option("--manifest", mix.manifest, "corpus manifest")->required()->check(CLI::ExistingFile);
+  x->add_option("--scenario", mix.scenario, "scenario name (configs/scenarios/<name>.yaml) or YAML path")->required();
+  x->add_option("--height", mix.height, "flight height in m (victim directly below)")->required()->check(CLI::PositiveNumber);
+  x->add_option("--count", mix.count, "number of test audios")->required()->check(CLI::PositiveNumber);
+  x->add_flag("--victim-free", mix.victim_free, "background only, for false-alarm measurement");
+  x->add_option("--seed", mix.seed, "random seed")->capture_default_str();
+  x->add_option("--out", mix.out, "output folder")->required();
+  x->add_flag("--write-components", mix.write_components, "also write <name>.background.wav and <name>.victim.wav");
+  x->callback([&global] { RunMix(mix, global); });
+}
+
+}  // namespace skyear

@@ -1,0 +1,25 @@
+// The `skyear` program's subcommands. Each Register* adds subcommands to the app; each
+// subcommand is a thin layer over a library call.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <string>
+#include <vector>
+
+namespace skyear {
+
+struct GlobalOptions {
+  std::string log_level = "info";
+  std::string log_file;
+  int threads = 0;  // 0: all cores
+  std::vector<std::string> overrides;  // --set section.key=value
+};
+
+// Adds the options every config-reading subcommand takes: --config and --set.
+void AddConfigOptions(CLI::App* cmd, std::string* config, GlobalOptions* global);
+
+// synth-corpus, corpus, features, mix
+void RegisterDataCommands(CLI::App& app, GlobalOptions& global);
+
+}  // namespace skyear

@@ -1,0 +1,48 @@
+// Decoding and encoding audio files with libsndfile (WAV, FLAC, OGG, AIFF, ...), to and from
+// float32 samples of any channel count.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace skyear {
+
+struct AudioBuffer {
+  int sample_rate = 0;
+  int channels = 0;
+  std::vector<float> samples;  // interleaved, frames * channels
+  int64_t frames() const { return channels > 0 ? static_cast<int64_t>(samples.size()) / channels : 0; }
+  double seconds() const { return sample_rate > 0 ? static_cast<double>(frames()) / sample_rate : 0.0; }
+};
+
+struct AudioInfo {
+  int sample_rate = 0;
+  int channels = 0;
+  int64_t frames = 0;
+  std::string format;  // e.g. "WAV PCM_16"
+};
+
+// Header only. Throws InputError naming the file when it is missing or not decodable.
+AudioInfo ProbeAudio(const std::filesystem::path& path);
+
+// Whole file as float32 in [-1, 1] for PCM. Throws InputError naming the file when it is
+// missing, not decodable, empty (no frames), or holds NaN/Inf samples.
+AudioBuffer ReadAudio(const std::filesystem::path& path);
+
+// Sample encodings for WriteAudio.
+enum class SampleEncoding { kFloat32, kPcm16, kPcm24 };
+
+// Writes WAV or FLAC (by extension) atomically: temporary file, then rename. FLAC supports
+// only PCM encodings. Throws OutputError.
+void WriteAudio(const std::filesystem::path& path, const AudioBuffer& audio,
+                SampleEncoding encoding = SampleEncoding::kFloat32);
+
+// One channel of an interleaved buffer.
+std::vector<float> ExtractChannel(const AudioBuffer& audio, int channel);
+
+// Mean over channels (for mono corpora made from multi-channel recordings).
+std::vector<float> DownmixToMono(const AudioBuffer& audio);
+
+}  // namespace skyear

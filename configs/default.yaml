@@ -1,0 +1,43 @@
+# Sky-Ear data pipeline defaults. Paths are relative to this file.
+# Every key is optional; unknown keys are errors. Override on the command line with
+#   --set frontend.mel.n_mels=128
+frontend:
+  stft:
+    sample_rate: 16000   # model rate; inputs are resampled to it (libsoxr)
+    n_fft: 512
+    win_length: 400      # 25 ms periodic Hann, centred in the n_fft frame
+    hop_length: 160      # 10 ms
+    center: true
+    pad_mode: reflect
+  mel:
+    n_mels: 64           # F
+    f_min: 0
+    f_max: 0             # 0: sample_rate / 2
+    mel_scale: htk       # htk | slaney
+    norm: none           # none | slaney
+    power: 2             # 2: power spectrum, 1: magnitude
+  amin: 1.0e-10
+  n_frames: 96           # T: 96 x 10 ms = 0.96 s clips
+patch:
+  size: 8                # P; must divide F and T -> (64/8) x (96/8) = 96 patches
+corpus:
+  downmix: mean          # mean | first
+  crossfade_seconds: 0.02
+  active_level:
+    frame_seconds: 0.05
+    active_range_db: 30  # level = RMS over frames within 30 dB of the loudest
+  split:
+    validation_fraction: 0.1
+    seed: 0
+    group_regex: "^(.*)[-_][0-9]+_?$"   # numbered slices of one recording stay together
+mixer:
+  seed: 0
+  level_jitter_db: 3
+test_audio:
+  duration_seconds: 12
+  victim_clip_seconds: 1
+  victim_clips: 2
+  victim_window_range_db: 10
+  level_jitter_db: 0
+array: arrays/circular7.yaml
+scenarios_dir: scenarios

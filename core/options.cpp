@@ -1,0 +1,96 @@
+// YAML option reading, writing and overrides (see options.h).
+#include "core/options.h"
+
+#include <sstream>
+
+#include "core/files.h"
+
+namespace skyear {
+
+void YamlOptionReader::CheckNoUnknownKeys() const {
+  std::string unknown;
+  for (const auto& kv : node_) {
+    const std::string key = kv.first.as<std::string>();
+    if (!used_.count(key)) {
+      if (!unknown.empty()) unknown += ", ";
+      unknown += (prefix_.empty() ? key : prefix_ + "." + key) + " (line " +
+                 std::to_string(kv.first.Mark().line + 1) + ")";
+    }
+  }
+  if (!unknown.empty()) {
+    std::string known;
+    for (const auto& k : used_) known += (known.empty() ? "" : ", ") + k;
+    throw ConfigError(source_ + ": unknown key " + unknown + "; expected one of: " + known);
+  }
+}
+
+void YamlOptionReader::Fail(const YAML::Node& child, const char* key, const char* expected) const {
+  const std::string line = child.Mark().line >= 0 ? ":" + std::to_string(child.Mark().line + 1) : "";
+  YAML::Emitter e;
+  e << YAML::Flow << child;
+  throw ConfigError(source_ + line + ": " + Path(key) + ": expected " + expected + ", got '" + e.c_str() + "'");
+}
+
+std::string YamlToString(const YAML::Node& node) {
+  YAML::Emitter e;
+  e << YAML::Block << node;
+  return std::string(e.c_str()) + "\n";
+}
+
+YAML::Node LoadYamlFile(const std::filesystem::path& path) {
+  const std::string text = ReadTextFile(path);
+  try {
+    YAML::Node root = YAML::Load(text);
+    if (!root.IsDefined() || root.IsNull()) return YAML::Node(YAML::NodeType::Map);
+    return root;
+  } catch (const YAML::ParserException& e) {
+    throw ConfigError(path.string() + ":" + std::to_string(e.mark.line + 1) + ": YAML syntax error: " + e.msg);
+  }
+}
+
+void ApplyOverride(YAML::Node& root, const std::string& assignment) {
+  const auto eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw ConfigError("--set '" + assignment + "': expected section.key=value");
+  const std::string path = assignment.substr(0, eq);
+  const std::string value = assignment.substr(eq + 1);
+  std::vector<std::string> parts;
+  std::stringstream ss(path);
+  for (std::string part; std::getline(ss, part, '.');) {
+    if (part.empty()) throw ConfigError("--set '" + assignment + "': empty key in '" + path + "'");
+    parts.push_back(part);
+  }
+  YAML::Node parsed;
+  try {
+    parsed = YAML::Load(value);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError("--set '" + assignment + "': cannot parse value: " + e.msg);
+  }
+  // yaml-cpp nodes are handles: walk with reset() so assignment never aliases parent maps.
+  YAML::Node node = root;
+  for (size_t i = 0; i + 1 < parts.size(); ++i) {
+    YAML::Node next = node[parts[i]];
+    if (next.IsDefined() && !next.IsNull() && !next.IsMap())
+      throw ConfigError("--set '" + assignment + "': '" + parts[i] + "' is not a section");
+    if (!next.IsDefined() || next.IsNull()) {
+      node[parts[i]] = YAML::Node(YAML::NodeType::Map);
+      next = node[parts[i]];
+    }
+    node.reset(next);
+  }
+  node[parts.back()] = parsed;
+}
+
+void RequirePositive(double value, const std::string& key) {
+  if (!(value > 0)) throw ConfigError(key + ": expected a positive value, got " + std::to_string(value));
+}
+
+void RequireOneOf(const std::string& value, const std::vector<std::string>& allowed, const std::string& key) {
+  for (const auto& a : allowed)
+    if (value == a) return;
+  std::string list;
+  for (const auto& a : allowed) list += (list.empty() ? "" : "|") + a;
+  throw ConfigError(key + ": expected " + list + ", got '" + value + "'");
+}
+
+}  // namespace skyear

@@ -1,0 +1,237 @@
+// Manifest parsing, folder scans and the split by recording (see corpus.h).
+#include "datasets/corpus.h"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <regex>
+#include <set>
+#include <sstream>
+
+#include "core/error.h"
+#include "core/files.h"
+#include "core/options.h"
+#include "core/rng.h"
+
+namespace skyear {
+namespace fs = std::filesystem;
+
+const char* RoleName(Role role) {
+  switch (role) {
+    case Role::kUav: return "uav";
+    case Role::kAmbience: return "ambience";
+    case Role::kVictim: return "victim";
+  }
+  return "?";
+}
+
+Role ParseRole(const std::string& name, const std::string& where) {
+  if (name == "uav") return Role::kUav;
+  if (name == "ambience") return Role::kAmbience;
+  if (name == "victim") return Role::kVictim;
+  throw InputError(where + ": role '" + name + "', expected uav|ambience|victim");
+}
+
+std::vector<CorpusEntry> Corpus::OfRole(Role role) const {
+  std::vector<CorpusEntry> out;
+  for (const auto& e : entries)
+    if (e.role == role) out.push_back(e);
+  return out;
+}
+
+Corpus Corpus::ForScenario(const std::string& scenario) const {
+  Corpus out;
+  out.origin = origin;
+  for (const auto& e : entries) {
+    const bool any = e.role != Role::kAmbience && e.scenario.empty();
+    if (any || e.scenario == scenario) out.entries.push_back(e);
+  }
+  if (out.OfRole(Role::kAmbience).empty())
+    throw InputError(origin + ": no ambience recordings for scenario '" + scenario + "'");
+  if (out.OfRole(Role::kUav).empty()) throw InputError(origin + ": no UAV recordings for scenario '" + scenario + "'");
+  return out;
+}
+
+namespace {
+
+// RFC 4180 fields of one line; quotes may enclose commas and doubled quotes.
+std::vector<std::string> SplitCsvLine(const std::string& line) {
+  std::vector<std::string> fields;
+  std::string cur;
+  bool quoted = false;
+  for (size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
+        cur += '"';
+        ++i;
+      } else if (c == '"') {
+        quoted = false;
+      } else {
+        cur += c;
+      }
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      fields.push_back(cur);
+      cur.clear();
+    } else if (c != '\r') {
+      cur += c;
+    }
+  }
+  fields.push_back(cur);
+  return fields;
+}
+
+std::string CsvQuote(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string out = "\"";
+  for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return out + "\"";
+}
+
+bool IsAudioExtension(std::string ext) {
+  std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
+  static const std::set<std::string> kExt = {".wav", ".flac", ".ogg", ".oga", ".aif", ".aiff", ".au", ".caf", ".w64", ".mp3", ".opus"};
+  return kExt.count(ext) > 0;
+}
+
+}  // namespace
+
+Corpus LoadManifest(const fs::path& manifest) {
+  std::ifstream in(manifest);
+  if (!in) throw InputError(manifest.string() + ": cannot open manifest");
+  Corpus corpus;
+  corpus.origin = manifest.string();
+  const fs::path base = manifest.parent_path();
+  std::string line;
+  if (!std::getline(in, line)) throw InputError(manifest.string() + ": empty manifest, expected a header line");
+  const auto header = SplitCsvLine(line);
+  const std::vector<std::string> expected = {"file", "role", "scenario", "source", "licence"};
+  if (header != expected)
+    throw InputError(manifest.string() + ":1: header '" + line + "', expected 'file,role,scenario,source,licence'");
+  int line_no = 1;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (line.empty() || line == "\r") continue;
+    const std::string where = manifest.string() + ":" + std::to_string(line_no);
+    const auto f = SplitCsvLine(line);
+    if (f.size() != 5)
+      throw InputError(where + ": " + std::to_string(f.size()) + " fields, expected 5 (file,role,scenario,source,licence)");
+    CorpusEntry e;
+    e.file = f[0];
+    if (e.file.empty()) throw InputError(where + ": empty 'file' field");
+    e.path = fs::path(e.file).is_absolute() ? fs::path(e.file) : base / e.file;
+    e.role = ParseRole(f[1], where);
+    e.scenario = f[2];
+    e.source = f[3];
+    e.licence = f[4];
+    if (e.role == Role::kAmbience && e.scenario.empty())
+      throw InputError(where + ": ambience row without a scenario ('" + e.file + "')");
+    std::error_code ec;
+    if (!fs::is_regular_file(e.path, ec))
+      throw InputError(where + ": file '" + e.file + "' does not exist (looked for " + e.path.string() + ")");
+    corpus.entries.push_back(std::move(e));
+  }
+  if (corpus.entries.empty()) throw InputError(manifest.string() + ": manifest lists no files");
+  return corpus;
+}
+
+Corpus ScanCorpusFolder(const fs::path& dir) {
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) throw InputError(dir.string() + ": not a folder");
+  Corpus corpus;
+  corpus.origin = dir.string();
+  std::vector<fs::path> files;
+  for (const auto& it : fs::recursive_directory_iterator(dir))
+    if (it.is_regular_file() && IsAudioExtension(it.path().extension().string())) files.push_back(it.path());
+  std::sort(files.begin(), files.end());
+  for (const auto& p : files) {
+    const fs::path rel = fs::relative(p, dir);
+    auto part = rel.begin();
+    const std::string role_dir = part->string();
+    if (role_dir != "uav" && role_dir != "ambience" && role_dir != "victim") continue;
+    CorpusEntry e;
+    e.path = p;
+    e.file = rel.generic_string();
+    e.role = ParseRole(role_dir, p.string());
+    if (e.role == Role::kAmbience) {
+      ++part;
+      if (part == rel.end() || std::next(part) == rel.end())
+        throw InputError(p.string() + ": ambience files must be under ambience/<scenario>/");
+      e.scenario = part->string();
+    }
+    e.source = "folder scan of " + dir.string();
+    corpus.entries.push_back(std::move(e));
+  }
+  if (corpus.entries.empty())
+    throw InputError(dir.string() + ": no audio files under uav/, ambience/<scenario>/ or victim/");
+  return corpus;
+}
+
+void WriteManifest(const fs::path& manifest, const std::vector<CorpusEntry>& entries) {
+  std::ostringstream out;
+  out << "file,role,scenario,source,licence\n";
+  for (const auto& e : entries)
+    out << CsvQuote(e.file) << ',' << RoleName(e.role) << ',' << CsvQuote(e.scenario) << ',' << CsvQuote(e.source)
+        << ',' << CsvQuote(e.licence) << '\n';
+  WriteTextFileAtomic(manifest, out.str());
+}
+
+void SplitOptions::Validate() const {
+  if (!(validation_fraction >= 0 && validation_fraction < 1))
+    throw ConfigError("corpus.split.validation_fraction: expected 0 <= f < 1, got " +
+                      std::to_string(validation_fraction));
+  try {
+    std::regex re(group_regex);
+    if (re.mark_count() < 1) throw ConfigError("corpus.split.group_regex: expected one capture group in '" + group_regex + "'");
+  } catch (const std::regex_error& e) {
+    throw ConfigError("corpus.split.group_regex: invalid regular expression '" + group_regex + "': " + e.what());
+  }
+}
+
+std::string RecordingGroup(const CorpusEntry& entry, const std::string& group_regex) {
+  const fs::path rel(entry.file);
+  const std::string stem = rel.stem().string();
+  std::smatch m;
+  const std::regex re(group_regex);
+  const std::string key = std::regex_match(stem, m, re) && m.size() > 1 && m[1].length() > 0 ? m[1].str() : stem;
+  return (rel.parent_path() / key).generic_string();
+}
+
+CorpusSplit SplitByRecording(const std::vector<CorpusEntry>& entries, const SplitOptions& options) {
+  options.Validate();
+  // stratum -> group -> entry indices
+  std::map<std::string, std::map<std::string, std::vector<size_t>>> strata;
+  for (size_t i = 0; i < entries.size(); ++i) {
+    const std::string stratum = std::string(RoleName(entries[i].role)) + "/" + entries[i].scenario;
+    strata[stratum][RecordingGroup(entries[i], options.group_regex)].push_back(i);
+  }
+  std::vector<bool> is_validation(entries.size(), false);
+  for (const auto& [stratum, groups] : strata) {
+    std::vector<std::pair<uint64_t, const std::vector<size_t>*>> order;
+    for (const auto& [name, idx] : groups)
+      order.push_back({DeriveSeed(static_cast<uint64_t>(options.seed), {HashString(name)}), &idx});
+    std::sort(order.begin(), order.end(),
+              [](const auto& a, const auto& b) { return a.first < b.first; });
+    size_t n_val = static_cast<size_t>(std::ceil(options.validation_fraction * order.size() - 1e-9));
+    if (order.size() < 2) n_val = 0;
+    n_val = std::min(n_val, order.size() - 1);
+    for (size_t g = 0; g < n_val; ++g)
+      for (size_t i : *order[g].second) is_validation[i] = true;
+  }
+  CorpusSplit split;
+  for (size_t i = 0; i < entries.size(); ++i) (is_validation[i] ? split.validation : split.train).push_back(entries[i]);
+  return split;
+}
+
+void CorpusOptions::Validate() const {
+  RequireOneOf(downmix, {"mean", "first"}, "corpus.downmix");
+  if (!(crossfade_seconds >= 0 && crossfade_seconds < 1))
+    throw ConfigError("corpus.crossfade_seconds: expected 0 <= s < 1, got " + std::to_string(crossfade_seconds));
+  active_level.Validate();
+  split.Validate();
+}
+
+}  // namespace skyear

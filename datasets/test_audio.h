@@ -1,0 +1,75 @@
+// Test audio by the paper's protocol: `duration` seconds of background (UAV + ambience at
+// the scenario's levels) with, optionally, a victim segment made of `victim_clips` clips of
+// `victim_clip_seconds` from different victim recordings, attenuated for the distance by
+// the scenario's propagation law, at a uniformly random position. Components are returned
+// separately so that labels can be checked against them.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "datasets/audio_pool.h"
+#include "datasets/scenario.h"
+
+namespace skyear {
+
+struct TestAudioOptions {
+  double duration_seconds = 12.0;
+  double victim_clip_seconds = 1.0;
+  int victim_clips = 2;
+  // A victim clip is taken from a window whose RMS is within this many dB of the
+  // recording's active level, so a clip is not a pause between cries.
+  double victim_window_range_db = 10.0;
+  double level_jitter_db = 0.0;  // background level jitter; the paper uses fixed levels
+
+  template <class V>
+  void Visit(V& v) {
+    v("duration_seconds", duration_seconds);
+    v("victim_clip_seconds", victim_clip_seconds);
+    v("victim_clips", victim_clips);
+    v("victim_window_range_db", victim_window_range_db);
+    v("level_jitter_db", level_jitter_db);
+  }
+  void Validate() const;
+  double victim_seconds() const { return victim_clip_seconds * victim_clips; }
+};
+
+struct TestAudio {
+  std::vector<float> mix;         // background + victim
+  std::vector<float> background;  // UAV + ambience
+  std::vector<float> victim;      // attenuated victim, zero outside its span
+  int sample_rate = 0;
+  bool has_victim = false;
+  double victim_start_s = 0.0;
+  double victim_end_s = 0.0;
+  double distance_m = 0.0;
+  double snr_db = 0.0;  // victim power over background power across the victim span
+  std::vector<std::string> victim_files;
+};
+
+// Power ratio in dB of a over b across samples [begin, end).
+double SpanSnrDb(const std::vector<float>& a, const std::vector<float>& b, int64_t begin, int64_t end);
+
+class TestAudioGenerator {
+ public:
+  // `victims` may be empty when only victim-free audio is made. Pools must outlive this.
+  TestAudioGenerator(const AudioPool& uav, const AudioPool& ambience, const AudioPool& victims,
+                     const ScenarioConfig& scenario, double full_scale_db_spl, const TestAudioOptions& options);
+
+  // Deterministic per seed. Throws if a victim is asked for and the victim pool has fewer
+  // than two recordings (clips must come from different recordings).
+  TestAudio Make(uint64_t seed, double distance_m, bool with_victim) const;
+
+ private:
+  std::vector<float> VictimClip(Rng& rng, size_t recording, int64_t length) const;
+
+  const AudioPool& uav_;
+  const AudioPool& ambience_;
+  const AudioPool& victims_;
+  ScenarioConfig scenario_;
+  double full_scale_db_spl_;
+  TestAudioOptions options_;
+};
+
+}  // namespace skyear

@@ -1,0 +1,39 @@
+// Writes a folder of test audio (`skyear mix`): WAV files, labels.csv
+// (file,label,victim_start_s,victim_end_s,distance_m,snr_db), the resolved config and a
+// mix.json with provenance (config, seed, corpus, propagation law).
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+
+#include "datasets/corpus.h"
+#include "datasets/data_config.h"
+
+namespace skyear {
+
+struct MixRequest {
+  std::string scenario;
+  double height_m = 5.0;  // the victim is directly below: distance = height
+  int count = 10;
+  bool victim_free = false;
+  uint64_t seed = 0;
+  std::filesystem::path out_dir;
+  bool write_components = false;  // also <name>.background.wav and <name>.victim.wav
+  int threads = 0;
+};
+
+struct MixSummary {
+  int files = 0;
+  double mean_snr_db = 0.0;
+  double min_snr_db = 0.0;
+  double max_snr_db = 0.0;
+  std::string describe;  // one line of provenance for the console
+};
+
+// Seed of test audio `index` of a request (distinct per index, height and victim flag).
+uint64_t TestAudioSeed(uint64_t seed, double height_m, bool victim_free, int index);
+
+MixSummary WriteTestAudioSet(const LoadedConfig& config, const Corpus& corpus, const MixRequest& request);
+
+}  // namespace skyear

@@ -1,0 +1,117 @@
+// End-to-end tests of the `skyear` program: exit codes, messages naming the culprit, and
+// no partial output after a failure.
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "core/files.h"
+#include "tests/test_util.h"
+
+namespace skyear {
+namespace {
+namespace fs = std::filesystem;
+
+std::string Skyear() { return test::SkyearBinary().string(); }
+std::string Config() { return (test::SourceDir() / "configs" / "default.yaml").string(); }
+
+bool Contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+
+TEST(SkyearCliTest, HelpVersionAndUsageErrors) {
+  auto r = test::RunCommand(Skyear() + " --help");
+  EXPECT_EQ(r.exit_code, 0);
+  for (const char* cmd : {"synth-corpus", "corpus", "features", "mix"}) EXPECT_TRUE(Contains(r.output, cmd)) << cmd;
+  r = test::RunCommand(Skyear() + " --version");
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_TRUE(Contains(r.output, "skyear 0."));
+  r = test::RunCommand(Skyear() + " mix --help");
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_TRUE(Contains(r.output, "--victim-free"));
+  r = test::RunCommand(Skyear() + " synth-corpus --out " + (fs::temp_directory_path() / "skyear-never").string() + " --frobnicate");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_TRUE(Contains(r.output, "frobnicate")) << r.output;
+  EXPECT_FALSE(fs::exists(fs::temp_directory_path() / "skyear-never")) << "a usage error runs nothing";
+  r = test::RunCommand(Skyear() + " synth-corpus");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_TRUE(Contains(r.output, "--out is required")) << r.output;
+  r = test::RunCommand(Skyear() + " --log-level loud synth-corpus --out /tmp/x");
+  EXPECT_NE(r.exit_code, 0);
+}
+
+class CliDataTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto r = test::RunCommand(Skyear() + " --log-level warn synth-corpus --seconds 8 --out " + (dir_ / "corpus").string());
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    manifest_ = (dir_ / "corpus" / "manifest.csv").string();
+  }
+  test::TempDir dir_;
+  std::string manifest_;
+};
+
+TEST_F(CliDataTest, UnknownConfigKeyFailsWithNoOutput) {
+  WriteTextFileAtomic(dir_ / "bad.yaml", "frontend:\n  mel:\n    n_mel: 64\n");
+  const auto out = dir_ / "f.h5";
+  const auto r = test::RunCommand(Skyear() + " features --config " + (dir_ / "bad.yaml").string() + " --manifest " +
+                                  manifest_ + " --scenario desert --output " + out.string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_TRUE(Contains(r.output, "bad.yaml: unknown key frontend.mel.n_mel (line 3)")) << r.output;
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST_F(CliDataTest, PatchNotDividingFFails) {
+  const auto out = dir_ / "f.h5";
+  const auto r = test::RunCommand(Skyear() + " features --config " + Config() + " --set patch.size=10 --manifest " +
+                                  manifest_ + " --scenario desert --output " + out.string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_TRUE(Contains(r.output, "P = 10 must divide both frontend.mel.n_mels (F = 64)")) << r.output;
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST_F(CliDataTest, ManifestRowPointingNowhereFails) {
+  std::ifstream in(manifest_);
+  std::string text((std::istreambuf_iterator<char>(in)), {});
+  text += "uav/ghost.wav,uav,,nowhere,none\n";
+  WriteTextFileAtomic(dir_ / "corpus" / "ghost.csv", text);
+  const auto out = dir_ / "mix";
+  const auto r = test::RunCommand(Skyear() + " mix --config " + Config() + " --manifest " + (dir_ / "corpus" / "ghost.csv").string() +
+                                  " --scenario desert --height 5 --count 2 --out " + out.string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_TRUE(Contains(r.output, "ghost.csv:")) << r.output;
+  EXPECT_TRUE(Contains(r.output, "file 'uav/ghost.wav' does not exist")) << r.output;
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST_F(CliDataTest, BadAudioInputFailsWithNoOutput) {
+  test::WriteBytes(dir_ / "notes.wav", "field notes\n");
+  const auto out = dir_ / "g.h5";
+  const auto r = test::RunCommand(Skyear() + " features --config " + Config() + " --input " + (dir_ / "notes.wav").string() +
+                                  " --output " + out.string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_TRUE(Contains(r.output, "notes.wav: not a readable audio file")) << r.output;
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST_F(CliDataTest, BadAudioInCorpusIsReportedNotFatal) {
+  test::WriteBytes(dir_ / "corpus" / "uav" / "broken.wav", "");
+  const auto r = test::RunCommand(Skyear() + " corpus --dir " + (dir_ / "corpus").string());
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_TRUE(Contains(r.output, "unreadable: uav/broken.wav")) << r.output;
+  EXPECT_TRUE(Contains(r.output, "ambience/desert")) << r.output;
+}
+
+TEST_F(CliDataTest, MixThenFeaturesEndToEnd) {
+  const auto mix = dir_ / "mix";
+  auto r = test::RunCommand(Skyear() + " mix --config " + Config() + " --manifest " + manifest_ +
+                            " --scenario desert --height 5 --count 3 --seed 2 --out " + mix.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_TRUE(Contains(r.output, "amplitude law")) << "results say which law made them: " << r.output;
+  EXPECT_TRUE(Contains(r.output, "seed 2")) << r.output;
+  EXPECT_TRUE(fs::exists(mix / "labels.csv"));
+  r = test::RunCommand(Skyear() + " features --config " + Config() + " --input " + (mix / "desert_h5_victim_00000.wav").string() +
+                       " --output " + (dir_ / "clip.h5").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_TRUE(Contains(r.output, "12 clips of [64 x 96]")) << r.output;
+}
+
+}  // namespace
+}  // namespace skyear

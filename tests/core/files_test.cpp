@@ -1,0 +1,55 @@
+// Tests for core/files: atomic writes leave either the whole file or nothing.
+#include "core/files.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "core/error.h"
+#include "tests/test_util.h"
+
+namespace skyear {
+namespace {
+namespace fs = std::filesystem;
+
+size_t CountEntries(const fs::path& dir) {
+  size_t n = 0;
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir)) ++n;
+  return n;
+}
+
+TEST(AtomicFileTest, WriteReplacesTargetWhole) {
+  test::TempDir dir;
+  WriteTextFileAtomic(dir / "a.txt", "first");
+  WriteTextFileAtomic(dir / "a.txt", "second");
+  EXPECT_EQ(ReadTextFile(dir / "a.txt"), "second");
+  EXPECT_EQ(CountEntries(dir.path()), 1u) << "no temporary file left behind";
+}
+
+TEST(AtomicFileTest, UncommittedFileLeavesNothing) {
+  test::TempDir dir;
+  {
+    AtomicFile f(dir / "b.txt");
+    std::ofstream(f.temp_path()) << "partial";
+    EXPECT_TRUE(fs::exists(f.temp_path()));
+  }  // an exception between writing and Commit() ends here
+  EXPECT_EQ(CountEntries(dir.path()), 0u);
+}
+
+TEST(AtomicFileTest, CreatesParentFolders) {
+  test::TempDir dir;
+  WriteTextFileAtomic(dir / "x" / "y" / "c.txt", "ok");
+  EXPECT_EQ(ReadTextFile(dir / "x" / "y" / "c.txt"), "ok");
+}
+
+TEST(AtomicFileTest, MissingFileIsAnInputErrorNamingIt) {
+  try {
+    ReadTextFile("/nonexistent/skyear/file.txt");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/skyear/file.txt"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace skyear

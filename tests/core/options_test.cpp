@@ -1,0 +1,109 @@
+// Tests for core/options: YAML into typed structs, unknown keys, wrong types, overrides.
+#include "core/options.h"
+
+#include <gtest/gtest.h>
+
+#include "core/files.h"
+#include "tests/test_util.h"
+
+namespace skyear {
+namespace {
+
+struct Inner {
+  int n = 3;
+  std::string mode = "a";
+  template <class V>
+  void Visit(V& v) {
+    v("n", n);
+    v("mode", mode);
+  }
+  void Validate() const { RequireOneOf(mode, {"a", "b"}, "inner.mode"); }
+};
+
+struct Outer {
+  double x = 1.5;
+  bool flag = false;
+  std::vector<double> list = {1, 2};
+  Inner inner;
+  template <class V>
+  void Visit(V& v) {
+    v("x", x);
+    v("flag", flag);
+    v("list", list);
+    v("inner", inner);
+  }
+  void Validate() const { inner.Validate(); }
+};
+
+Outer Load(const std::string& yaml, const std::vector<std::string>& overrides = {}) {
+  test::TempDir dir;
+  WriteTextFileAtomic(dir / "c.yaml", yaml);
+  return LoadOptionsFile<Outer>(dir / "c.yaml", overrides);
+}
+
+std::string ErrorOf(const std::string& yaml, const std::vector<std::string>& overrides = {}) {
+  try {
+    Load(yaml, overrides);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(OptionsTest, AbsentKeysKeepDefaults) {
+  const Outer o = Load("x: 2.5\ninner:\n  n: 7\n");
+  EXPECT_DOUBLE_EQ(o.x, 2.5);
+  EXPECT_EQ(o.inner.n, 7);
+  EXPECT_EQ(o.inner.mode, "a");
+  EXPECT_EQ(o.list, (std::vector<double>{1, 2}));
+}
+
+TEST(OptionsTest, UnknownKeyNamesFileKeyAndLine) {
+  const std::string e = ErrorOf("x: 1\ninner:\n  n: 2\n  colour: red\n");
+  EXPECT_NE(e.find("c.yaml"), std::string::npos) << e;
+  EXPECT_NE(e.find("unknown key inner.colour (line 4)"), std::string::npos) << e;
+  EXPECT_NE(e.find("mode"), std::string::npos) << "the message lists the known keys: " << e;
+}
+
+TEST(OptionsTest, WrongTypeNamesKeyAndExpectation) {
+  const std::string e = ErrorOf("inner:\n  n: three\n");
+  EXPECT_NE(e.find("c.yaml:2"), std::string::npos) << e;
+  EXPECT_NE(e.find("inner.n: expected an integer, got 'three'"), std::string::npos) << e;
+  EXPECT_NE(ErrorOf("inner: 5\n").find("expected a mapping"), std::string::npos);
+}
+
+TEST(OptionsTest, ValidateRunsAfterReading) {
+  EXPECT_NE(ErrorOf("inner: {mode: c}\n").find("inner.mode: expected a|b, got 'c'"), std::string::npos);
+}
+
+TEST(OptionsTest, OverridesApplyBeforeReadingAndUnknownOnesFail) {
+  const Outer o = Load("x: 1\n", {"inner.n=9", "x=4", "flag=true", "list=[3, 4, 5]"});
+  EXPECT_EQ(o.inner.n, 9);
+  EXPECT_DOUBLE_EQ(o.x, 4);
+  EXPECT_TRUE(o.flag);
+  EXPECT_EQ(o.list, (std::vector<double>{3, 4, 5}));
+  EXPECT_NE(ErrorOf("x: 1\n", {"inner.nn=1"}).find("unknown key inner.nn"), std::string::npos);
+  EXPECT_NE(ErrorOf("x: 1\n", {"novalue"}).find("expected section.key=value"), std::string::npos);
+  EXPECT_NE(ErrorOf("x: 1\n", {"x.y=1"}).find("'x' is not a section"), std::string::npos);
+}
+
+TEST(OptionsTest, PrintableFormRoundTrips) {
+  Outer o;
+  o.x = 0.25;
+  o.inner.mode = "b";
+  const std::string text = OptionsToString(o);
+  test::TempDir dir;
+  WriteTextFileAtomic(dir / "r.yaml", text);
+  const Outer back = LoadOptionsFile<Outer>(dir / "r.yaml");
+  EXPECT_DOUBLE_EQ(back.x, 0.25);
+  EXPECT_EQ(back.inner.mode, "b");
+  EXPECT_EQ(OptionsToString(back), text);
+}
+
+TEST(OptionsTest, SyntaxErrorNamesLine) {
+  const std::string e = ErrorOf("x: 1\ninner: [1, 2\n");
+  EXPECT_NE(e.find("YAML syntax error"), std::string::npos) << e;
+}
+
+}  // namespace
+}  // namespace skyear

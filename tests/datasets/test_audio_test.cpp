@@ -1,0 +1,143 @@
+// Tests for datasets/test_audio and test_audio_set on the dev corpus: 12.0 s files, labels
+// that agree with the separately rendered components, attenuation by the configured law.
+#include "datasets/test_audio.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "audio/audio_file.h"
+#include "core/error.h"
+#include "datasets/data_config.h"
+#include "datasets/test_audio_set.h"
+#include "tests/test_util.h"
+
+namespace skyear {
+namespace {
+namespace fs = std::filesystem;
+
+std::vector<std::vector<std::string>> ReadCsv(const fs::path& p) {
+  std::ifstream in(p);
+  std::vector<std::vector<std::string>> rows;
+  for (std::string line; std::getline(in, line);) {
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+    if (!line.empty() && line.back() == ',') f.push_back("");
+    rows.push_back(f);
+  }
+  return rows;
+}
+
+class TestAudioTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dev_ = test::DevDataDir();
+    if (dev_.empty()) GTEST_SKIP() << "../shared/data/dev not present";
+    config_ = LoadConfig(test::SourceDir() / "configs" / "default.yaml");
+    corpus_ = LoadManifest(dev_ / "manifest.csv");
+  }
+  fs::path dev_;
+  LoadedConfig config_;
+  Corpus corpus_;
+};
+
+TEST_F(TestAudioTest, MixedFilesAreTwelveSecondsAndLabelSnrMatchesComponents) {
+  test::TempDir out;
+  MixRequest r;
+  r.scenario = "desert";
+  r.height_m = 10;
+  r.count = 6;
+  r.seed = 3;
+  r.out_dir = out.path();
+  r.write_components = true;
+  WriteTestAudioSet(config_, corpus_, r);
+  const auto rows = ReadCsv(out / "labels.csv");
+  ASSERT_EQ(rows.size(), 7u);
+  EXPECT_EQ(rows[0], (std::vector<std::string>{"file", "label", "victim_start_s", "victim_end_s", "distance_m", "snr_db"}));
+  for (size_t i = 1; i < rows.size(); ++i) {
+    const auto& row = rows[i];
+    const AudioBuffer mix = ReadAudio(out / row[0]);
+    EXPECT_EQ(mix.sample_rate, 16000);
+    EXPECT_DOUBLE_EQ(mix.seconds(), 12.0);
+    const std::string stem = fs::path(row[0]).stem().string();
+    const AudioBuffer bg = ReadAudio(out / (stem + ".background.wav"));
+    const AudioBuffer victim = ReadAudio(out / (stem + ".victim.wav"));
+    const double start = std::stod(row[2]), end = std::stod(row[3]);
+    EXPECT_NEAR(end - start, 2.0, 1e-4);
+    EXPECT_GE(start, 0.0);
+    EXPECT_LE(end, 12.0 + 1e-6);
+    // Victim energy lies inside the labelled span only.
+    const int64_t b = std::llround(start * 16000), e = std::llround(end * 16000);
+    for (int64_t k = 0; k < victim.frames(); ++k) {
+      if (k < b || k >= e) {
+        ASSERT_EQ(victim.samples[k], 0.0f) << row[0] << " sample " << k;
+      }
+    }
+    // SNR re-measured from the written components (mix - background = victim as well).
+    std::vector<float> from_mix(mix.samples.size());
+    for (size_t k = 0; k < from_mix.size(); ++k) from_mix[k] = mix.samples[k] - bg.samples[k];
+    EXPECT_NEAR(SpanSnrDb(victim.samples, bg.samples, b, e), std::stod(row[5]), 0.5) << row[0];
+    EXPECT_NEAR(SpanSnrDb(from_mix, bg.samples, b, e), std::stod(row[5]), 0.5) << row[0];
+    EXPECT_EQ(row[1], "1");
+    EXPECT_EQ(std::stod(row[4]), 10.0);
+  }
+}
+
+TEST_F(TestAudioTest, VictimFreeAudioHasNoVictimAndEmptyLabels) {
+  test::TempDir out;
+  MixRequest r;
+  r.scenario = "forest";
+  r.height_m = 15;
+  r.count = 2;
+  r.victim_free = true;
+  r.out_dir = out.path();
+  WriteTestAudioSet(config_, corpus_, r);
+  const auto rows = ReadCsv(out / "labels.csv");
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows[1][1], "0");
+  EXPECT_EQ(rows[1][2], "");
+  EXPECT_EQ(rows[1][5], "");
+  EXPECT_TRUE(fs::exists(out / "mix.json"));
+  EXPECT_TRUE(fs::exists(out / "resolved_config.yaml"));
+}
+
+TEST_F(TestAudioTest, SnrFallsByTheLawBetweenHeights) {
+  // Same seed, same clips and background: only the distance changes, so the SNR difference
+  // between two heights is exactly the closed form of the law (20 alpha log10(d2/d1)).
+  const ScenarioConfig desert = config_.LoadScenario("desert");
+  const Corpus c = corpus_.ForScenario("desert");
+  const auto& co = config_.data.corpus;
+  const AudioPool uav(c.OfRole(Role::kUav), 16000, co), amb(c.OfRole(Role::kAmbience), 16000, co),
+      victims(c.OfRole(Role::kVictim), 16000, co);
+  for (const std::string law : {"amplitude", "intensity"}) {
+    ScenarioConfig s = desert;
+    s.propagation.law = law;
+    const TestAudioGenerator gen(uav, amb, victims, s, 120.0, config_.data.test_audio);
+    const TestAudio near = gen.Make(77, 5.0, true), far = gen.Make(77, 20.0, true);
+    const double exponent = law == "amplitude" ? 2.0 : 1.0;
+    EXPECT_NEAR(near.snr_db - far.snr_db, 20 * exponent * std::log10(4.0), 1e-3) << law;
+    EXPECT_EQ(near.victim_files, far.victim_files);
+    ASSERT_EQ(near.victim_files.size(), 2u);
+    EXPECT_NE(near.victim_files[0], near.victim_files[1]) << "clips come from different recordings";
+  }
+}
+
+TEST_F(TestAudioTest, VictimSetTooSmallIsAClearError) {
+  const Corpus c = corpus_.ForScenario("desert");
+  const auto& co = config_.data.corpus;
+  const AudioPool uav(c.OfRole(Role::kUav), 16000, co), amb(c.OfRole(Role::kAmbience), 16000, co), none({}, 16000, co);
+  const TestAudioGenerator gen(uav, amb, none, config_.LoadScenario("desert"), 120.0, config_.data.test_audio);
+  EXPECT_NO_THROW(gen.Make(1, 5.0, false));
+  try {
+    gen.Make(1, 5.0, true);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("2 different victim recordings"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace skyear

@@ -1,0 +1,91 @@
+// Test helpers (see test_util.h).
+#include "tests/test_util.h"
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <stdexcept>
+
+namespace skyear::test {
+namespace fs = std::filesystem;
+
+fs::path SourceDir() { return SKYEAR_SOURCE_DIR; }
+fs::path FixtureDir() { return SourceDir() / "tests" / "fixtures"; }
+
+fs::path DevDataDir() {
+  const fs::path p = fs::weakly_canonical(fs::path(SKYEAR_DEV_DATA_DIR));
+  std::error_code ec;
+  return fs::exists(p / "manifest.csv", ec) ? p : fs::path();
+}
+
+fs::path SkyearBinary() { return SKYEAR_BINARY; }
+
+namespace {
+std::atomic<int> g_counter{0};
+}
+
+TempDir::TempDir() {
+  path_ = fs::temp_directory_path() /
+          ("skyear-test-" + std::to_string(::getpid()) + "-" + std::to_string(g_counter++));
+  fs::remove_all(path_);
+  fs::create_directories(path_);
+}
+
+TempDir::~TempDir() {
+  std::error_code ec;
+  fs::remove_all(path_, ec);
+}
+
+CommandResult RunCommand(const std::string& command) {
+  CommandResult r;
+  FILE* p = ::popen((command + " 2>&1").c_str(), "r");
+  if (!p) throw std::runtime_error("popen failed: " + command);
+  char buf[4096];
+  size_t n;
+  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) r.output.append(buf, n);
+  const int status = ::pclose(p);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+std::string PythonWith(const std::vector<std::string>& modules) {
+  static std::mutex mu;
+  static std::map<std::string, bool> cache;
+  std::string imports;
+  for (const auto& m : modules) imports += (imports.empty() ? "" : ", ") + m;
+  std::lock_guard<std::mutex> lock(mu);
+  auto it = cache.find(imports);
+  if (it == cache.end()) {
+    const auto r = RunCommand("/usr/bin/python3 -c 'import " + imports + "'");
+    it = cache.emplace(imports, r.exit_code == 0).first;
+  }
+  return it->second ? "/usr/bin/python3" : "";
+}
+
+void WriteBytes(const fs::path& path, const std::string& bytes) {
+  std::ofstream out(path, std::ios::binary);
+  out << bytes;
+}
+
+std::vector<float> ReadFloat32File(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot open " + path.string());
+  in.seekg(0, std::ios::end);
+  const auto size = static_cast<size_t>(in.tellg());
+  in.seekg(0);
+  std::vector<float> v(size / sizeof(float));
+  in.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(v.size() * sizeof(float)));
+  return v;
+}
+
+void WriteFloat32File(const fs::path& path, const std::vector<float>& values) {
+  std::ofstream out(path, std::ios::binary);
+  out.write(reinterpret_cast<const char*>(values.data()), static_cast<std::streamsize>(values.size() * sizeof(float)));
+}
+
+}  // namespace skyear::test

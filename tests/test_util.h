@@ -1,0 +1,43 @@
+// Helpers shared by the tests: fixture and data locations, temporary folders, running
+// the `skyear` binary or the Python reference peer.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace skyear::test {
+
+std::filesystem::path SourceDir();
+std::filesystem::path FixtureDir();  // tests/fixtures
+// ../shared/data/dev beside the checkout; empty if it is not there.
+std::filesystem::path DevDataDir();
+std::filesystem::path SkyearBinary();
+
+// A fresh, empty folder under the system temp dir, removed when the object dies.
+class TempDir {
+ public:
+  TempDir();
+  ~TempDir();
+  const std::filesystem::path& path() const { return path_; }
+  std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+struct CommandResult {
+  int exit_code = -1;
+  std::string output;  // stdout and stderr together
+};
+CommandResult RunCommand(const std::string& command);
+
+// "/usr/bin/python3" when Debian's python3 can import every listed module, else empty.
+std::string PythonWith(const std::vector<std::string>& modules);
+
+void WriteBytes(const std::filesystem::path& path, const std::string& bytes);
+std::vector<float> ReadFloat32File(const std::filesystem::path& path);
+void WriteFloat32File(const std::filesystem::path& path, const std::vector<float>& values);
+
+}  // namespace skyear::test
