@@ -11,10 +11,16 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(SKYEAR_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(SKYEAR_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(SKYEAR_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+# As whisper.cpp's GGML_NATIVE: tune for the build machine (AVX2/FMA here). Turn off to
+# build binaries for other machines.
+option(SKYEAR_NATIVE "Compile with -march=native" ON)
 
 if(SKYEAR_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
+endif()
+if(SKYEAR_NATIVE)
+  add_compile_options(-march=native)
 endif()
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 

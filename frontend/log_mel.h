@@ -10,13 +10,13 @@
 
 #include "frontend/frontend_options.h"
 #include "frontend/mel_filterbank.h"
+#include "frontend/real_fft.h"
 
 namespace skyear {
 
 class LogMel {
  public:
   explicit LogMel(const FrontendOptions& options);
-  ~LogMel();
   LogMel(const LogMel&) = delete;
   LogMel& operator=(const LogMel&) = delete;
 
@@ -38,8 +38,7 @@ class LogMel {
   FrontendOptions options_;
   MelFilterbank filterbank_;
   std::vector<float> window_;  // n_fft values, Hann of win_length centred
-  struct Plan;
-  std::unique_ptr<Plan> plan_;
+  RealFft fft_;
 };
 
 }  // namespace skyear

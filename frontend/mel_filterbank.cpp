@@ -80,6 +80,19 @@ void MelFilterbank::Apply(const float* spectrum, float* out) const {
   }
 }
 
+void MelFilterbank::ApplyFrames(const float* spectra, int64_t frames, float* out, int64_t out_stride) const {
+  for (size_t m = 0; m < filters_.size(); ++m) {
+    const Filter& f = filters_[m];
+    float* row = out + static_cast<int64_t>(m) * out_stride;
+    for (int64_t t = 0; t < frames; ++t) row[t] = 0.0f;
+    for (size_t k = 0; k < f.weights.size(); ++k) {
+      const float w = f.weights[k];
+      const float* s = spectra + (f.first_bin + static_cast<int64_t>(k)) * frames;
+      for (int64_t t = 0; t < frames; ++t) row[t] += w * s[t];
+    }
+  }
+}
+
 std::vector<float> MelFilterbank::Dense() const {
   std::vector<float> d(static_cast<size_t>(num_bins_) * filters_.size(), 0.0f);
   for (size_t m = 0; m < filters_.size(); ++m)

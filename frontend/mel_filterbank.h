@@ -3,6 +3,7 @@
 // each filter touches only the FFT bins between its neighbours' centres.
 #pragma once
 
+#include <cstdint>
 #include <vector>
 
 #include "frontend/frontend_options.h"
@@ -20,6 +21,9 @@ class MelFilterbank {
   int num_bins() const { return num_bins_; }
   // out[m] = sum_k spectrum[k] * W[m][k], spectrum of num_bins() values.
   void Apply(const float* spectrum, float* out) const;
+  // The same for `frames` spectra at once, bin-major: spectra[k * frames + t] ->
+  // out[m * out_stride + t]. Vectorises over frames.
+  void ApplyFrames(const float* spectra, int64_t frames, float* out, int64_t out_stride) const;
   // Dense [num_bins x num_mels] weights, torchaudio's layout, for tests.
   std::vector<float> Dense() const;
 
