@@ -3,6 +3,7 @@
 
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <nlohmann/json.hpp>
 
 #include "apps/commands.h"
@@ -90,6 +91,7 @@ void RunFeatures(const FeatureArgs& a, const GlobalOptions& g) {
   const LoadedConfig config = LoadConfig(a.config, g.overrides);
   const auto frontend = std::make_shared<LogMel>(config.data.frontend);
   FeatureStore store;
+  std::optional<ScenarioConfig> scenario_used;
   nlohmann::json prov;
   prov["toolkit_version"] = SKYEAR_VERSION;
   prov["config"] = config.file.string();
@@ -102,6 +104,7 @@ void RunFeatures(const FeatureArgs& a, const GlobalOptions& g) {
   } else {
     if (a.scenario.empty()) throw ConfigError("features --manifest: --scenario is required to mix training samples");
     const ScenarioConfig scenario = config.LoadScenario(a.scenario);
+    scenario_used = scenario;
     const Corpus corpus = LoadManifest(a.manifest).ForScenario(scenario.name);
     const CorpusSplit split = SplitByRecording(corpus.entries, config.data.corpus.split);
     const auto& chosen = a.split == "validation" ? split.validation : split.train;
@@ -124,6 +127,9 @@ void RunFeatures(const FeatureArgs& a, const GlobalOptions& g) {
   }
   store.provenance_json = prov.dump();
   WriteFeatureStore(a.output, store);
+  fs::path resolved = a.output;
+  resolved.replace_extension(".resolved_config.yaml");
+  WriteTextFileAtomic(resolved, config.ResolvedYaml(scenario_used ? &*scenario_used : nullptr));
   std::cout << "features: " << store.clips << " clips of [" << config.data.frontend.mel.n_mels << " x "
             << config.data.frontend.n_frames << "] log-Mel (" << config.data.frontend.mel.mel_scale << " scale, "
             << config.data.frontend.stft.sample_rate << " Hz) -> " << a.output << "; norm mean " << store.norm_mean

@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# The main job on the built-in default, no external data: builds the toolkit (installing
+# packages if needed), then synthetic corpus -> corpus report -> test audio by the paper's
+# protocol (with and without a victim) -> log-Mel features (training mixes and one test
+# file), and prints what it made. Output: runs/demo/ (or the folder given as $1).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+out="${1:-runs/demo}"
+bash scripts/build.sh release
+skyear=build/bin/skyear
+cfg=configs/default.yaml
+seed=7
+run() { echo "+ $*"; "$@"; }
+rm -rf "$out"
+run $skyear synth-corpus --out "$out/corpus" --seconds 40 --seed $seed
+run $skyear corpus --manifest "$out/corpus/manifest.csv" --json "$out/corpus_report.json"
+run $skyear mix --config $cfg --manifest "$out/corpus/manifest.csv" --scenario desert --height 5 --count 4 \
+  --seed $seed --out "$out/mix/desert_h5"
+run $skyear mix --config $cfg --manifest "$out/corpus/manifest.csv" --scenario desert --height 5 --count 4 \
+  --victim-free --seed $seed --out "$out/mix/desert_h5_free"
+run $skyear features --config $cfg --manifest "$out/corpus/manifest.csv" --scenario desert --count 256 \
+  --output "$out/features/desert_train.h5"
+run $skyear features --config $cfg --input "$out/mix/desert_h5/desert_h5_victim_00000.wav" \
+  --output "$out/features/desert_h5_victim_00000.h5"
+echo
+echo "demo: made under $out/"
+echo "  corpus/            synthetic corpus (WAV + manifest.csv), corpus_report.json"
+echo "  mix/*/             12 s test audio, labels.csv, mix.json (provenance), resolved_config.yaml"
+echo "  features/*.h5      log-Mel [clips, 64, 96] with frontend attributes (open with h5py)"
+head -3 "$out/mix/desert_h5/labels.csv"
