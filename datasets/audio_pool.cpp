@@ -4,16 +4,13 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
-#include <exception>
-#include <mutex>
-#include <thread>
 
 #include "audio/audio_file.h"
 #include "audio/level.h"
 #include "audio/resample.h"
 #include "core/error.h"
+#include "core/parallel.h"
 
 namespace skyear {
 
@@ -22,30 +19,14 @@ AudioPool::AudioPool(const std::vector<CorpusEntry>& entries, int sample_rate, c
     : sample_rate_(sample_rate),
       crossfade_samples_(static_cast<int64_t>(std::lround(options.crossfade_seconds * sample_rate))) {
   std::vector<PooledRecording> loaded(entries.size());
-  std::atomic<size_t> next{0};
-  std::exception_ptr error;
-  std::mutex error_mutex;
-  auto work = [&] {
-    for (size_t i = next++; i < entries.size(); i = next++) {
-      try {
-        const AudioBuffer audio = ReadAudio(entries[i].path);
-        std::vector<float> mono = options.downmix == "first" ? ExtractChannel(audio, 0) : DownmixToMono(audio);
-        loaded[i].entry = entries[i];
-        loaded[i].samples = Resample(mono, 1, audio.sample_rate, sample_rate_);
-        loaded[i].active_dbfs =
-            ActiveLevelDbfs(loaded[i].samples.data(), loaded[i].samples.size(), sample_rate_, options.active_level);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(error_mutex);
-        if (!error) error = std::current_exception();
-        next = entries.size();
-      }
-    }
-  };
-  if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  std::vector<std::thread> pool;
-  for (int t = 0; t < threads; ++t) pool.emplace_back(work);
-  for (auto& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
+  ParallelFor(static_cast<int64_t>(entries.size()), threads, [&](int64_t i) {
+    const AudioBuffer audio = ReadAudio(entries[i].path);
+    std::vector<float> mono = options.downmix == "first" ? ExtractChannel(audio, 0) : DownmixToMono(audio);
+    loaded[i].entry = entries[i];
+    loaded[i].samples = Resample(mono, 1, audio.sample_rate, sample_rate_);
+    loaded[i].active_dbfs =
+        ActiveLevelDbfs(loaded[i].samples.data(), loaded[i].samples.size(), sample_rate_, options.active_level);
+  });
   for (auto& r : loaded) {
     if (r.active_dbfs <= -200.0 || r.samples.empty()) {
       spdlog::warn("{}: silent recording, left out", r.entry.path.string());

@@ -3,16 +3,14 @@
 
 #include <nlohmann/json.hpp>
 
-#include <atomic>
 #include <cmath>
-#include <mutex>
 #include <set>
 #include <sstream>
-#include <thread>
 
 #include "audio/audio_file.h"
 #include "audio/level.h"
 #include "core/error.h"
+#include "core/parallel.h"
 
 namespace skyear {
 
@@ -24,39 +22,32 @@ CorpusReport InspectCorpus(const Corpus& corpus, const CorpusOptions& options, c
     std::vector<CorpusProblem> problems;
   };
   std::vector<FileResult> results(corpus.entries.size());
-  std::atomic<size_t> next{0};
-  auto work = [&] {
-    for (size_t i = next++; i < corpus.entries.size(); i = next++) {
-      const auto& e = corpus.entries[i];
-      FileResult& r = results[i];
-      try {
-        const AudioBuffer audio = ReadAudio(e.path);
-        r.ok = true;
-        r.info = AudioInfo{audio.sample_rate, audio.channels, audio.frames(), ""};
-        const std::vector<float> mono = DownmixToMono(audio);
-        const double level = ActiveLevelDbfs(mono.data(), mono.size(), audio.sample_rate, options.active_level);
-        if (level < check.silence_dbfs) {
-          char buf[96];
-          std::snprintf(buf, sizeof buf, "active level %.1f dBFS below %.1f dBFS", level, check.silence_dbfs);
-          r.problems.push_back({e.file, "silent", buf});
-        }
-        size_t clipped = 0;
-        for (float v : audio.samples) clipped += std::fabs(v) >= check.clip_level;
-        const double frac = static_cast<double>(clipped) / audio.samples.size();
-        if (frac > check.clip_fraction) {
-          char buf[96];
-          std::snprintf(buf, sizeof buf, "%.2f%% of samples at |x| >= %.3f", 100 * frac, check.clip_level);
-          r.problems.push_back({e.file, "clipping", buf});
-        }
-      } catch (const Error& ex) {
-        r.problems.push_back({e.file, "unreadable", ex.what()});
+  ParallelFor(static_cast<int64_t>(corpus.entries.size()), threads, [&](int64_t i) {
+    const auto& e = corpus.entries[i];
+    FileResult& r = results[i];
+    try {
+      const AudioBuffer audio = ReadAudio(e.path);
+      r.ok = true;
+      r.info = AudioInfo{audio.sample_rate, audio.channels, audio.frames(), ""};
+      const std::vector<float> mono = DownmixToMono(audio);
+      const double level = ActiveLevelDbfs(mono.data(), mono.size(), audio.sample_rate, options.active_level);
+      if (level < check.silence_dbfs) {
+        char buf[96];
+        std::snprintf(buf, sizeof buf, "active level %.1f dBFS below %.1f dBFS", level, check.silence_dbfs);
+        r.problems.push_back({e.file, "silent", buf});
       }
+      size_t clipped = 0;
+      for (float v : audio.samples) clipped += std::fabs(v) >= check.clip_level;
+      const double frac = static_cast<double>(clipped) / audio.samples.size();
+      if (frac > check.clip_fraction) {
+        char buf[96];
+        std::snprintf(buf, sizeof buf, "%.2f%% of samples at |x| >= %.3f", 100 * frac, check.clip_level);
+        r.problems.push_back({e.file, "clipping", buf});
+      }
+    } catch (const Error& ex) {
+      r.problems.push_back({e.file, "unreadable", ex.what()});
     }
-  };
-  if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  std::vector<std::thread> pool;
-  for (int t = 0; t < threads; ++t) pool.emplace_back(work);
-  for (auto& t : pool) t.join();
+  });
 
   CorpusReport report;
   report.origin = corpus.origin;

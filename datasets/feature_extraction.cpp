@@ -1,15 +1,13 @@
 // Feature jobs (see feature_extraction.h).
 #include "datasets/feature_extraction.h"
 
-#include <atomic>
-#include <exception>
 #include <cmath>
-#include <thread>
 
 #include "audio/audio_file.h"
 #include "audio/resample.h"
 #include "core/error.h"
 #include "core/logging.h"
+#include "core/parallel.h"
 
 namespace skyear {
 
@@ -47,33 +45,12 @@ FeatureStore FeaturesFromMixer(const LogMel& frontend, const TrainingMixer& mixe
   store.clips = count;
   store.logmel.resize(static_cast<size_t>(count) * store.clip_values());
   store.clip_index.resize(count);
-  std::atomic<int64_t> next{0}, done{0};
-  std::atomic<bool> failed{false};
-  std::exception_ptr error;
   Progress progress("features", count);
-  auto work = [&] {
-    for (int64_t i = next++; i < count; i = next++) {
-      try {
-        const auto wave = mixer.Sample(static_cast<uint64_t>(first_index + i));
-        frontend.ComputeClip(wave.data(), store.logmel.data() + i * store.clip_values());
-        store.clip_index[i] = first_index + i;
-        ++done;
-      } catch (...) {
-        if (!failed.exchange(true)) error = std::current_exception();
-        next = count;
-      }
-    }
-  };
-  if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  std::vector<std::thread> pool;
-  for (int t = 0; t < threads; ++t) pool.emplace_back(work);
-  while (done < count && !failed) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(200));
-    progress.Update(done);
-  }
-  for (auto& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
-  progress.Finish();
+  ParallelFor(count, threads, [&](int64_t i) {
+    const auto wave = mixer.Sample(static_cast<uint64_t>(first_index + i));
+    frontend.ComputeClip(wave.data(), store.logmel.data() + i * store.clip_values());
+    store.clip_index[i] = first_index + i;
+  }, &progress);
   NormStats stats;  // summed in index order, so the statistics do not depend on threads
   for (int64_t i = 0; i < count; ++i) stats.Add(store.logmel.data() + i * store.clip_values(), store.clip_values());
   store.norm_mean = stats.mean();
