@@ -1,0 +1,11 @@
+# The reference benchmark configuration of DESIGN.md.
+embed_dim: 192
+depth: 4
+num_heads: 3
+decoder_embed_dim: 128
+decoder_depth: 2
+decoder_num_heads: 4
+mlp_ratio: 4
+mask_ratio: 0.1
+top_k_percent: 10
+score_mode: complementary

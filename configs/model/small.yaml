@@ -1,0 +1,11 @@
+# Default for real training on 2 cores.
+embed_dim: 128
+depth: 3
+num_heads: 4
+decoder_embed_dim: 96
+decoder_depth: 2
+decoder_num_heads: 4
+mlp_ratio: 4
+mask_ratio: 0.1
+top_k_percent: 10
+score_mode: complementary

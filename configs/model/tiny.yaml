@@ -1,0 +1,11 @@
+# Seconds to train: for tests and the demo.
+embed_dim: 32
+depth: 1
+num_heads: 2
+decoder_embed_dim: 32
+decoder_depth: 1
+decoder_num_heads: 2
+mlp_ratio: 2
+mask_ratio: 0.1
+top_k_percent: 10
+score_mode: complementary

@@ -1,0 +1,281 @@
+// The MAE as a TorchScript module built from C++ (see mae.h). Source is generated in
+// pipeline order: patchify, embed, encode (visible patches + cls), decode (mask tokens,
+// unshuffle), per-patch errors against per-patch-normalised targets, loss and scores.
+#include "model/mae.h"
+
+#include <ATen/core/Generator.h>
+#include <ATen/CPUGeneratorImpl.h>
+
+#include <cmath>
+#include <numeric>
+#include <sstream>
+
+#include "core/error.h"
+#include "core/rng.h"
+
+namespace skyear {
+
+namespace {
+
+// One pre-norm Transformer block: x + attn(norm1(x)); x + mlp(norm2(x)).
+std::string BlockSource(int dim, int heads) {
+  std::ostringstream s;
+  const int head_dim = dim / heads;
+  s << "def forward(self, x: Tensor) -> Tensor:\n"
+    << "    B = x.size(0)\n"
+    << "    L = x.size(1)\n"
+    << "    h = torch.layer_norm(x, [" << dim << "], self.norm1_weight, self.norm1_bias, 1e-06, False)\n"
+    << "    qkv = torch.linear(h, self.qkv_weight, self.qkv_bias).reshape(B, L, 3, " << heads << ", " << head_dim
+    << ").permute(2, 0, 3, 1, 4)\n"
+    << "    attn = torch.softmax(torch.matmul(qkv[0], qkv[1].transpose(-2, -1)) * " << std::to_string(1.0 / std::sqrt(head_dim))
+    << ", -1)\n"
+    << "    h = torch.matmul(attn, qkv[2]).transpose(1, 2).reshape(B, L, " << dim << ")\n"
+    << "    x = x + torch.linear(h, self.proj_weight, self.proj_bias)\n"
+    << "    h = torch.layer_norm(x, [" << dim << "], self.norm2_weight, self.norm2_bias, 1e-06, False)\n"
+    << "    h = torch.linear(torch.gelu(torch.linear(h, self.fc1_weight, self.fc1_bias)), self.fc2_weight, self.fc2_bias)\n"
+    << "    return x + h\n";
+  return s.str();
+}
+
+struct Init {
+  at::Generator gen;
+  explicit Init(uint64_t seed) : gen(at::detail::createCPUGenerator(seed)) {}
+  // xavier_uniform_ on a [out, in] weight, as nn.init.xavier_uniform_.
+  torch::Tensor Xavier(int64_t out, int64_t in) {
+    const double a = std::sqrt(6.0 / static_cast<double>(in + out));
+    return torch::empty({out, in}).uniform_(-a, a, gen);
+  }
+  torch::Tensor Normal(std::vector<int64_t> shape, double std) { return torch::empty(shape).normal_(0.0, std, gen); }
+};
+
+void AddParam(torch::jit::Module& m, const std::string& name, torch::Tensor t) {
+  m.register_parameter(name, t.contiguous().set_requires_grad(true), /*is_buffer=*/false);
+}
+
+torch::jit::Module MakeBlock(const std::string& class_name, int dim, int heads, int hidden, Init& init) {
+  torch::jit::Module b(class_name);
+  AddParam(b, "norm1_weight", torch::ones({dim}));
+  AddParam(b, "norm1_bias", torch::zeros({dim}));
+  AddParam(b, "qkv_weight", init.Xavier(3 * dim, dim));
+  AddParam(b, "qkv_bias", torch::zeros({3 * dim}));
+  AddParam(b, "proj_weight", init.Xavier(dim, dim));
+  AddParam(b, "proj_bias", torch::zeros({dim}));
+  AddParam(b, "norm2_weight", torch::ones({dim}));
+  AddParam(b, "norm2_bias", torch::zeros({dim}));
+  AddParam(b, "fc1_weight", init.Xavier(hidden, dim));
+  AddParam(b, "fc1_bias", torch::zeros({hidden}));
+  AddParam(b, "fc2_weight", init.Xavier(dim, hidden));
+  AddParam(b, "fc2_bias", torch::zeros({dim}));
+  b.define(BlockSource(dim, heads));
+  return b;
+}
+
+std::string MaeSource(const MaeOptions& o, const PatchGrid& g, const MaeSizes& s) {
+  const int F = g.freq_patches * g.patch, T = g.time_patches * g.patch, P = g.patch;
+  const int N = s.num_patches, PP = s.patch_dim, L = s.len_keep, D = o.embed_dim, Dd = o.decoder_embed_dim;
+  std::ostringstream src;
+  // [B, F, T] -> [B, N, P*P], patch n = fi * time_patches + ti, pixels row-major.
+  src << "def patchify(self, imgs: Tensor) -> Tensor:\n"
+      << "    B = imgs.size(0)\n"
+      << "    return imgs.reshape(B, " << g.freq_patches << ", " << P << ", " << g.time_patches << ", " << P
+      << ").permute(0, 1, 3, 2, 4).reshape(B, " << N << ", " << PP << ")\n\n";
+  src << "def unpatchify(self, x: Tensor) -> Tensor:\n"
+      << "    B = x.size(0)\n"
+      << "    return x.reshape(B, " << g.freq_patches << ", " << g.time_patches << ", " << P << ", " << P
+      << ").permute(0, 1, 3, 2, 4).reshape(B, " << F << ", " << T << ")\n\n";
+  // Input normalisation with the training corpus statistics, linear patch embedding, position.
+  src << "def embed(self, imgs: Tensor) -> Tensor:\n"
+      << "    x = self.patchify((imgs - self.norm_mean) / self.norm_std)\n"
+      << "    return torch.linear(x, self.patch_embed_weight, self.patch_embed_bias) + self.pos_embed[:, 1:, :]\n\n";
+  // Encoder on the visible patches plus the cls token: [B, N, D] -> [B, 1 + L, D].
+  src << "def encode(self, x: Tensor, ids_keep: Tensor) -> Tensor:\n"
+      << "    B = x.size(0)\n"
+      << "    x = torch.gather(x, 1, ids_keep.unsqueeze(-1).expand(B, " << L << ", " << D << "))\n"
+      << "    cls = (self.cls_token + self.pos_embed[:, :1, :]).expand(B, 1, " << D << ")\n"
+      << "    x = torch.cat([cls, x], 1)\n";
+  for (int i = 0; i < o.depth; ++i) src << "    x = self.enc" << i << ".forward(x)\n";
+  src << "    return torch.layer_norm(x, [" << D << "], self.norm_weight, self.norm_bias, 1e-06, False)\n\n";
+  // Decoder: embed, append mask tokens, unshuffle, add position: [B, 1 + L, D] -> [B, N, P*P].
+  src << "def decode(self, latent: Tensor, ids_restore: Tensor) -> Tensor:\n"
+      << "    B = latent.size(0)\n"
+      << "    x = torch.linear(latent, self.decoder_embed_weight, self.decoder_embed_bias)\n"
+      << "    tokens = torch.cat([x[:, 1:, :], self.mask_token.expand(B, " << N - L << ", " << Dd << ")], 1)\n"
+      << "    tokens = torch.gather(tokens, 1, ids_restore.unsqueeze(-1).expand(B, " << N << ", " << Dd << "))\n"
+      << "    x = torch.cat([x[:, :1, :], tokens], 1) + self.decoder_pos_embed\n";
+  for (int i = 0; i < o.decoder_depth; ++i) src << "    x = self.dec" << i << ".forward(x)\n";
+  src << "    x = torch.layer_norm(x, [" << Dd << "], self.decoder_norm_weight, self.decoder_norm_bias, 1e-06, False)\n"
+      << "    return torch.linear(x, self.decoder_pred_weight, self.decoder_pred_bias)[:, 1:, :]\n\n";
+  // Per-patch MSE against the per-patch-normalised target (x - mean) / sqrt(var + 1e-6).
+  src << "def patch_errors(self, imgs: Tensor, pred: Tensor) -> Tensor:\n"
+      << "    target = self.patchify((imgs - self.norm_mean) / self.norm_std)\n"
+      << "    mean = target.mean(-1, True)\n"
+      << "    var = target.var(-1, True, True)\n"
+      << "    target = (target - mean) / torch.sqrt(var + 1e-06)\n"
+      << "    return ((pred - target) ** 2).mean(-1)\n\n";
+  // Masking by argsort of noise: the len_keep smallest are visible.
+  src << "def run(self, imgs: Tensor, noise: Tensor) -> Tuple[Tensor, Tensor, Tensor]:\n"
+      << "    B = imgs.size(0)\n"
+      << "    ids_shuffle = torch.argsort(noise, 1)\n"
+      << "    ids_restore = torch.argsort(ids_shuffle, 1)\n"
+      << "    latent = self.encode(self.embed(imgs), ids_shuffle[:, :" << L << "])\n"
+      << "    pred = self.decode(latent, ids_restore)\n"
+      << "    mask = torch.cat([torch.zeros([B, " << L << "], dtype=imgs.dtype), torch.ones([B, " << N - L
+      << "], dtype=imgs.dtype)], 1)\n"
+      << "    mask = torch.gather(mask, 1, ids_restore)\n"
+      << "    return self.patch_errors(imgs, pred), mask, pred\n\n";
+  src << "def loss(self, imgs: Tensor, noise: Tensor) -> Tensor:\n"
+      << "    errors, mask, pred = self.run(imgs, noise)\n";
+  if (N == L) src << "    return errors.mean()\n\n";
+  else src << "    return (errors * mask).sum() / mask.sum()\n\n";
+  // Deterministic per-patch errors: each patch's error from the score pass(es) that mask it.
+  src << "def error_map(self, imgs: Tensor) -> Tensor:\n"
+      << "    B = imgs.size(0)\n"
+      << "    total = torch.zeros([B, " << N << "], dtype=imgs.dtype)\n"
+      << "    count = torch.zeros([B, " << N << "], dtype=imgs.dtype)\n"
+      << "    for j in range(" << s.score_passes << "):\n"
+      << "        errors, mask, pred = self.run(imgs, self.score_noise[j].unsqueeze(0).expand(B, " << N << "))\n";
+  if (N == L) src << "        mask = torch.ones_like(mask)\n";
+  src << "        total = total + errors * mask\n"
+      << "        count = count + mask\n"
+      << "    return torch.where(count > 0, total / count.clamp_min(1.0), -torch.ones_like(total))\n\n";
+  // D_re: mean of the top-K% per-patch errors (patches never masked rank last at -1).
+  src << "def forward(self, imgs: Tensor) -> Tensor:\n"
+      << "    return torch.topk(self.error_map(imgs), " << s.top_k << ", 1)[0].mean(1)\n";
+  return src.str();
+}
+
+}  // namespace
+
+torch::Tensor SinCosPositionalEmbedding(int dim, int freq_patches, int time_patches) {
+  const int half = dim / 2, quarter = dim / 4;
+  torch::Tensor pe = torch::zeros({1, 1 + freq_patches * time_patches, dim});
+  auto a = pe.accessor<float, 3>();
+  for (int fi = 0; fi < freq_patches; ++fi)
+    for (int ti = 0; ti < time_patches; ++ti) {
+      const int n = 1 + fi * time_patches + ti;
+      for (int k = 0; k < quarter; ++k) {
+        const double omega = 1.0 / std::pow(10000.0, static_cast<double>(k) / quarter);
+        a[0][n][k] = static_cast<float>(std::sin(ti * omega));
+        a[0][n][quarter + k] = static_cast<float>(std::cos(ti * omega));
+        a[0][n][half + k] = static_cast<float>(std::sin(fi * omega));
+        a[0][n][half + quarter + k] = static_cast<float>(std::cos(fi * omega));
+      }
+    }
+  return pe;
+}
+
+torch::Tensor ScoreNoise(const MaeOptions& o, const MaeSizes& s) {
+  const int N = s.num_patches, masked = N - s.len_keep;
+  Rng rng(DeriveSeed(static_cast<uint64_t>(o.score_seed), {HashString("score-masks")}));
+  std::vector<int> perm(N);
+  std::iota(perm.begin(), perm.end(), 0);
+  for (int i = N - 1; i > 0; --i) std::swap(perm[i], perm[rng.Below(i + 1)]);  // Fisher-Yates
+  torch::Tensor noise = torch::zeros({s.score_passes, N});
+  auto a = noise.accessor<float, 2>();
+  for (int j = 0; j < s.score_passes; ++j) {
+    std::vector<bool> is_masked(N, false);
+    for (int i = 0; i < masked; ++i) is_masked[perm[(j * masked + i) % N]] = true;
+    // Distinct values: visible patches in [0, 1), masked ones in [2, 3).
+    for (int n = 0; n < N; ++n) a[j][n] = (is_masked[n] ? 2.0f : 0.0f) + static_cast<float>(n) / N;
+  }
+  return noise;
+}
+
+Mae::Mae(const MaeOptions& options, const PatchGrid& grid, double norm_mean, double norm_std, uint64_t init_seed)
+    : options_(options),
+      grid_(grid),
+      sizes_(ComputeMaeSizes(options, grid.num_patches(), grid.patch_dim())),
+      module_("skyear.Mae") {
+  if (options_.score_mode == "fixed")
+    sizes_.top_k = std::min(sizes_.top_k, std::max(1, sizes_.num_patches - sizes_.len_keep));
+  if (!(norm_std > 0)) throw ConfigError("model: input normalisation std must be > 0, got " + std::to_string(norm_std));
+  Init init(init_seed);
+  const int D = options_.embed_dim, Dd = options_.decoder_embed_dim, PP = sizes_.patch_dim;
+  // patch_embed is a linear map of P*P pixels (MAE: xavier on the conv weight viewed as 2-D).
+  AddParam(module_, "patch_embed_weight", init.Xavier(D, PP));
+  AddParam(module_, "patch_embed_bias", torch::zeros({D}));
+  AddParam(module_, "cls_token", init.Normal({1, 1, D}, 0.02));
+  module_.register_buffer("pos_embed", SinCosPositionalEmbedding(D, grid.freq_patches, grid.time_patches));
+  for (int i = 0; i < options_.depth; ++i)
+    module_.register_module("enc" + std::to_string(i),
+                            MakeBlock("skyear.EncoderBlock" + std::to_string(i), D, options_.num_heads, sizes_.mlp_hidden, init));
+  AddParam(module_, "norm_weight", torch::ones({D}));
+  AddParam(module_, "norm_bias", torch::zeros({D}));
+  AddParam(module_, "decoder_embed_weight", init.Xavier(Dd, D));
+  AddParam(module_, "decoder_embed_bias", torch::zeros({Dd}));
+  AddParam(module_, "mask_token", init.Normal({1, 1, Dd}, 0.02));
+  module_.register_buffer("decoder_pos_embed", SinCosPositionalEmbedding(Dd, grid.freq_patches, grid.time_patches));
+  for (int i = 0; i < options_.decoder_depth; ++i)
+    module_.register_module("dec" + std::to_string(i),
+                            MakeBlock("skyear.DecoderBlock" + std::to_string(i), Dd, options_.decoder_num_heads,
+                                      sizes_.decoder_mlp_hidden, init));
+  AddParam(module_, "decoder_norm_weight", torch::ones({Dd}));
+  AddParam(module_, "decoder_norm_bias", torch::zeros({Dd}));
+  AddParam(module_, "decoder_pred_weight", init.Xavier(PP, Dd));
+  AddParam(module_, "decoder_pred_bias", torch::zeros({PP}));
+  module_.register_buffer("norm_mean", torch::tensor(static_cast<float>(norm_mean)));
+  module_.register_buffer("norm_std", torch::tensor(static_cast<float>(norm_std)));
+  module_.register_buffer("score_noise", ScoreNoise(options_, sizes_));
+  source_ = MaeSource(options_, grid_, sizes_);
+  module_.define(source_);
+}
+
+torch::Tensor Mae::Loss(const torch::Tensor& imgs, const torch::Tensor& noise) {
+  return module_.get_method("loss")({imgs, noise}).toTensor();
+}
+
+torch::Tensor Mae::ErrorMap(const torch::Tensor& imgs) {
+  torch::NoGradGuard no_grad;
+  return module_.get_method("error_map")({imgs}).toTensor();
+}
+
+torch::Tensor Mae::Score(const torch::Tensor& imgs) {
+  torch::NoGradGuard no_grad;
+  return module_.forward({imgs}).toTensor();
+}
+
+namespace {
+bool IsDecayed(const std::string& name, const torch::Tensor& t) {
+  // Weight matrices decay; biases, norms (1-D) and tokens do not (MAE's add_weight_decay).
+  return t.dim() >= 2 && name.find("token") == std::string::npos;
+}
+}  // namespace
+
+std::vector<torch::Tensor> Mae::DecayParameters() const {
+  std::vector<torch::Tensor> out;
+  for (const auto& p : module_.named_parameters(/*recurse=*/true))
+    if (IsDecayed(p.name, p.value)) out.push_back(p.value);
+  return out;
+}
+
+std::vector<torch::Tensor> Mae::NoDecayParameters() const {
+  std::vector<torch::Tensor> out;
+  for (const auto& p : module_.named_parameters(true))
+    if (!IsDecayed(p.name, p.value)) out.push_back(p.value);
+  return out;
+}
+
+int64_t Mae::NumParameters() const {
+  int64_t n = 0;
+  for (const auto& p : module_.parameters(true)) n += p.numel();
+  return n;
+}
+
+void Mae::LoadStateFrom(const torch::jit::Module& other) {
+  torch::NoGradGuard no_grad;
+  std::map<std::string, torch::Tensor> theirs;
+  for (const auto& p : other.named_parameters(true)) theirs[p.name] = p.value;
+  for (const auto& b : other.named_buffers(true)) theirs[b.name] = b.value;
+  auto copy = [&](const std::string& name, torch::Tensor mine) {
+    auto it = theirs.find(name);
+    if (it == theirs.end()) throw InputError("model state: missing tensor '" + name + "'");
+    if (it->second.sizes() != mine.sizes())
+      throw InputError("model state: tensor '" + name + "' has shape " + c10::str(it->second.sizes()) + ", expected " +
+                       c10::str(mine.sizes()));
+    mine.copy_(it->second);
+  };
+  for (const auto& p : module_.named_parameters(true)) copy(p.name, p.value);
+  for (const auto& b : module_.named_buffers(true)) copy(b.name, b.value);
+}
+
+}  // namespace skyear

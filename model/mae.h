@@ -1,0 +1,72 @@
+// The masked autoencoder of the Sentinel, after He et al. (facebookresearch/mae
+// models_mae.py) for one-channel, non-square log-Mel input. It is a TorchScript module built
+// from C++: parameters and buffers are registered from C++, and the methods are TorchScript
+// source generated from the options (constants inlined). The same module is trained,
+// checkpointed and exported, so there is one definition of the math.
+//
+// Methods of the module (imgs: [B, F, T] log-Mel in dB; noise: [B, N]):
+//   loss(imgs, noise) -> scalar        per-patch MSE on masked patches (all when rho = 0)
+//   run(imgs, noise) -> (errors [B, N], mask [B, N] 1 = masked, pred [B, N, P*P])
+//   error_map(imgs) -> [B, N]          deterministic per-patch errors (score masks)
+//   forward(imgs) -> [B]               D_re: mean of the top-K% of error_map
+//   patchify / unpatchify              [B, F, T] <-> [B, N, P*P]
+#pragma once
+
+#include <torch/script.h>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "frontend/frontend_options.h"
+#include "model/mae_options.h"
+
+namespace skyear {
+
+class Mae {
+ public:
+  // A freshly initialised model (MAE initialisation, seeded). norm_mean/std: the input
+  // normalisation statistics of the training corpus (dB).
+  Mae(const MaeOptions& options, const PatchGrid& grid, double norm_mean, double norm_std, uint64_t init_seed);
+
+  torch::jit::Module& module() { return module_; }
+  const torch::jit::Module& module() const { return module_; }
+  const MaeOptions& options() const { return options_; }
+  const PatchGrid& grid() const { return grid_; }
+  const MaeSizes& sizes() const { return sizes_; }
+
+  torch::Tensor Loss(const torch::Tensor& imgs, const torch::Tensor& noise);
+  torch::Tensor ErrorMap(const torch::Tensor& imgs);
+  torch::Tensor Score(const torch::Tensor& imgs);
+
+  // Trainable parameters split as MAE's optimiser does: weight decay on weight matrices
+  // only, none on biases, norms and tokens.
+  std::vector<torch::Tensor> DecayParameters() const;
+  std::vector<torch::Tensor> NoDecayParameters() const;
+  int64_t NumParameters() const;
+
+  // Copies parameter and buffer values from another module with the same layout.
+  void LoadStateFrom(const torch::jit::Module& other);
+
+  // The TorchScript source of the top-level module (for docs and tests).
+  const std::string& source() const { return source_; }
+
+ private:
+  MaeOptions options_;
+  PatchGrid grid_;
+  MaeSizes sizes_;
+  torch::jit::Module module_;
+  std::string source_;
+};
+
+// MAE's fixed 2-D sin-cos positional embedding for a freq_patches x time_patches grid, with
+// a zero row for the cls token: [1, 1 + N, dim]. The first dim/2 values encode the time
+// index, the rest the frequency index.
+torch::Tensor SinCosPositionalEmbedding(int dim, int freq_patches, int time_patches);
+
+// The deterministic score masks: [passes, N] noise whose argsort keeps len_keep patches.
+// complementary: a seeded permutation cut into consecutive masked sets so every patch is
+// masked once (the last pass wraps around); fixed: one seeded random mask.
+torch::Tensor ScoreNoise(const MaeOptions& options, const MaeSizes& sizes);
+
+}  // namespace skyear

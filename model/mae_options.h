@@ -1,0 +1,53 @@
+// Options of the masked autoencoder (configs/model/{tiny,small,ref}.yaml): encoder and
+// decoder sizes, masking ratio, and the deterministic scoring used by calibration and the
+// runtime.
+#pragma once
+
+#include <string>
+
+namespace skyear {
+
+struct MaeOptions {
+  int embed_dim = 192;
+  int depth = 4;
+  int num_heads = 3;
+  int decoder_embed_dim = 128;
+  int decoder_depth = 2;
+  int decoder_num_heads = 4;
+  double mlp_ratio = 4.0;
+  double mask_ratio = 0.1;      // rho: fraction of patches hidden from the encoder
+  double top_k_percent = 10.0;  // D_re = mean of the top K% per-patch errors
+  std::string score_mode = "complementary";  // complementary | fixed
+  int64_t score_seed = 0;       // the fixed permutation behind deterministic score masks
+
+  template <class V>
+  void Visit(V& v) {
+    v("embed_dim", embed_dim);
+    v("depth", depth);
+    v("num_heads", num_heads);
+    v("decoder_embed_dim", decoder_embed_dim);
+    v("decoder_depth", decoder_depth);
+    v("decoder_num_heads", decoder_num_heads);
+    v("mlp_ratio", mlp_ratio);
+    v("mask_ratio", mask_ratio);
+    v("top_k_percent", top_k_percent);
+    v("score_mode", score_mode);
+    v("score_seed", score_seed);
+  }
+  void Validate() const;
+};
+
+// Sizes derived from the options and the patch grid, computed here only.
+struct MaeSizes {
+  int num_patches = 0;  // N
+  int patch_dim = 0;    // P*P
+  int len_keep = 0;     // visible patches: floor(N * (1 - rho)), at least 1
+  int mlp_hidden = 0;
+  int decoder_mlp_hidden = 0;
+  int score_passes = 0;  // complementary: ceil(N / masked); fixed: 1; rho = 0: 1
+  int top_k = 0;         // max(1, round(N * K / 100))
+};
+
+MaeSizes ComputeMaeSizes(const MaeOptions& options, int num_patches, int patch_dim);
+
+}  // namespace skyear
