@@ -75,7 +75,7 @@ void RunSynth(const SynthArgs& a) {
 
 void RunCorpus(const CorpusArgs& a, const GlobalOptions& g) {
   DataConfig data;
-  if (!a.config.empty()) data = LoadOptionsFile<DataConfig>(a.config, g.overrides);
+  if (!a.config.empty()) data = LoadConfig(a.config, g.overrides).data;
   Corpus corpus = LoadCorpus(a.manifest, a.dir);
   if (!a.scenario.empty()) corpus = corpus.ForScenario(a.scenario);
   const CorpusReport report = InspectCorpus(corpus, data.corpus, {}, g.threads);

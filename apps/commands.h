@@ -21,5 +21,7 @@ void AddConfigOptions(CLI::App* cmd, std::string* config, GlobalOptions* global)
 
 // synth-corpus, corpus, features, mix
 void RegisterDataCommands(CLI::App& app, GlobalOptions& global);
+// train
+void RegisterTrainCommands(CLI::App& app, GlobalOptions& global);
 
 }  // namespace skyear

@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
   app.add_option("--threads", global.threads, "threads for LibTorch intra-op work and data jobs; 0: all cores")
       ->check(CLI::NonNegativeNumber)->capture_default_str();
   skyear::RegisterDataCommands(app, global);
+  skyear::RegisterTrainCommands(app, global);
   app.parse_complete_callback([&global] {
     skyear::SetupLogging(global.log_level, global.log_file);
     if (global.threads <= 0) global.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));

@@ -41,3 +41,17 @@ test_audio:
   level_jitter_db: 0
 array: arrays/circular7.yaml
 scenarios_dir: scenarios
+# Sections of later stages (read by `skyear train`):
+train:
+  model_preset: small    # configs/model/<preset>.yaml; --model wins
+  epochs: 20
+  batch_size: 64
+  samples_per_epoch: 2048
+  validation_samples: 256
+  base_lr: 1.5e-4        # lr = base_lr * batch_size / 256 (MAE)
+  warmup_epochs: 2
+  weight_decay: 0.05
+  clip_grad_norm: 1.0
+  early_stop_patience: 0
+  workers: 2
+  seed: 0

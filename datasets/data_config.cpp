@@ -29,7 +29,12 @@ LoadedConfig LoadConfig(const fs::path& file, const std::vector<std::string>& ov
   LoadedConfig c;
   c.file = file;
   c.overrides = overrides;
-  c.data = LoadOptionsFile<DataConfig>(file, overrides);
+  c.root = LoadYamlFile(file);
+  for (const auto& o : overrides) ApplyOverride(c.root, o);
+  YAML::Node data = YAML::Clone(c.root);
+  for (const auto& section : StageSections()) data.remove(section);
+  ReadOptions(data, file.string(), c.data);
+  c.data.Validate();
   const fs::path array_path = file.parent_path() / c.data.array;
   try {
     c.array = LoadOptionsFile<ArrayConfig>(array_path);
@@ -58,6 +63,8 @@ std::string LoadedConfig::ResolvedYaml(const ScenarioConfig* scenario) const {
   for (const auto& o : overrides) ov.push_back(o);
   root["overrides"] = ov;
   root["config"] = OptionsToYaml(data);
+  for (const auto& section : StageSections())
+    if (this->root[section]) root["config"][section] = YAML::Clone(this->root[section]);
   root["array_resolved"] = OptionsToYaml(array);
   if (scenario) root["scenario_resolved"] = OptionsToYaml(*scenario);
   return YamlToString(root);

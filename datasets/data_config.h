@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include <yaml-cpp/yaml.h>
+
 #include "audio/array.h"
 #include "datasets/corpus.h"
 #include "datasets/mixer.h"
@@ -39,9 +41,12 @@ struct DataConfig {
 };
 
 // A loaded configuration: the file, its options after overrides, and the array it names.
+// Top-level sections owned by later stages (`model`, `train`) are kept in `root` for them
+// to read; any other unknown key is an error.
 struct LoadedConfig {
   std::filesystem::path file;
   std::vector<std::string> overrides;
+  YAML::Node root;  // the whole file after overrides
   DataConfig data;
   ArrayConfig array;
 
@@ -50,6 +55,11 @@ struct LoadedConfig {
   // The printable resolved form: config, array and (optionally) scenario, as YAML.
   std::string ResolvedYaml(const ScenarioConfig* scenario = nullptr) const;
 };
+
+inline const std::vector<std::string>& StageSections() {
+  static const std::vector<std::string> kSections = {"model", "train"};
+  return kSections;
+}
 
 LoadedConfig LoadConfig(const std::filesystem::path& file, const std::vector<std::string>& overrides = {});
 

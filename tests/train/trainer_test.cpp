@@ -1,0 +1,131 @@
+// Tests for train/trainer through the `skyear train` program: a run killed with SIGKILL and
+// resumed ends with the same weights as an uninterrupted run; bad input fails clearly and
+// never replaces a good checkpoint.
+#include "train/trainer.h"
+
+#include <gtest/gtest.h>
+#include <torch/script.h>
+
+#include <fstream>
+
+#include "core/files.h"
+#include "tests/test_util.h"
+
+namespace skyear {
+namespace {
+namespace fs = std::filesystem;
+
+class TrainerTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    corpus_ = new test::TempDir();
+    const auto r = test::RunCommand(test::SkyearBinary().string() + " --log-level warn synth-corpus --seconds 24 --out " +
+                                    (corpus_->path() / "c").string());
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+  }
+  static void TearDownTestSuite() { delete corpus_; }
+
+  std::string Train(const fs::path& out, const std::string& extra, const std::string& scenario = "desert") const {
+    return test::SkyearBinary().string() + " --threads 1 --log-level warn train --config " +
+           (test::SourceDir() / "configs" / "default.yaml").string() + " --manifest " +
+           (corpus_->path() / "c" / "manifest.csv").string() +
+           " --scenario " + scenario + " --model tiny --set train.samples_per_epoch=128 --set train.batch_size=32"
+           " --set train.validation_samples=32 --set train.warmup_epochs=1 --set train.workers=1 --seed 5 --out " +
+           out.string() + " " + extra;
+  }
+
+  static std::map<std::string, torch::Tensor> Weights(const fs::path& model) {
+    auto m = torch::jit::load(model.string());
+    std::map<std::string, torch::Tensor> w;
+    for (const auto& p : m.named_parameters(true)) w[p.name] = p.value;
+    return w;
+  }
+
+  static test::TempDir* corpus_;
+  test::TempDir dir_;
+};
+test::TempDir* TrainerTest::corpus_ = nullptr;
+
+TEST_F(TrainerTest, KilledAndResumedRunEqualsUninterruptedRun) {
+  const fs::path a = dir_ / "a", b = dir_ / "b";
+  auto r = test::RunCommand(Train(a, "--epochs 6"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  // Start the same run, SIGKILL it once the epoch-2 checkpoint exists, then resume.
+  WriteTextFileAtomic(dir_ / "kill.sh", Train(b, "--epochs 6") + " & pid=$!\n"
+                      "for i in $(seq 1 3000); do grep -q '\"epoch\": 2,' " + (b / "last" / "state.json").string() +
+                      " 2>/dev/null && break; sleep 0.01; done\nkill -9 $pid; wait $pid; echo killed=$?\n");
+  r = test::RunCommand("bash " + (dir_ / "kill.sh").string());
+  ASSERT_NE(r.output.find("killed=137"), std::string::npos) << "the run was killed before finishing: " << r.output;
+  r = test::RunCommand(Train(b, "--epochs 6 --resume"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto wa = Weights(a / "last" / "model.pt"), wb = Weights(b / "last" / "model.pt");
+  ASSERT_EQ(wa.size(), wb.size());
+  for (const auto& [name, t] : wa) EXPECT_TRUE(torch::equal(t, wb.at(name))) << name;
+  std::ifstream ma(a / "metrics.jsonl"), mb(b / "metrics.jsonl");
+  std::string la((std::istreambuf_iterator<char>(ma)), {}), lb((std::istreambuf_iterator<char>(mb)), {});
+  EXPECT_EQ(std::count(la.begin(), la.end(), '\n'), 6);
+  EXPECT_EQ(std::count(lb.begin(), lb.end(), '\n'), 6);
+}
+
+TEST_F(TrainerTest, BadInputFailsClearlyAndKeepsTheGoodCheckpoint) {
+  const fs::path a = dir_ / "a";
+  auto r = test::RunCommand(Train(a, "--epochs 1"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string good_state = ReadTextFile(a / "last" / "state.json");
+
+  r = test::RunCommand(Train(dir_ / "x", "--mask-ratio 1.0"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("model.mask_ratio: expected 0 <= rho < 1"), std::string::npos) << r.output;
+
+  r = test::RunCommand(Train(a, "--epochs 2"));  // existing checkpoint without --resume
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("pass --resume"), std::string::npos) << r.output;
+
+  r = test::RunCommand(Train(a, "--epochs 2 --resume --set model.embed_dim=64"));  // foreign checkpoint
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("checkpoint of another run"), std::string::npos) << r.output;
+  EXPECT_EQ(ReadTextFile(a / "last" / "state.json"), good_state);
+
+  WriteTextFileAtomic(dir_ / "corrupt" / "last" / "state.json", "{\"format\": \"skyear-checkpoint-1\", \"epo");
+  r = test::RunCommand(Train(dir_ / "corrupt", "--epochs 2 --resume"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("corrupt checkpoint state"), std::string::npos) << r.output;
+
+  // A good state with a broken model archive.
+  fs::create_directories(dir_ / "broken");
+  fs::copy(a / "last", dir_ / "broken" / "last");
+  WriteTextFileAtomic(dir_ / "broken" / "last" / "model.pt", "not a zip archive");
+  r = test::RunCommand(Train(dir_ / "broken", "--epochs 2 --resume"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("model.pt: not a readable TorchScript archive"), std::string::npos) << r.output;
+
+  r = test::RunCommand(Train(dir_ / "y", "--epochs 1", "arctic"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("no scenario file"), std::string::npos) << r.output;
+}
+
+TEST_F(TrainerTest, ScenarioWithoutAmbienceAndEmptyCorpusAreErrors) {
+  // A corpus with UAV recordings only.
+  std::ifstream in(corpus_->path() / "c" / "manifest.csv");
+  std::string line, uav_only;
+  std::getline(in, line);
+  uav_only = line + "\n";
+  while (std::getline(in, line))
+    if (line.find(",uav,") != std::string::npos) uav_only += line + "\n";
+  WriteTextFileAtomic(corpus_->path() / "c" / "uav_only.csv", uav_only);
+  std::string cmd = Train(dir_ / "z", "--epochs 1");
+  const std::string manifest = (corpus_->path() / "c" / "manifest.csv").string();
+  auto r = test::RunCommand(cmd.replace(cmd.find(manifest), manifest.size(), (corpus_->path() / "c" / "uav_only.csv").string()));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("no ambience recordings for scenario 'desert'"), std::string::npos) << r.output;
+
+  WriteTextFileAtomic(corpus_->path() / "c" / "empty.csv", "file,role,scenario,source,licence\n");
+  cmd = Train(dir_ / "z", "--epochs 1");
+  r = test::RunCommand(cmd.replace(cmd.find(manifest), manifest.size(), (corpus_->path() / "c" / "empty.csv").string()));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("manifest lists no files"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir_ / "z" / "last"));
+}
+
+}  // namespace
+}  // namespace skyear
