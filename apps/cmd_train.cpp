@@ -1,9 +1,23 @@
-// The `train` subcommand: a thin layer over skyear::Train.
+// The `train` and `sweep` subcommands: thin layers over skyear::Train and the sweep grid.
+#include <spawn.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <cstdio>
 #include <iostream>
+#include <map>
 
 #include "apps/commands.h"
+#include "core/error.h"
+#include "core/files.h"
+#include "core/options.h"
+#include "datasets/data_config.h"
+#include "train/sweep.h"
+#include "train/train_options.h"
 #include "train/trainer.h"
+
+extern char** environ;
 
 namespace skyear {
 
@@ -48,12 +62,149 @@ void RegisterTrainCommands(CLI::App& app, GlobalOptions& global) {
     if (!res.history.empty()) {
       const auto& first = res.history.front();
       const auto& last = res.history.back();
+      struct rusage usage {};
+      getrusage(RUSAGE_SELF, &usage);
       std::printf("train: %zu epochs (%s); val_loss first %.4f, last %.4f, best %.4f at epoch %d (%.0f%% below the first); "
-                  "%.1f samples/s%s -> %s\n",
+                  "%.1f samples/s; peak RSS %.0f MiB%s -> %s\n",
                   res.history.size(), res.describe.c_str(), first.val_loss, last.val_loss, res.best_val_loss,
                   res.best_epoch, 100.0 * (1.0 - res.best_val_loss / first.val_loss), last.samples_per_s,
-                  res.early_stopped ? "; early stop" : "", res.out.string().c_str());
+                  usage.ru_maxrss / 1024.0, res.early_stopped ? "; early stop" : "", res.out.string().c_str());
     }
+  });
+}
+
+}  // namespace skyear
+
+// ---- sweep ---------------------------------------------------------------------------
+
+namespace skyear {
+namespace fs = std::filesystem;
+
+namespace {
+struct SweepArgs {
+  std::string config, manifest, log_level;
+  bool list = false;
+  int index = -1;
+  int jobs = 1;
+};
+
+int TargetEpochs(const LoadedSweep& sweep, const std::vector<std::string>& overrides) {
+  if (sweep.options.epochs > 0) return sweep.options.epochs;
+  const LoadedConfig base = LoadConfig(sweep.base_config, overrides);
+  TrainOptions t;
+  ReadOptions(base.root["train"], sweep.base_config.string(), t, "train");
+  return t.epochs;
+}
+
+void RunOne(const LoadedSweep& sweep, const SweepRun& run, const SweepArgs& a, const GlobalOptions& g, int target) {
+  const int done = CompletedEpochs(run);
+  if (done >= target) {
+    std::printf("sweep: run %d (%s, rho %.3f) complete (%d epochs), skipped\n", run.index, run.scenario.c_str(),
+                run.mask_ratio, done);
+    return;
+  }
+  TrainRequest r;
+  r.config_file = sweep.base_config;
+  r.overrides = g.overrides;
+  r.manifest = a.manifest;
+  r.scenario = run.scenario;
+  r.model_preset = sweep.options.model_preset;
+  r.mask_ratio = run.mask_ratio;
+  r.epochs = target;
+  r.seed = sweep.options.seed;
+  r.out = run.out;
+  r.resume = true;
+  r.threads = g.threads;
+  const TrainResult res = Train(r);
+  std::printf("sweep: run %d (%s, rho %.3f): best val_loss %.4f at epoch %d -> %s\n", run.index, run.scenario.c_str(),
+              run.mask_ratio, res.best_val_loss, res.best_epoch, res.out.string().c_str());
+}
+
+// Runs the incomplete runs as child processes of this program, `jobs` at a time, each with
+// threads / jobs LibTorch threads.
+void RunParallel(const LoadedSweep& sweep, const SweepArgs& a, const GlobalOptions& g, int target) {
+  std::vector<const SweepRun*> todo;
+  for (const auto& run : sweep.runs)
+    if (CompletedEpochs(run) < target) todo.push_back(&run);
+  const int per_job = std::max(1, g.threads / std::max(1, a.jobs));
+  std::map<pid_t, const SweepRun*> running;
+  std::vector<int> failed;
+  size_t next = 0;
+  std::printf("sweep: %zu of %zu runs to do, %d at a time with %d threads each\n", todo.size(), sweep.runs.size(), a.jobs,
+              per_job);
+  std::fflush(stdout);
+  while (next < todo.size() || !running.empty()) {
+    while (next < todo.size() && static_cast<int>(running.size()) < a.jobs) {
+      const SweepRun& run = *todo[next++];
+      std::vector<std::string> args = {"/proc/self/exe", "--threads", std::to_string(per_job), "--log-level",
+                                       g.log_level, "sweep",
+                                       "--config", a.config, "--manifest", a.manifest, "--index",
+                                       std::to_string(run.index)};
+      for (const auto& o : g.overrides) {
+        args.push_back("--set");
+        args.push_back(o);
+      }
+      EnsureDirectory(run.out);
+      std::vector<char*> argv;
+      for (auto& s : args) argv.push_back(s.data());
+      argv.push_back(nullptr);
+      pid_t pid;
+      if (posix_spawn(&pid, "/proc/self/exe", nullptr, nullptr, argv.data(), environ) != 0)
+        throw Error("sweep: cannot start a child process for run " + std::to_string(run.index));
+      running[pid] = &run;
+    }
+    int status = 0;
+    const pid_t pid = ::wait(&status);
+    if (pid < 0) break;
+    auto it = running.find(pid);
+    if (it == running.end()) continue;
+    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) failed.push_back(it->second->index);
+    running.erase(it);
+  }
+  if (!failed.empty()) {
+    std::string list;
+    for (int i : failed) list += (list.empty() ? "" : ", ") + std::to_string(i);
+    std::cout << WriteSweepSummary(sweep);
+    throw Error("sweep: runs failed: " + list + " (see <run>/train.log); completed runs are kept, rerun to retry");
+  }
+}
+}  // namespace
+
+void RegisterSweepCommand(CLI::App& app, GlobalOptions& global) {
+  static SweepArgs a;
+  auto* s = app.add_subcommand("sweep", "the masking-ratio sweep: a grid of training runs (all, one by --index, or --list)");
+  AddConfigOptions(s, &a.config, &global);
+  s->get_option("--config")->required()->description("sweep YAML (e.g. configs/sweep.yaml)");
+  s->get_option("--set")->description("override a value of the base training config: section.key=value");
+  s->add_option("--manifest", a.manifest, "corpus manifest CSV")->check(CLI::ExistingFile);
+  s->add_flag("--list", a.list, "print one line per run and exit");
+  s->add_option("--index", a.index, "run only run I (for a scheduler's job array)")->check(CLI::NonNegativeNumber);
+  s->add_option("--jobs", a.jobs, "runs at once locally (threads are split between them)")->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  s->callback([&global] {
+    const LoadedSweep sweep = LoadSweep(a.config);
+    if (a.list) {
+      for (const auto& run : sweep.runs)
+        std::printf("%3d %-8s %.3f %s (%d epochs done)\n", run.index, run.scenario.c_str(), run.mask_ratio,
+                    run.out.string().c_str(), CompletedEpochs(run));
+      std::printf("%zu runs (%zu scenarios x %zu masking ratios), model %s, seed %lld, base config %s\n", sweep.runs.size(),
+                  sweep.options.scenarios.size(), sweep.options.mask_ratios.size(), sweep.options.model_preset.c_str(),
+                  static_cast<long long>(sweep.options.seed), sweep.base_config.string().c_str());
+      return;
+    }
+    if (a.manifest.empty()) throw CLI::RequiredError("--manifest");
+    const int target = TargetEpochs(sweep, global.overrides);
+    a.log_level = global.log_level;
+    if (a.index >= 0) {
+      if (a.index >= static_cast<int>(sweep.runs.size()))
+        throw ConfigError("--index " + std::to_string(a.index) + ": the grid has runs 0.." +
+                          std::to_string(sweep.runs.size() - 1));
+      RunOne(sweep, sweep.runs[a.index], a, global, target);
+      return;
+    }
+    RunParallel(sweep, a, global, target);
+    std::cout << WriteSweepSummary(sweep) << "sweep: summary in " << (fs::path(sweep.options.out) / "summary.csv").string()
+              << "\n";
   });
 }
 

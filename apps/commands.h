@@ -21,7 +21,8 @@ void AddConfigOptions(CLI::App* cmd, std::string* config, GlobalOptions* global)
 
 // synth-corpus, corpus, features, mix
 void RegisterDataCommands(CLI::App& app, GlobalOptions& global);
-// train
+// train, sweep
 void RegisterTrainCommands(CLI::App& app, GlobalOptions& global);
+void RegisterSweepCommand(CLI::App& app, GlobalOptions& global);
 
 }  // namespace skyear

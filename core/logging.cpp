@@ -29,6 +29,7 @@ void SetupLogging(const std::string& level, const std::string& file) {
   auto logger = std::make_shared<spdlog::logger>("skyear", sinks.begin(), sinks.end());
   logger->set_level(lvl);
   logger->set_pattern("[%Y-%m-%d %H:%M:%S.%e] [%^%l%$] %v");
+  logger->flush_on(spdlog::level::info);  // a killed job keeps its log
   spdlog::set_default_logger(logger);
 }
 

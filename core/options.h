@@ -62,6 +62,9 @@ class YamlOptionReader {
     }
   }
 
+  // Accepts `key` without reading it (a section that another stage reads).
+  void Ignore(const std::string& key) { used_.insert(key); }
+
   // Throws ConfigError naming every key of the mapping that no field claimed.
   void CheckNoUnknownKeys() const;
 

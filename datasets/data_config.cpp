@@ -31,9 +31,11 @@ LoadedConfig LoadConfig(const fs::path& file, const std::vector<std::string>& ov
   c.overrides = overrides;
   c.root = LoadYamlFile(file);
   for (const auto& o : overrides) ApplyOverride(c.root, o);
-  YAML::Node data = YAML::Clone(c.root);
-  for (const auto& section : StageSections()) data.remove(section);
-  ReadOptions(data, file.string(), c.data);
+  if (!c.root.IsMap()) throw ConfigError(file.string() + ": expected a mapping of options at the top level");
+  YamlOptionReader reader(c.root, file.string(), "");
+  for (const auto& section : StageSections()) reader.Ignore(section);
+  c.data.Visit(reader);
+  reader.CheckNoUnknownKeys();
   c.data.Validate();
   const fs::path array_path = file.parent_path() / c.data.array;
   try {

@@ -2,7 +2,8 @@
 # The main job on the built-in default, no external data: builds the toolkit (installing
 # packages if needed), then synthetic corpus -> corpus report -> test audio by the paper's
 # protocol (with and without a victim) -> log-Mel features (training mixes and one test
-# file), and prints what it made. Output: runs/demo/ (or the folder given as $1).
+# file) -> a tiny MAE trained on the synthetic desert mixes, and prints what it made.
+# Output: runs/demo/ (or the folder given as $1).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out="${1:-runs/demo}"
@@ -22,9 +23,13 @@ run $skyear features --config $cfg --manifest "$out/corpus/manifest.csv" --scena
   --output "$out/features/desert_train.h5"
 run $skyear features --config $cfg --input "$out/mix/desert_h5/desert_h5_victim_00000.wav" \
   --output "$out/features/desert_h5_victim_00000.h5"
+run $skyear train --config $cfg --manifest "$out/corpus/manifest.csv" --scenario desert --model tiny --epochs 4 \
+  --seed $seed --set train.samples_per_epoch=512 --set train.validation_samples=128 --set train.warmup_epochs=1 \
+  --out "$out/train/desert_tiny_rho0.1"
 echo
 echo "demo: made under $out/"
 echo "  corpus/            synthetic corpus (WAV + manifest.csv), corpus_report.json"
 echo "  mix/*/             12 s test audio, labels.csv, mix.json (provenance), resolved_config.yaml"
 echo "  features/*.h5      log-Mel [clips, 64, 96] with frontend attributes (open with h5py)"
+echo "  train/*/           tiny MAE: last/ and best/ checkpoints, metrics.jsonl, loss.png, train.log"
 head -3 "$out/mix/desert_h5/labels.csv"

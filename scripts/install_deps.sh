@@ -9,6 +9,7 @@ PACKAGES=(
   libsndfile1-dev libsoxr-dev libeigen3-dev libhdf5-dev
   libspdlog-dev libfmt-dev libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev libfftw3-dev
+  gnuplot-nox
   python3-torch python3-torchaudio python3-h5py python3-numpy
 )
 

@@ -5,9 +5,11 @@
 #include "train/trainer.h"
 
 #include <ATen/CPUGeneratorImpl.h>
+#include <spdlog/sinks/basic_file_sink.h>
 #include <spdlog/spdlog.h>
 #include <torch/torch.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -17,6 +19,7 @@
 #include "core/files.h"
 #include "core/logging.h"
 #include "core/options.h"
+#include "core/plot.h"
 #include "core/rng.h"
 #include "datasets/audio_pool.h"
 #include "datasets/data_config.h"
@@ -186,6 +189,47 @@ torch::jit::Module LoadModule(const fs::path& file) {
   }
 }
 
+// loss.png: train and validation loss per epoch (log scale) and the learning rate.
+void WriteLossPlot(const fs::path& png, const std::vector<EpochRecord>& history, const std::string& describe) {
+  if (!PlottingAvailable()) return;
+  PlotSeries train{"train loss", {}, {}}, val{"validation loss", {}, {}}, lr{"learning rate", {}, {}, "lines"};
+  for (const auto& e : history) {
+    train.x.push_back(e.epoch);
+    train.y.push_back(e.train_loss);
+    val.x.push_back(e.epoch);
+    val.y.push_back(e.val_loss);
+    lr.x.push_back(e.epoch);
+    lr.y.push_back(e.lr);
+  }
+  Figure f;
+  f.title = describe;
+  f.height = 700;
+  f.panels.push_back({"loss", "epoch", "per-patch MSE (normalised)", true, {train, val}});
+  f.panels.push_back({"learning rate (end of epoch)", "epoch", "lr", false, {lr}});
+  try {
+    WritePlotPng(png, f);
+  } catch (const OutputError& e) {
+    spdlog::warn("{}", e.what());
+  }
+}
+
+// Adds <run>/train.log to the default logger for the duration of a run.
+class ScopedRunLog {
+ public:
+  explicit ScopedRunLog(const fs::path& file)
+      : sink_(std::make_shared<spdlog::sinks::basic_file_sink_mt>(file.string(), false)) {
+    sink_->set_pattern("[%Y-%m-%d %H:%M:%S.%e] [%l] %v");
+    spdlog::default_logger()->sinks().push_back(sink_);
+  }
+  ~ScopedRunLog() {
+    auto& sinks = spdlog::default_logger()->sinks();
+    sinks.erase(std::remove(sinks.begin(), sinks.end(), sink_), sinks.end());
+  }
+
+ private:
+  spdlog::sink_ptr sink_;
+};
+
 torch::Tensor MaskNoise(uint64_t seed, int64_t step, int64_t batch, int64_t patches) {
   at::Generator gen = at::detail::createCPUGenerator(DeriveSeed(seed, {HashString("mask-noise"), static_cast<uint64_t>(step)}));
   return torch::rand({batch, patches}, gen);
@@ -256,6 +300,7 @@ TrainResult Train(const TrainRequest& request) {
   const PatchGrid grid = PatchGrid::From(s.config.data.frontend, s.config.data.patch);
 
   EnsureDirectory(out);
+  ScopedRunLog run_log(out / "train.log");
   Checkpoint state;
   if (request.resume && has_last) {
     fs::path last = out / "last";
@@ -356,6 +401,7 @@ TrainResult Train(const TrainRequest& request) {
     std::string lines;
     for (const auto& e : state.history) lines += ToJson(e).dump() + "\n";
     WriteTextFileAtomic(out / "metrics.jsonl", lines);
+    WriteLossPlot(out / "loss.png", state.history, result.describe);
     if (t.early_stop_patience > 0 && state.epochs_without_improvement >= t.early_stop_patience) {
       result.early_stopped = true;
       stop = true;

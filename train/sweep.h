@@ -1,0 +1,58 @@
+// The masking-ratio sweep (`skyear sweep`): a grid of scenarios x masking ratios, each run
+// an ordinary training run in its own folder. Runs are numbered scenario-major, so a
+// cluster job array covers the grid with `--index $SLURM_ARRAY_TASK_ID`; completed runs are
+// skipped and interrupted ones resumed.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace skyear {
+
+struct SweepOptions {
+  std::string config = "default.yaml";  // base config, relative to the sweep file
+  std::string model_preset = "small";
+  std::vector<std::string> scenarios = {"desert", "forest"};
+  std::vector<double> mask_ratios;
+  int epochs = 0;        // 0: the base config's train.epochs
+  int64_t seed = 0;
+  std::string out = "checkpoints/sweep";  // relative to the working directory
+
+  template <class V>
+  void Visit(V& v) {
+    v("config", config);
+    v("model_preset", model_preset);
+    v("scenarios", scenarios);
+    v("mask_ratios", mask_ratios);
+    v("epochs", epochs);
+    v("seed", seed);
+    v("out", out);
+  }
+  void Validate() const;
+};
+
+struct SweepRun {
+  int index = 0;
+  std::string scenario;
+  double mask_ratio = 0;
+  std::filesystem::path out;
+};
+
+struct LoadedSweep {
+  std::filesystem::path file;
+  SweepOptions options;
+  std::filesystem::path base_config;  // resolved
+  std::vector<SweepRun> runs;
+};
+
+LoadedSweep LoadSweep(const std::filesystem::path& file, const std::vector<std::string>& overrides = {});
+
+// The run's final epoch count from its checkpoint, or 0 if it has none.
+int CompletedEpochs(const SweepRun& run);
+
+// Summary over the grid: summary.csv (scenario,mask_ratio,epochs,best_epoch,best_val_loss,
+// final_val_loss,out) in the sweep folder, and the same as a text table (returned).
+std::string WriteSweepSummary(const LoadedSweep& sweep);
+
+}  // namespace skyear
