@@ -5,6 +5,7 @@
 //   SKYEAR_BENCH_MANIFEST (default ../shared/data/dev/manifest.csv beside the checkout)
 #include <ATen/Parallel.h>
 #include <benchmark/benchmark.h>
+#include <torch/csrc/jit/runtime/graph_executor.h>
 #include <torch/torch.h>
 
 #include <cstdlib>
@@ -48,6 +49,9 @@ Data& SharedData() {
 void BM_TrainStepRef(benchmark::State& state) {
   const char* threads = std::getenv("SKYEAR_THREADS");
   at::set_num_threads(threads ? std::atoi(threads) : 2);
+  // As the trainer: the plain interpreter (SKYEAR_JIT_OPT=1 measures the optimising executor).
+  const char* jit_opt = std::getenv("SKYEAR_JIT_OPT");
+  torch::jit::setGraphExecutorOptimize(jit_opt && std::atoi(jit_opt) != 0);
   Data& d = SharedData();
   MaeOptions o = LoadOptionsFile<MaeOptions>(std::string(SKYEAR_SOURCE_DIR) + "/configs/model/ref.yaml");
   o.mask_ratio = state.range(0) / 100.0;
@@ -63,7 +67,8 @@ void BM_TrainStepRef(benchmark::State& state) {
   std::vector<torch::Tensor> params;
   for (const auto& p : mae.module().parameters(true)) params.push_back(p);
   const int64_t batch = 64;
-  auto loader = MakeBatchLoader(MixerDataset(d.mixer, d.frontend, batch * 100000), batch, 2);
+  const char* workers = std::getenv("SKYEAR_BENCH_WORKERS");
+  auto loader = MakeBatchLoader(MixerDataset(d.mixer, d.frontend, batch * 100000), batch, workers ? std::atoi(workers) : 2);
   auto it = loader->begin();
   int64_t samples = 0;
   for (auto _ : state) {

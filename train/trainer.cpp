@@ -7,6 +7,7 @@
 #include <ATen/CPUGeneratorImpl.h>
 #include <spdlog/sinks/basic_file_sink.h>
 #include <spdlog/spdlog.h>
+#include <torch/csrc/jit/runtime/graph_executor.h>
 #include <torch/torch.h>
 
 #include <algorithm>
@@ -260,6 +261,10 @@ std::vector<CorpusEntry> Pick(const std::vector<CorpusEntry>& entries, Role role
 }  // namespace
 
 TrainResult Train(const TrainRequest& request) {
+  // Training runs the TorchScript methods in the plain interpreter: the optimising graph
+  // executor (profiling, differentiable subgraphs) made a ref-preset step ~15% slower here
+  // (51 vs 59 samples/s, bench/train_bench with SKYEAR_JIT_OPT=1 vs 0).
+  torch::jit::setGraphExecutorOptimize(false);
   const Setup s = Resolve(request);
   const TrainOptions& t = s.train;
   fs::path out = request.out;
