@@ -25,6 +25,7 @@ run $skyear features --config $cfg --input "$out/mix/desert_h5/desert_h5_victim_
   --output "$out/features/desert_h5_victim_00000.h5"
 run $skyear train --config $cfg --manifest "$out/corpus/manifest.csv" --scenario desert --model tiny --epochs 4 \
   --seed $seed --set train.samples_per_epoch=512 --set train.validation_samples=128 --set train.warmup_epochs=1 \
+  --set train.base_lr=2e-3 \
   --out "$out/train/desert_tiny_rho0.1"
 echo
 echo "demo: made under $out/"
