@@ -108,13 +108,9 @@ void RunFeatures(const FeatureArgs& a, const GlobalOptions& g) {
     const Corpus corpus = LoadManifest(a.manifest).ForScenario(scenario.name);
     const CorpusSplit split = SplitByRecording(corpus.entries, config.data.corpus.split);
     const auto& chosen = a.split == "validation" ? split.validation : split.train;
-    std::vector<CorpusEntry> uav_e, amb_e;
-    for (const auto& e : chosen) {
-      if (e.role == Role::kUav) uav_e.push_back(e);
-      if (e.role == Role::kAmbience) amb_e.push_back(e);
-    }
     const int sr = config.data.frontend.stft.sample_rate;
-    const AudioPool uav(uav_e, sr, config.data.corpus, g.threads), amb(amb_e, sr, config.data.corpus, g.threads);
+    const AudioPool uav(EntriesOfRole(chosen, Role::kUav), sr, config.data.corpus, g.threads),
+        amb(EntriesOfRole(chosen, Role::kAmbience), sr, config.data.corpus, g.threads);
     const TrainingMixer mixer(uav, amb, scenario, config.array.full_scale_db_spl, config.data.mixer,
                               config.data.frontend.ClipSamples());
     store = FeaturesFromMixer(*frontend, mixer, a.first_index, a.count, g.threads);

@@ -4,6 +4,6 @@ add_executable(frontend_bench frontend_bench.cpp)
 target_link_libraries(frontend_bench PRIVATE skyear_frontend benchmark::benchmark)
 
 add_executable(train_bench train_bench.cpp)
-target_link_libraries(train_bench PRIVATE skyear_datasets skyear_model benchmark::benchmark)
+target_link_libraries(train_bench PRIVATE skyear_train benchmark::benchmark)
 target_compile_definitions(train_bench PRIVATE SKYEAR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 skyear_torch_sources(train_bench train_bench.cpp)

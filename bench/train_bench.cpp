@@ -16,6 +16,7 @@
 #include "datasets/data_config.h"
 #include "datasets/torch_dataset.h"
 #include "model/mae.h"
+#include "train/optimizer.h"
 
 namespace {
 using namespace skyear;
@@ -56,14 +57,9 @@ void BM_TrainStepRef(benchmark::State& state) {
   MaeOptions o = LoadOptionsFile<MaeOptions>(std::string(SKYEAR_SOURCE_DIR) + "/configs/model/ref.yaml");
   o.mask_ratio = state.range(0) / 100.0;
   Mae mae(o, PatchGrid::From(d.config.data.frontend, d.config.data.patch), -30.0, 10.0, 1);
-  std::vector<torch::optim::OptimizerParamGroup> groups;
-  auto g1 = std::make_unique<torch::optim::AdamWOptions>(1e-4);
-  g1->betas({0.9, 0.95}).weight_decay(0.05);
-  auto g2 = std::make_unique<torch::optim::AdamWOptions>(1e-4);
-  g2->betas({0.9, 0.95}).weight_decay(0.0);
-  groups.emplace_back(mae.DecayParameters(), std::move(g1));
-  groups.emplace_back(mae.NoDecayParameters(), std::move(g2));
-  torch::optim::AdamW opt(std::move(groups), torch::optim::AdamWOptions(1e-4));
+  TrainOptions t;  // the trainer's AdamW (betas 0.9/0.95, weight decay 0.05 on matrices)
+  auto optimizer = MakeOptimizer(mae, t);
+  torch::optim::AdamW& opt = *optimizer;
   std::vector<torch::Tensor> params;
   for (const auto& p : mae.module().parameters(true)) params.push_back(p);
   const int64_t batch = 64;

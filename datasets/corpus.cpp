@@ -33,12 +33,14 @@ Role ParseRole(const std::string& name, const std::string& where) {
   throw InputError(where + ": role '" + name + "', expected uav|ambience|victim");
 }
 
-std::vector<CorpusEntry> Corpus::OfRole(Role role) const {
+std::vector<CorpusEntry> EntriesOfRole(const std::vector<CorpusEntry>& entries, Role role) {
   std::vector<CorpusEntry> out;
   for (const auto& e : entries)
     if (e.role == role) out.push_back(e);
   return out;
 }
+
+std::vector<CorpusEntry> Corpus::OfRole(Role role) const { return EntriesOfRole(entries, role); }
 
 Corpus Corpus::ForScenario(const std::string& scenario) const {
   Corpus out;

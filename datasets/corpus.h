@@ -26,6 +26,9 @@ struct CorpusEntry {
   std::string licence;
 };
 
+// The entries of one role, in order.
+std::vector<CorpusEntry> EntriesOfRole(const std::vector<CorpusEntry>& entries, Role role);
+
 struct Corpus {
   std::string origin;  // manifest path or scanned folder, for provenance
   std::vector<CorpusEntry> entries;

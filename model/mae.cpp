@@ -241,17 +241,14 @@ bool IsDecayed(const std::string& name, const torch::Tensor& t) {
 }
 }  // namespace
 
-std::vector<torch::Tensor> Mae::DecayParameters() const {
+std::vector<torch::Tensor> Mae::DecayParameters() const { return ParametersWhere(true); }
+
+std::vector<torch::Tensor> Mae::NoDecayParameters() const { return ParametersWhere(false); }
+
+std::vector<torch::Tensor> Mae::ParametersWhere(bool decayed) const {
   std::vector<torch::Tensor> out;
   for (const auto& p : module_.named_parameters(/*recurse=*/true))
-    if (IsDecayed(p.name, p.value)) out.push_back(p.value);
-  return out;
-}
-
-std::vector<torch::Tensor> Mae::NoDecayParameters() const {
-  std::vector<torch::Tensor> out;
-  for (const auto& p : module_.named_parameters(true))
-    if (!IsDecayed(p.name, p.value)) out.push_back(p.value);
+    if (IsDecayed(p.name, p.value) == decayed) out.push_back(p.value);
   return out;
 }
 

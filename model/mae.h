@@ -52,6 +52,8 @@ class Mae {
   const std::string& source() const { return source_; }
 
  private:
+  std::vector<torch::Tensor> ParametersWhere(bool decayed) const;
+
   MaeOptions options_;
   PatchGrid grid_;
   MaeSizes sizes_;

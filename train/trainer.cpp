@@ -28,6 +28,7 @@
 #include "datasets/torch_dataset.h"
 #include "model/mae.h"
 #include "skyear/version.h"
+#include "train/optimizer.h"
 #include "train/train_options.h"
 
 namespace skyear {
@@ -251,13 +252,6 @@ double ValidationLoss(Mae& mae, const std::shared_ptr<const TrainingMixer>& mixe
   return sum / n;
 }
 
-std::vector<CorpusEntry> Pick(const std::vector<CorpusEntry>& entries, Role role) {
-  std::vector<CorpusEntry> out;
-  for (const auto& e : entries)
-    if (e.role == role) out.push_back(e);
-  return out;
-}
-
 }  // namespace
 
 TrainResult Train(const TrainRequest& request) {
@@ -284,8 +278,8 @@ TrainResult Train(const TrainRequest& request) {
   const CorpusSplit split = SplitByRecording(corpus.entries, s.config.data.corpus.split);
   const int sr = s.config.data.frontend.stft.sample_rate;
   const auto& co = s.config.data.corpus;
-  const auto train_uav = Pick(split.train, Role::kUav), train_amb = Pick(split.train, Role::kAmbience);
-  auto val_uav = Pick(split.validation, Role::kUav), val_amb = Pick(split.validation, Role::kAmbience);
+  const auto train_uav = EntriesOfRole(split.train, Role::kUav), train_amb = EntriesOfRole(split.train, Role::kAmbience);
+  const auto val_uav = EntriesOfRole(split.validation, Role::kUav), val_amb = EntriesOfRole(split.validation, Role::kAmbience);
   if (val_uav.empty() || val_amb.empty())
     throw InputError(s.manifest + ": scenario " + s.scenario.name +
                      " has too few recordings to hold out validation ones (needs >= 2 recording groups each of UAV and ambience)");
@@ -307,9 +301,9 @@ TrainResult Train(const TrainRequest& request) {
   EnsureDirectory(out);
   ScopedRunLog run_log(out / "train.log");
   Checkpoint state;
+  // A crash between the two renames of WriteCheckpointDir leaves the previous copy as last.old.
+  const fs::path last = fs::exists(out / "last" / "state.json", ec) ? out / "last" : out / "last.old";
   if (request.resume && has_last) {
-    fs::path last = out / "last";
-    if (!fs::exists(last / "state.json", ec)) last = out / "last.old";
     state = ReadCheckpointState(last, s.config_hash);
   } else {
     // Input normalisation from training mixes far from the epoch indices.
@@ -319,18 +313,10 @@ TrainResult Train(const TrainRequest& request) {
   }
   Mae mae(s.model, grid, state.norm_mean, state.norm_std, DeriveSeed(static_cast<uint64_t>(t.seed), {HashString("init")}));
 
-  auto decay_opts = std::make_unique<torch::optim::AdamWOptions>(t.peak_lr());
-  decay_opts->betas({t.beta1, t.beta2}).weight_decay(t.weight_decay);
-  auto nodecay_opts = std::make_unique<torch::optim::AdamWOptions>(t.peak_lr());
-  nodecay_opts->betas({t.beta1, t.beta2}).weight_decay(0.0);
-  std::vector<torch::optim::OptimizerParamGroup> groups;
-  groups.emplace_back(mae.DecayParameters(), std::move(decay_opts));
-  groups.emplace_back(mae.NoDecayParameters(), std::move(nodecay_opts));
-  torch::optim::AdamW optimizer(std::move(groups), torch::optim::AdamWOptions(t.peak_lr()).betas({t.beta1, t.beta2}));
+  const auto optimizer_ptr = MakeOptimizer(mae, t);
+  torch::optim::AdamW& optimizer = *optimizer_ptr;
 
   if (request.resume && has_last) {
-    fs::path last = out / "last";
-    if (!fs::exists(last / "state.json", ec)) last = out / "last.old";
     mae.LoadStateFrom(LoadModule(last / "model.pt"));
     try {
       torch::serialize::InputArchive archive;
@@ -367,7 +353,7 @@ TrainResult Train(const TrainRequest& request) {
     for (auto& batch : *loader) {
       const int64_t step = state.step;
       lr = LearningRateAt(t, step);
-      for (auto& g : optimizer.param_groups()) static_cast<torch::optim::AdamWOptions&>(g.options()).lr(lr);
+      SetLearningRate(optimizer, lr);
       const auto noise = MaskNoise(static_cast<uint64_t>(t.seed), step, batch.data.size(0), mae.sizes().num_patches);
       optimizer.zero_grad();
       const auto loss = mae.Loss(batch.data, noise);
