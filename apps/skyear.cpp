@@ -8,11 +8,13 @@
 #include <thread>
 
 #include "apps/commands.h"
+#include "core/allocator.h"
 #include "core/error.h"
 #include "core/logging.h"
 #include "skyear/version.h"
 
 int main(int argc, char** argv) {
+  skyear::TuneAllocatorForTensors();
   CLI::App app{"Sky-Ear: acoustic search and rescue from drones (MAE Sentinel, GCC-PHAT Responder)", "skyear"};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("skyear ") + SKYEAR_VERSION);

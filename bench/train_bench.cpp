@@ -11,6 +11,7 @@
 #include <cstdlib>
 #include <memory>
 
+#include "core/allocator.h"
 #include "core/options.h"
 #include "datasets/audio_pool.h"
 #include "datasets/data_config.h"
@@ -84,4 +85,11 @@ BENCHMARK(BM_TrainStepRef)->Arg(10)->Arg(75)->Unit(benchmark::kMillisecond)->Min
 
 }  // namespace
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  // As the `skyear` program (SKYEAR_DEFAULT_MALLOC=1 measures glibc's defaults).
+  if (!std::getenv("SKYEAR_DEFAULT_MALLOC")) skyear::TuneAllocatorForTensors();
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
