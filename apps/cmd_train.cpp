@@ -24,10 +24,11 @@ namespace skyear {
 namespace {
 struct TrainArgs {
   std::string config, manifest, scenario, model, out;
-  double mask_ratio = -1;
+  double mask_ratio = 0;
   int epochs = 0;
-  int64_t seed = -1;
+  int64_t seed = 0;
   bool resume = false;
+  CLI::Option *mask_ratio_opt = nullptr, *epochs_opt = nullptr, *seed_opt = nullptr;  // given or not
 };
 }  // namespace
 
@@ -38,10 +39,10 @@ void RegisterTrainCommands(CLI::App& app, GlobalOptions& global) {
   t->get_option("--config")->required();
   t->add_option("--manifest", a.manifest, "corpus manifest CSV (default: train.manifest of the config)");
   t->add_option("--scenario", a.scenario, "scenario (configs/scenarios/<name>.yaml; default: train.scenario)");
-  t->add_option("--mask-ratio", a.mask_ratio, "masking ratio rho in [0, 1) (default: the model preset's)");
+  a.mask_ratio_opt = t->add_option("--mask-ratio", a.mask_ratio, "masking ratio rho in [0, 1) (default: the model preset's)");
   t->add_option("--model", a.model, "model preset: tiny | small | ref (configs/model/)");
-  t->add_option("--epochs", a.epochs, "epochs (default: train.epochs)")->check(CLI::PositiveNumber);
-  t->add_option("--seed", a.seed, "seed for initialisation, masking and mixing (default: train.seed)");
+  a.epochs_opt = t->add_option("--epochs", a.epochs, "epochs (default: train.epochs)")->check(CLI::PositiveNumber);
+  a.seed_opt = t->add_option("--seed", a.seed, "seed for initialisation, masking and mixing (default: train.seed)");
   t->add_option("--out", a.out, "run folder (default: checkpoints/<scenario>_<preset>_rho<rho>)");
   t->add_flag("--resume", a.resume, "continue the run in --out from its last checkpoint");
   t->callback([&global] {
@@ -51,9 +52,9 @@ void RegisterTrainCommands(CLI::App& app, GlobalOptions& global) {
     r.manifest = a.manifest;
     r.scenario = a.scenario;
     r.model_preset = a.model;
-    if (a.mask_ratio != -1) r.mask_ratio = a.mask_ratio;
-    if (a.epochs > 0) r.epochs = a.epochs;
-    if (a.seed != -1) r.seed = a.seed;
+    if (a.mask_ratio_opt->count()) r.mask_ratio = a.mask_ratio;
+    if (a.epochs_opt->count()) r.epochs = a.epochs;
+    if (a.seed_opt->count()) r.seed = a.seed;
     r.out = a.out;
     r.resume = a.resume;
     r.threads = global.threads;
