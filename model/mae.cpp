@@ -186,8 +186,6 @@ Mae::Mae(const MaeOptions& options, const PatchGrid& grid, double norm_mean, dou
       grid_(grid),
       sizes_(ComputeMaeSizes(options, grid.num_patches(), grid.patch_dim())),
       module_("skyear.Mae") {
-  if (options_.score_mode == "fixed")
-    sizes_.top_k = std::min(sizes_.top_k, std::max(1, sizes_.num_patches - sizes_.len_keep));
   if (!(norm_std > 0)) throw ConfigError("model: input normalisation std must be > 0, got " + std::to_string(norm_std));
   Init init(init_seed);
   const int D = options_.embed_dim, Dd = options_.decoder_embed_dim, PP = sizes_.patch_dim;

@@ -39,6 +39,8 @@ MaeSizes ComputeMaeSizes(const MaeOptions& o, int num_patches, int patch_dim) {
   const int masked = num_patches - s.len_keep;
   s.score_passes = masked == 0 || o.score_mode == "fixed" ? 1 : (num_patches + masked - 1) / masked;
   s.top_k = std::max(1, static_cast<int>(std::lround(num_patches * o.top_k_percent / 100.0)));
+  // A fixed mask scores only its masked patches, so at most that many can rank.
+  if (o.score_mode == "fixed" && masked > 0) s.top_k = std::min(s.top_k, masked);
   return s;
 }
 

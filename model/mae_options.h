@@ -45,7 +45,7 @@ struct MaeSizes {
   int mlp_hidden = 0;
   int decoder_mlp_hidden = 0;
   int score_passes = 0;  // complementary: ceil(N / masked); fixed: 1; rho = 0: 1
-  int top_k = 0;         // max(1, round(N * K / 100))
+  int top_k = 0;         // max(1, round(N * K / 100)); fixed mode: at most the masked count
 };
 
 MaeSizes ComputeMaeSizes(const MaeOptions& options, int num_patches, int patch_dim);
