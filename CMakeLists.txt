@@ -48,6 +48,7 @@ add_subdirectory(frontend)   # STFT, mel filterbank, log-Mel, patches
 add_subdirectory(datasets)   # corpora, mixer, test audio, synthetic corpus, feature store, loader
 add_subdirectory(model)      # the MAE (TorchScript module built from C++)
 add_subdirectory(train)      # the trainer and its checkpoints
+add_subdirectory(calibrate)  # thresholds, the detection experiment, baselines
 add_subdirectory(apps)       # the `skyear` program
 
 if(SKYEAR_BUILD_TESTS)

@@ -24,5 +24,7 @@ void RegisterDataCommands(CLI::App& app, GlobalOptions& global);
 // train, sweep
 void RegisterTrainCommands(CLI::App& app, GlobalOptions& global);
 void RegisterSweepCommand(CLI::App& app, GlobalOptions& global);
+// calibrate, evaluate
+void RegisterCalibrateCommands(CLI::App& app, GlobalOptions& global);
 
 }  // namespace skyear

@@ -55,3 +55,37 @@ train:
   early_stop_patience: 0
   workers: 2
   seed: 0
+# Read by `skyear calibrate` and `skyear evaluate` (docs/calibration.md):
+calibrate:
+  policy: target-far         # target-far | max-balanced-accuracy | gamma-quantile
+  target_far_per_hour: 1     # target-far: false alarms per hour of victim-free audio
+  gamma_quantile: 0.9        # gamma-quantile: DCASE baselines' q
+  victims_per_height: 50     # calibration audios with a victim at each scenario height
+  victim_free: 100           # calibration audios without
+  hop_seconds: 0.5           # sliding 0.96 s clips every 0.5 s
+  victim_fraction: 0.5       # share of victim recording groups reserved for calibration
+  window_overlap: 0.5        # window-level positives: >= half the clip inside the victim span
+  pauc_max_fpr: 0.1
+  score_modes: [complementary, fixed]   # the one with the higher window AUC is kept
+  seed: 0
+  batch_size: 64
+evaluate:
+  count: 100                 # audios with a victim per height, and victim-free audios
+  seed: 0
+  baselines: [band-energy, dense-ae]
+  band_energy:
+    f_low_hz: 300
+    f_high_hz: 4000
+    floor_rise_seconds: 3
+    floor_fall_seconds: 0.1
+    floor_init_seconds: 0.5
+  dense_ae:                  # DCASE 2020 Task 2 baseline autoencoder
+    context_frames: 5
+    hidden: 128
+    hidden_layers: 4
+    bottleneck: 8
+    epochs: 10
+    training_mixes: 512
+    batch_size: 512
+    learning_rate: 1.0e-3
+    seed: 0

@@ -41,7 +41,7 @@ struct DataConfig {
 };
 
 // A loaded configuration: the file, its options after overrides, and the array it names.
-// Top-level sections owned by later stages (`model`, `train`) are kept in `root` for them
+// Top-level sections owned by later stages (`model`, `train`, `calibrate`, `evaluate`) are kept in `root` for them
 // to read; any other unknown key is an error.
 struct LoadedConfig {
   std::filesystem::path file;
@@ -57,7 +57,7 @@ struct LoadedConfig {
 };
 
 inline const std::vector<std::string>& StageSections() {
-  static const std::vector<std::string> kSections = {"model", "train"};
+  static const std::vector<std::string> kSections = {"model", "train", "calibrate", "evaluate"};
   return kSections;
 }
 

@@ -9,9 +9,13 @@
 
 #include "core/error.h"
 #include "core/files.h"
+#include "datasets/hdf5_util.h"
 
 namespace skyear {
 namespace fs = std::filesystem;
+using hdf5::Check;
+using hdf5::H5Id;
+using hdf5::WriteAttr;
 
 void NormStats::Add(const float* values, size_t n) {
   for (size_t i = 0; i < n; ++i) {
@@ -36,46 +40,6 @@ double NormStats::std() const {
 }
 
 namespace {
-
-// RAII for HDF5 identifiers.
-struct H5Id {
-  hid_t id;
-  herr_t (*close)(hid_t);
-  H5Id(hid_t i, herr_t (*c)(hid_t)) : id(i), close(c) {}
-  ~H5Id() {
-    if (id >= 0) close(id);
-  }
-  H5Id(const H5Id&) = delete;
-  H5Id& operator=(const H5Id&) = delete;
-  operator hid_t() const { return id; }
-};
-
-void Check(herr_t status, const std::string& what) {
-  if (status < 0) throw OutputError("HDF5: " + what);
-}
-
-void WriteAttr(hid_t obj, const char* name, double v) {
-  H5Id space(H5Screate(H5S_SCALAR), H5Sclose);
-  H5Id attr(H5Acreate2(obj, name, H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
-  Check(H5Awrite(attr, H5T_NATIVE_DOUBLE, &v), std::string("write attribute ") + name);
-}
-
-void WriteAttr(hid_t obj, const char* name, int64_t v) {
-  H5Id space(H5Screate(H5S_SCALAR), H5Sclose);
-  H5Id attr(H5Acreate2(obj, name, H5T_NATIVE_INT64, space, H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
-  Check(H5Awrite(attr, H5T_NATIVE_INT64, &v), std::string("write attribute ") + name);
-}
-
-void WriteAttr(hid_t obj, const char* name, const std::string& v) {
-  // Variable-length UTF-8, so h5py returns str rather than bytes.
-  H5Id type(H5Tcopy(H5T_C_S1), H5Tclose);
-  H5Tset_size(type, H5T_VARIABLE);
-  H5Tset_cset(type, H5T_CSET_UTF8);
-  H5Id space(H5Screate(H5S_SCALAR), H5Sclose);
-  H5Id attr(H5Acreate2(obj, name, type, space, H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
-  const char* data = v.c_str();
-  Check(H5Awrite(attr, type, &data), std::string("write attribute ") + name);
-}
 
 struct Reader {
   fs::path path;

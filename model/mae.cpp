@@ -270,7 +270,9 @@ void Mae::LoadStateFrom(const torch::jit::Module& other) {
     mine.copy_(it->second);
   };
   for (const auto& p : module_.named_parameters(true)) copy(p.name, p.value);
-  for (const auto& b : module_.named_buffers(true)) copy(b.name, b.value);
+  // The score masks derive from the options (score mode, seed), not from training.
+  for (const auto& b : module_.named_buffers(true))
+    if (b.name != "score_noise") copy(b.name, b.value);
 }
 
 }  // namespace skyear

@@ -45,7 +45,8 @@ class Mae {
   std::vector<torch::Tensor> NoDecayParameters() const;
   int64_t NumParameters() const;
 
-  // Copies parameter and buffer values from another module with the same layout.
+  // Copies parameter and buffer values from another module with the same layout (the
+  // score masks excepted: they follow this model's options).
   void LoadStateFrom(const torch::jit::Module& other);
 
   // The TorchScript source of the top-level module (for docs and tests).

@@ -1,4 +1,4 @@
 # train: the MAE trainer (online mixing, AdamW, validation, atomic resumable checkpoints).
-add_library(skyear_train optimizer.cpp sweep.cpp train_options.cpp trainer.cpp)
+add_library(skyear_train checkpoint.cpp checkpoint_state.cpp optimizer.cpp sweep.cpp train_options.cpp trainer.cpp)
 target_link_libraries(skyear_train PUBLIC skyear_core skyear_datasets skyear_model)
-skyear_torch_sources(skyear_train optimizer.cpp trainer.cpp)
+skyear_torch_sources(skyear_train checkpoint.cpp optimizer.cpp trainer.cpp)

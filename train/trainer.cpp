@@ -28,6 +28,7 @@
 #include "datasets/torch_dataset.h"
 #include "model/mae.h"
 #include "skyear/version.h"
+#include "train/checkpoint.h"
 #include "train/optimizer.h"
 #include "train/train_options.h"
 
@@ -85,110 +86,6 @@ Setup Resolve(const TrainRequest& r) {
   std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(HashString(YamlToString(id))));
   s.config_hash = hex;
   return s;
-}
-
-struct Checkpoint {
-  int epoch = 0;
-  int64_t step = 0;
-  int best_epoch = 0;
-  double best_val_loss = INFINITY;
-  int epochs_without_improvement = 0;
-  double norm_mean = 0, norm_std = 1;
-  std::vector<EpochRecord> history;
-};
-
-json ToJson(const EpochRecord& e) {
-  return {{"epoch", e.epoch}, {"step", e.step}, {"lr", e.lr}, {"train_loss", e.train_loss},
-          {"val_loss", e.val_loss}, {"samples_per_s", e.samples_per_s}, {"seconds", e.seconds}};
-}
-
-EpochRecord RecordFromJson(const json& j) {
-  EpochRecord e;
-  e.epoch = j.at("epoch");
-  e.step = j.at("step");
-  e.lr = j.at("lr");
-  e.train_loss = j.at("train_loss");
-  e.val_loss = j.at("val_loss");
-  e.samples_per_s = j.at("samples_per_s");
-  e.seconds = j.at("seconds");
-  return e;
-}
-
-// Writes <dir>/<name>/ atomically: a temporary folder, then renames (old copy kept as
-// <name>.old until the new one is in place).
-void WriteCheckpointDir(const fs::path& dir, const std::string& name, Mae& mae, torch::optim::Optimizer* optimizer,
-                        const Checkpoint& state, const std::string& config_hash) {
-  const fs::path target = dir / name, tmp = dir / (name + ".tmp"), old = dir / (name + ".old");
-  std::error_code ec;
-  fs::remove_all(tmp, ec);
-  EnsureDirectory(tmp);
-  mae.module().save((tmp / "model.pt").string());
-  if (optimizer) {
-    torch::serialize::OutputArchive archive;
-    optimizer->save(archive);
-    archive.save_to((tmp / "optimizer.pt").string());
-  }
-  json j;
-  j["format"] = "skyear-checkpoint-1";
-  j["toolkit_version"] = SKYEAR_VERSION;
-  j["config_hash"] = config_hash;
-  j["epoch"] = state.epoch;
-  j["step"] = state.step;
-  j["best_epoch"] = state.best_epoch;
-  j["best_val_loss"] = state.best_val_loss;
-  j["epochs_without_improvement"] = state.epochs_without_improvement;
-  j["norm_mean"] = state.norm_mean;
-  j["norm_std"] = state.norm_std;
-  j["history"] = json::array();
-  for (const auto& e : state.history) j["history"].push_back(ToJson(e));
-  WriteTextFileAtomic(tmp / "state.json", j.dump(2) + "\n");
-  fs::remove_all(old, ec);
-  if (fs::exists(target)) fs::rename(target, old);
-  fs::rename(tmp, target);
-  fs::remove_all(old, ec);
-}
-
-Checkpoint ReadCheckpointState(const fs::path& dir, const std::string& expected_hash) {
-  const fs::path state_file = dir / "state.json";
-  std::error_code ec;
-  if (!fs::is_regular_file(state_file, ec)) throw InputError(dir.string() + ": not a checkpoint (no state.json)");
-  json j;
-  try {
-    j = json::parse(ReadTextFile(state_file));
-  } catch (const json::exception& e) {
-    throw InputError(state_file.string() + ": corrupt checkpoint state (" + e.what() + ")");
-  }
-  try {
-    if (j.at("format") != "skyear-checkpoint-1")
-      throw InputError(state_file.string() + ": format '" + j.at("format").get<std::string>() +
-                       "', expected skyear-checkpoint-1");
-    if (j.at("config_hash") != expected_hash)
-      throw InputError(state_file.string() + ": checkpoint of another run (config hash " +
-                       j.at("config_hash").get<std::string>() + ", this run's is " + expected_hash +
-                       "): scenario, model, data or seed differ; use a new --out or the same configuration");
-    Checkpoint c;
-    c.epoch = j.at("epoch");
-    c.step = j.at("step");
-    c.best_epoch = j.at("best_epoch");
-    c.best_val_loss = j.at("best_val_loss");
-    c.epochs_without_improvement = j.at("epochs_without_improvement");
-    c.norm_mean = j.at("norm_mean");
-    c.norm_std = j.at("norm_std");
-    for (const auto& e : j.at("history")) c.history.push_back(RecordFromJson(e));
-    return c;
-  } catch (const json::exception& e) {
-    throw InputError(state_file.string() + ": corrupt checkpoint state (" + e.what() + ")");
-  }
-}
-
-torch::jit::Module LoadModule(const fs::path& file) {
-  std::error_code ec;
-  if (!fs::is_regular_file(file, ec)) throw InputError(file.string() + ": missing model archive");
-  try {
-    return torch::jit::load(file.string());
-  } catch (const c10::Error& e) {
-    throw InputError(file.string() + ": not a readable TorchScript archive (" + std::string(e.what_without_backtrace()) + ")");
-  }
 }
 
 // loss.png: train and validation loss per epoch (log scale) and the learning rate.
@@ -300,7 +197,7 @@ TrainResult Train(const TrainRequest& request) {
 
   EnsureDirectory(out);
   ScopedRunLog run_log(out / "train.log");
-  Checkpoint state;
+  CheckpointState state;
   // A crash between the two renames of WriteCheckpointDir leaves the previous copy as last.old.
   const fs::path last = fs::exists(out / "last" / "state.json", ec) ? out / "last" : out / "last.old";
   if (request.resume && has_last) {
@@ -311,6 +208,7 @@ TrainResult Train(const TrainRequest& request) {
     state.norm_mean = norm.norm_mean;
     state.norm_std = norm.norm_std;
   }
+  state.config_hash = s.config_hash;
   Mae mae(s.model, grid, state.norm_mean, state.norm_std, DeriveSeed(static_cast<uint64_t>(t.seed), {HashString("init")}));
 
   const auto optimizer_ptr = MakeOptimizer(mae, t);
@@ -387,10 +285,10 @@ TrainResult Train(const TrainRequest& request) {
     }
     spdlog::info("epoch {}/{}: train_loss {:.4f} val_loss {:.4f} lr {:.3g} {:.1f} samples/s{}", rec.epoch, t.epochs,
                  rec.train_loss, rec.val_loss, rec.lr, rec.samples_per_s, improved ? " (best)" : "");
-    if (improved) WriteCheckpointDir(out, "best", mae, nullptr, state, s.config_hash);
-    WriteCheckpointDir(out, "last", mae, &optimizer, state, s.config_hash);
+    if (improved) WriteCheckpointDir(out, "best", mae, nullptr, state);
+    WriteCheckpointDir(out, "last", mae, &optimizer, state);
     std::string lines;
-    for (const auto& e : state.history) lines += ToJson(e).dump() + "\n";
+    for (const auto& e : state.history) lines += EpochRecordJson(e) + "\n";
     WriteTextFileAtomic(out / "metrics.jsonl", lines);
     WriteLossPlot(out / "loss.png", state.history, result.describe);
     if (t.early_stop_patience > 0 && state.epochs_without_improvement >= t.early_stop_patience) {

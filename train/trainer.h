@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "train/checkpoint_state.h"
+
 namespace skyear {
 
 struct TrainRequest {
@@ -23,12 +25,6 @@ struct TrainRequest {
   std::filesystem::path out;            // empty: checkpoints/<scenario>_<preset>_rho<rho>
   bool resume = false;
   int threads = 0;                      // data threads for loading pools
-};
-
-struct EpochRecord {
-  int epoch = 0;
-  int64_t step = 0;
-  double lr = 0, train_loss = 0, val_loss = 0, samples_per_s = 0, seconds = 0;
 };
 
 struct TrainResult {

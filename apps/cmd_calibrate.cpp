@@ -1,0 +1,87 @@
+// The `calibrate` and `evaluate` subcommands: thin layers over skyear::Calibrate and
+// skyear::Evaluate.
+#include <iostream>
+
+#include "apps/commands.h"
+#include "calibrate/calibrator.h"
+#include "calibrate/evaluator.h"
+
+namespace skyear {
+
+namespace {
+struct CalibrateArgs {
+  std::string checkpoint, config, manifest, scenario, policy, out;
+  double target_far = 1.0;
+  CLI::Option *policy_opt = nullptr, *far_opt = nullptr;
+};
+struct EvaluateArgs {
+  std::string checkpoint, sweep, calibration, config, manifest, out;
+  int count = 100;
+  std::vector<double> heights;
+  bool no_baselines = false;
+  CLI::Option* count_opt = nullptr;
+};
+}  // namespace
+
+void RegisterCalibrateCommands(CLI::App& app, GlobalOptions& global) {
+  static CalibrateArgs c;
+  auto* cal = app.add_subcommand("calibrate", "choose the detection threshold D_th of a trained MAE on held-out test audio");
+  cal->add_option("--checkpoint", c.checkpoint, "training run folder (its best/ is used), or a best/ or last/ folder")->required();
+  AddConfigOptions(cal, &c.config, &global);
+  cal->get_option("--config")->required();
+  cal->add_option("--manifest", c.manifest, "corpus manifest CSV to build calibration audio from (training files are excluded)")
+      ->required();
+  cal->add_option("--scenario", c.scenario, "if given, must be the checkpoint's scenario");
+  c.policy_opt = cal->add_option("--policy", c.policy, "target-far | max-balanced-accuracy | gamma-quantile (default: calibrate.policy)")
+                     ->check(CLI::IsMember({"target-far", "max-balanced-accuracy", "gamma-quantile"}));
+  c.far_opt = cal->add_option("--target-far", c.target_far, "target-far: false alarms per hour of victim-free audio (default: 1)")
+                  ->check(CLI::NonNegativeNumber);
+  cal->add_option("--out", c.out, "calibration file (default: <run>/calib.json); scores go beside it as <stem>_scores.h5");
+  cal->callback([&global] {
+    CalibrateRequest r;
+    r.checkpoint = c.checkpoint;
+    r.config_file = c.config;
+    r.overrides = global.overrides;
+    r.manifest = c.manifest;
+    r.scenario = c.scenario;
+    if (c.policy_opt->count()) r.policy = c.policy;
+    if (c.far_opt->count()) r.target_far_per_hour = c.target_far;
+    r.out = c.out;
+    r.threads = global.threads;
+    std::cout << "calibrate: " << Calibrate(r).summary << "\n";
+  });
+
+  static EvaluateArgs e;
+  auto* ev = app.add_subcommand("evaluate",
+                                "detection rate, false alarms, balanced accuracy, AUC and pAUC per model and height, with baselines");
+  auto* ck = ev->add_option("--checkpoint", e.checkpoint, "one training run folder");
+  auto* sw = ev->add_option("--sweep", e.sweep, "a sweep folder: every run in it (runs without calib.json are calibrated first)");
+  ck->excludes(sw);
+  ev->add_option("--calibration", e.calibration, "calib.json of --checkpoint (default: <run>/calib.json)")->needs(ck);
+  AddConfigOptions(ev, &e.config, &global);
+  ev->get_option("--config")->required();
+  ev->add_option("--manifest", e.manifest, "evaluation corpus manifest CSV (may be a different corpus from training's)")->required();
+  e.count_opt = ev->add_option("--count", e.count, "victim audios per height, and victim-free audios (default: evaluate.count)");
+  ev->add_option("--heights", e.heights, "heights in m (default: the scenario's)");
+  ev->add_flag("--no-baselines", e.no_baselines, "skip the band-energy and dense-autoencoder baselines");
+  ev->add_option("--out", e.out, "output folder")->required();
+  ev->callback([&global] {
+    EvaluateRequest r;
+    r.checkpoint = e.checkpoint;
+    r.sweep_dir = e.sweep;
+    r.calibration = e.calibration;
+    r.config_file = e.config;
+    r.overrides = global.overrides;
+    r.manifest = e.manifest;
+    if (e.count_opt->count()) r.count = e.count;
+    r.heights_m = e.heights;
+    r.baselines = !e.no_baselines;
+    r.out = e.out;
+    r.threads = global.threads;
+    const EvaluateResult res = Evaluate(r);
+    std::cout << "evaluate: " << res.describe << "\n" << res.table << "wrote " << res.out.string()
+              << "/{results.csv,baselines.csv,evaluation_audio.csv,summary.json,accuracy_vs_rho.png,auc_vs_rho.png}\n";
+  });
+}
+
+}  // namespace skyear

@@ -1,0 +1,101 @@
+// Test-audio sets (see audio_set.h).
+#include "calibrate/audio_set.h"
+
+#include <cmath>
+#include <cstring>
+
+#include "core/error.h"
+#include "core/logging.h"
+#include "core/rng.h"
+
+namespace skyear {
+namespace fs = std::filesystem;
+
+void AudioSetSpec::Validate() const {
+  if (victim_free < 1) throw ConfigError(purpose + " set: expected >= 1 victim-free audio, got " + std::to_string(victim_free));
+  if (victims_per_height < 0) throw ConfigError(purpose + " set: negative victim count");
+  for (double h : heights_m)
+    if (!(h > 0)) throw ConfigError(purpose + " set: heights must be > 0 m, got " + std::to_string(h));
+}
+
+uint64_t AudioSetSeed(const AudioSetSpec& spec, double height_m, bool victim_free, int index) {
+  uint64_t h_bits;
+  std::memcpy(&h_bits, &height_m, sizeof h_bits);
+  return DeriveSeed(spec.seed, {HashString(spec.purpose), h_bits, victim_free ? 1u : 0u, static_cast<uint64_t>(index)});
+}
+
+std::vector<uint64_t> AudioSetSeeds(const AudioSetSpec& spec) {
+  std::vector<uint64_t> seeds;
+  for (double h : spec.heights_m)
+    for (int i = 0; i < spec.victims_per_height; ++i) seeds.push_back(AudioSetSeed(spec, h, false, i));
+  for (int i = 0; i < spec.victim_free; ++i) seeds.push_back(AudioSetSeed(spec, 0.0, true, i));
+  return seeds;
+}
+
+std::string CanonicalFile(const CorpusEntry& entry) {
+  std::error_code ec;
+  const fs::path p = fs::weakly_canonical(fs::absolute(entry.path), ec);
+  return ec ? fs::absolute(entry.path).lexically_normal().string() : p.string();
+}
+
+std::set<std::string> CanonicalFiles(const std::vector<CorpusEntry>& entries) {
+  std::set<std::string> out;
+  for (const auto& e : entries) out.insert(CanonicalFile(e));
+  return out;
+}
+
+std::vector<CorpusEntry> Excluding(const std::vector<CorpusEntry>& entries, const std::set<std::string>& exclude) {
+  std::vector<CorpusEntry> out;
+  for (const auto& e : entries)
+    if (!exclude.count(CanonicalFile(e))) out.push_back(e);
+  return out;
+}
+
+std::vector<CorpusEntry> CalibrationVictims(const std::vector<CorpusEntry>& victims, double fraction, int64_t seed,
+                                            const std::string& group_regex) {
+  SplitOptions split;
+  split.validation_fraction = fraction;
+  split.seed = static_cast<int64_t>(DeriveSeed(static_cast<uint64_t>(seed), {HashString("calibration-victims")}));
+  split.group_regex = group_regex;
+  return SplitByRecording(victims, split).validation;
+}
+
+std::vector<std::vector<ScoredAudio>> ScoreAudioSet(const TestAudioGenerator& generator, const AudioSetSpec& spec,
+                                                    const std::vector<WindowDetector*>& detectors,
+                                                    const WindowLayout& layout) {
+  spec.Validate();
+  struct Item {
+    double height;
+    bool victim;
+    int index;
+  };
+  std::vector<Item> items;
+  for (double h : spec.heights_m)
+    for (int i = 0; i < spec.victims_per_height; ++i) items.push_back({h, true, i});
+  for (int i = 0; i < spec.victim_free; ++i) items.push_back({0.0, false, i});
+  std::vector<std::vector<ScoredAudio>> out(detectors.size());
+  Progress progress(spec.purpose + " audio", static_cast<int64_t>(items.size()));
+  for (size_t k = 0; k < items.size(); ++k) {
+    const Item& it = items[k];
+    ScoredAudio a;
+    a.seed = AudioSetSeed(spec, it.height, !it.victim, it.index);
+    const TestAudio t = generator.Make(a.seed, it.victim ? it.height : 1.0, it.victim);
+    a.height_m = it.height;
+    a.has_victim = t.has_victim;
+    a.victim_start_s = t.victim_start_s;
+    a.victim_end_s = t.victim_end_s;
+    a.snr_db = t.snr_db;
+    a.duration_s = static_cast<double>(t.mix.size()) / t.sample_rate;
+    a.victim_files = t.victim_files;
+    for (size_t d = 0; d < detectors.size(); ++d) {
+      ScoredAudio scored = a;
+      scored.window_scores = detectors[d]->ScoreWindows(t.mix, layout);
+      out[d].push_back(std::move(scored));
+    }
+    progress.Update(static_cast<int64_t>(k + 1));
+  }
+  progress.Finish();
+  return out;
+}
+
+}  // namespace skyear

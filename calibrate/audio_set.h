@@ -1,0 +1,56 @@
+// Labelled test-audio sets for calibration and evaluation, and the data they may use.
+//
+// Isolation: the set's seeds derive from (seed, purpose, height, victim flag, index), so the
+// calibration and evaluation sets never share a seed; background recordings exclude the
+// model's training files; calibration takes the victim recording groups that a seeded
+// split reserves for it, and evaluation every other victim recording of its corpus.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "calibrate/scored_audio.h"
+#include "calibrate/window_detector.h"
+#include "datasets/corpus.h"
+#include "datasets/test_audio.h"
+
+namespace skyear {
+
+struct AudioSetSpec {
+  std::string purpose;  // "calibration" | "evaluation"
+  uint64_t seed = 0;
+  std::vector<double> heights_m;
+  int victims_per_height = 0;
+  int victim_free = 0;
+
+  void Validate() const;  // counts >= 1 (victim-free) and >= 0 (victims), heights > 0
+  int total() const { return static_cast<int>(heights_m.size()) * victims_per_height + victim_free; }
+};
+
+// The generator seed of audio `index` of a set (victim-free audio: height 0).
+uint64_t AudioSetSeed(const AudioSetSpec& spec, double height_m, bool victim_free, int index);
+// Every seed of a set, in generation order.
+std::vector<uint64_t> AudioSetSeeds(const AudioSetSpec& spec);
+
+// Canonical absolute path of a corpus file, for comparing files across manifests.
+std::string CanonicalFile(const CorpusEntry& entry);
+std::set<std::string> CanonicalFiles(const std::vector<CorpusEntry>& entries);
+
+// Entries whose canonical file is not in `exclude`.
+std::vector<CorpusEntry> Excluding(const std::vector<CorpusEntry>& entries, const std::set<std::string>& exclude);
+
+// The victim recordings reserved for calibration: a seeded split by recording group in
+// which `fraction` of the groups go to calibration.
+std::vector<CorpusEntry> CalibrationVictims(const std::vector<CorpusEntry>& victims, double fraction, int64_t seed,
+                                            const std::string& group_regex);
+
+// Makes every audio of `spec` with `generator` and scores it with each detector:
+// result[d][i] is audio i scored by detectors[d].
+std::vector<std::vector<ScoredAudio>> ScoreAudioSet(const TestAudioGenerator& generator, const AudioSetSpec& spec,
+                                                    const std::vector<WindowDetector*>& detectors,
+                                                    const WindowLayout& layout);
+
+}  // namespace skyear

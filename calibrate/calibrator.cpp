@@ -1,0 +1,374 @@
+// Threshold calibration (see calibrator.h).
+#include "calibrate/calibrator.h"
+
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "calibrate/mae_detector.h"
+#include "calibrate/metrics.h"
+#include "calibrate/set_metrics.h"
+#include "core/error.h"
+#include "core/files.h"
+#include "core/options.h"
+#include "core/plot.h"
+#include "datasets/audio_pool.h"
+#include "datasets/hdf5_util.h"
+#include "skyear/version.h"
+#include "train/checkpoint.h"
+
+namespace skyear {
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+void CalibrateOptions::Validate() const {
+  threshold.Validate();
+  if (victims_per_height < 1)
+    throw ConfigError("calibrate.victims_per_height: expected >= 1, got " + std::to_string(victims_per_height));
+  if (victim_free < 1) throw ConfigError("calibrate.victim_free: expected >= 1, got " + std::to_string(victim_free));
+  RequirePositive(hop_seconds, "calibrate.hop_seconds");
+  if (!(victim_fraction > 0 && victim_fraction < 1))
+    throw ConfigError("calibrate.victim_fraction: expected 0 < f < 1, got " + std::to_string(victim_fraction));
+  if (!(window_overlap > 0 && window_overlap <= 1))
+    throw ConfigError("calibrate.window_overlap: expected 0 < x <= 1, got " + std::to_string(window_overlap));
+  if (!(pauc_max_fpr > 0 && pauc_max_fpr <= 1))
+    throw ConfigError("calibrate.pauc_max_fpr: expected 0 < x <= 1, got " + std::to_string(pauc_max_fpr));
+  if (score_modes.empty()) throw ConfigError("calibrate.score_modes: expected at least one of complementary, fixed");
+  for (const auto& m : score_modes) RequireOneOf(m, {"complementary", "fixed"}, "calibrate.score_modes");
+  if (batch_size < 1) throw ConfigError("calibrate.batch_size: expected >= 1");
+}
+
+void EvaluateOptions::Validate() const {
+  if (count < 1) throw ConfigError("evaluate.count (--count): expected >= 1, got " + std::to_string(count));
+  for (const auto& b : baselines) RequireOneOf(b, {"band-energy", "dense-ae"}, "evaluate.baselines");
+  band_energy.Validate();
+}
+
+HarnessConfig LoadHarnessConfig(const fs::path& file, const std::vector<std::string>& overrides) {
+  HarnessConfig h;
+  h.config = LoadConfig(file, overrides);
+  ReadOptions(h.config.root["calibrate"], file.string(), h.calibrate, "calibrate");
+  ReadOptions(h.config.root["evaluate"], file.string(), h.evaluate, "evaluate");
+  h.calibrate.Validate();
+  h.evaluate.Validate();
+  h.evaluate.dense_ae.Validate(h.config.data.frontend.n_frames);
+  return h;
+}
+
+void CheckModelMatchesConfig(const TrainedModelInfo& model, const LoadedConfig& config) {
+  const std::string mine = OptionsToString(model.frontend), theirs = OptionsToString(config.data.frontend);
+  if (mine != theirs)
+    throw ConfigError(config.file.string() + ": frontend differs from the one " + model.weights_dir.string() +
+                      " was trained with:\n" + mine + "expected by the model, config has:\n" + theirs);
+  if (model.patch.size != config.data.patch.size)
+    throw ConfigError(config.file.string() + ": patch.size " + std::to_string(config.data.patch.size) + ", the model uses " +
+                      std::to_string(model.patch.size));
+}
+
+std::set<std::string> TrainingFiles(const TrainedModelInfo& model) {
+  std::error_code ec;
+  if (!fs::is_regular_file(model.manifest, ec))
+    throw InputError(model.run_dir.string() + "/config.yaml: training manifest '" + model.manifest +
+                     "' not found; it is needed to keep the model's training files out of calibration and evaluation");
+  const Corpus corpus = LoadManifest(model.manifest).ForScenario(model.scenario.name);
+  return CanonicalFiles(SplitByRecording(corpus.entries, model.corpus.split).train);
+}
+
+namespace {
+
+std::string Fixed(double v, int digits = 4) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+  return buf;
+}
+
+std::string HeightKey(double h) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", h);
+  return buf;
+}
+
+void WriteScores(const fs::path& path, const std::vector<ScoredAudio>& audios, const WindowLayout& layout,
+                 double window_overlap, const std::string& provenance) {
+  std::vector<double> scores, starts, heights, has_victim, v_start, v_end, snr;
+  std::vector<int64_t> audio_of, label, seeds;
+  const double needed = window_overlap * layout.ClipSeconds();
+  for (size_t i = 0; i < audios.size(); ++i) {
+    const auto& a = audios[i];
+    seeds.push_back(static_cast<int64_t>(a.seed));
+    heights.push_back(a.height_m);
+    has_victim.push_back(a.has_victim ? 1 : 0);
+    v_start.push_back(a.victim_start_s);
+    v_end.push_back(a.victim_end_s);
+    snr.push_back(a.snr_db);
+    for (size_t w = 0; w < a.window_scores.size(); ++w) {
+      scores.push_back(a.window_scores[w]);
+      starts.push_back(layout.StartSeconds(static_cast<int64_t>(w)));
+      audio_of.push_back(static_cast<int64_t>(i));
+      const double overlap = VictimOverlapSeconds(a, layout, static_cast<int64_t>(w));
+      label.push_back(!a.has_victim ? 0 : overlap >= needed - 1e-9 ? 1 : -1);
+    }
+  }
+  AtomicFile out(path);
+  {
+    hdf5::H5Id file(H5Fcreate(out.temp_path().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
+    if (file < 0) throw OutputError(path.string() + ": cannot create HDF5 file");
+    hdf5::WriteVector(file, "/window_score", scores);
+    hdf5::WriteVector(file, "/window_start_s", starts);
+    hdf5::WriteVector(file, "/window_audio", audio_of);
+    hdf5::WriteVector(file, "/window_label", label);  // 1 victim, 0 victim-free, -1 left out (partial/background)
+    hdf5::WriteVector(file, "/audio_seed", seeds);    // uint64 seeds stored bit for bit as int64
+    hdf5::WriteVector(file, "/audio_height_m", heights);
+    hdf5::WriteVector(file, "/audio_has_victim", has_victim);
+    hdf5::WriteVector(file, "/audio_victim_start_s", v_start);
+    hdf5::WriteVector(file, "/audio_victim_end_s", v_end);
+    hdf5::WriteVector(file, "/audio_snr_db", snr);
+    hdf5::WriteAttr(file, "clip_seconds", layout.ClipSeconds());
+    hdf5::WriteAttr(file, "hop_seconds", static_cast<double>(layout.hop_samples) / layout.sample_rate);
+    hdf5::WriteAttr(file, "provenance", provenance);
+  }
+  out.Commit();
+}
+
+void WriteCalibrationPlot(const fs::path& png, const std::vector<ScoredAudio>& audios, const WindowLayout& layout,
+                          double threshold, double overlap, const std::string& title) {
+  if (!PlottingAvailable()) return;
+  std::vector<double> scores;
+  std::vector<int> labels;
+  WindowLabels(audios, layout, overlap, &scores, &labels);
+  const RocCurve roc = ComputeRoc(scores, labels);
+  PlotPanel roc_panel{"window-level ROC", "false-positive rate", "true-positive rate", false, {}};
+  roc_panel.series.push_back({"ROC", roc.fpr, roc.tpr, "lines"});
+  roc_panel.series.push_back({"chance", {0, 1}, {0, 1}, "lines dashtype 2"});
+  PlotPanel score_panel{"audio scores (sorted)", "rank", "D_re", true, {}};
+  PlotSeries pos{"with victim", {}, {}, "points"}, neg{"victim-free", {}, {}, "points"};
+  std::vector<double> p, n;
+  for (const auto& a : audios) (a.has_victim ? p : n).push_back(AudioScore(a, layout));
+  std::sort(p.begin(), p.end());
+  std::sort(n.begin(), n.end());
+  for (size_t i = 0; i < p.size(); ++i) pos.x.push_back(static_cast<double>(i) / std::max<size_t>(1, p.size() - 1)), pos.y.push_back(p[i]);
+  for (size_t i = 0; i < n.size(); ++i) neg.x.push_back(static_cast<double>(i) / std::max<size_t>(1, n.size() - 1)), neg.y.push_back(n[i]);
+  score_panel.series = {pos, neg, {"D_th", {0, 1}, {threshold, threshold}, "lines dashtype 2"}};
+  score_panel.xlabel = "rank (fraction)";
+  WritePlotPng(png, Figure{title, 900, 900, {roc_panel, score_panel}});
+}
+
+}  // namespace
+
+CalibrationResult Calibrate(const CalibrateRequest& request) {
+  const TrainedModelInfo model = ReadTrainedModelInfo(request.checkpoint);
+  if (!request.scenario.empty() && request.scenario != model.scenario.name)
+    throw ConfigError("--scenario " + request.scenario + ": " + model.weights_dir.string() + " is a model of scenario " +
+                      model.scenario.name);
+  HarnessConfig h = LoadHarnessConfig(request.config_file, request.overrides);
+  if (request.policy) h.calibrate.threshold.policy = *request.policy;
+  if (request.target_far_per_hour) h.calibrate.threshold.target_far_per_hour = *request.target_far_per_hour;
+  h.calibrate.Validate();
+  const CalibrateOptions& o = h.calibrate;
+  CheckModelMatchesConfig(model, h.config);
+  if (request.manifest.empty()) throw ConfigError("--manifest: expected the corpus manifest CSV");
+
+  // Data: the scenario's recordings minus the model's training files; the calibration share
+  // of the victim recordings.
+  const Corpus corpus = LoadManifest(request.manifest).ForScenario(model.scenario.name);
+  const std::set<std::string> training = TrainingFiles(model);
+  const auto uav = Excluding(corpus.OfRole(Role::kUav), training);
+  const auto amb = Excluding(corpus.OfRole(Role::kAmbience), training);
+  if (uav.empty() || amb.empty())
+    throw InputError(request.manifest + ": every UAV or " + model.scenario.name +
+                     " ambience recording was used to train the model; calibration needs held-out ones");
+  const auto all_victims = corpus.OfRole(Role::kVictim);
+  const auto victims = CalibrationVictims(all_victims, o.victim_fraction, o.seed, model.corpus.split.group_regex);
+  if (victims.size() < 2)
+    throw InputError(request.manifest + ": the calibration share of the victim recordings holds " +
+                     std::to_string(victims.size()) + " of " + std::to_string(all_victims.size()) +
+                     " recordings; test audio needs clips from at least 2 (add victim recordings or raise calibrate.victim_fraction)");
+  const int sr = model.frontend.stft.sample_rate;
+  spdlog::info("calibrate: {} UAV, {} ambience (training files excluded), {} victim recordings", uav.size(), amb.size(),
+               victims.size());
+  const AudioPool uav_pool(uav, sr, model.corpus, request.threads), amb_pool(amb, sr, model.corpus, request.threads);
+  const AudioPool victim_pool(victims, sr, model.corpus, request.threads);
+  const TestAudioGenerator generator(uav_pool, amb_pool, victim_pool, model.scenario, model.full_scale_db_spl,
+                                     h.config.data.test_audio);
+
+  AudioSetSpec spec{"calibration", static_cast<uint64_t>(o.seed), model.scenario.heights_m, o.victims_per_height,
+                    o.victim_free};
+  const WindowLayout layout{sr, model.frontend.ClipSamples(), std::max<int64_t>(1, std::llround(o.hop_seconds * sr))};
+  std::vector<std::unique_ptr<MaeDetector>> detectors;
+  std::vector<WindowDetector*> pointers;
+  for (const auto& mode : o.score_modes) {
+    detectors.push_back(std::make_unique<MaeDetector>(LoadTrainedMae(model, mode), model.frontend, o.batch_size));
+    pointers.push_back(detectors.back().get());
+  }
+  spdlog::info("calibrate: {} test audios x {} score mode(s), hop {} s", spec.total(), o.score_modes.size(), o.hop_seconds);
+  const auto sets = ScoreAudioSet(generator, spec, pointers, layout);
+
+  // Score mode by window-level AUC.
+  json mode_auc = json::object();
+  size_t best = 0;
+  double best_auc = -1;
+  for (size_t d = 0; d < sets.size(); ++d) {
+    std::vector<double> s;
+    std::vector<int> l;
+    WindowLabels(sets[d], layout, o.window_overlap, &s, &l);
+    const double auc = RocAuc(s, l);
+    mode_auc[o.score_modes[d]] = auc;
+    if (auc > best_auc) {
+      best_auc = auc;
+      best = d;
+    }
+  }
+  const auto& set = sets[best];
+  const std::string mode = o.score_modes[best];
+  const ThresholdChoice choice = ChooseThreshold(set, layout, o.threshold);
+  const SetMetrics m = MeasureSet(set, layout, choice.threshold, o.window_overlap, o.pauc_max_fpr);
+
+  const fs::path out = request.out.empty() ? model.run_dir / "calib.json" : request.out;
+  const fs::path scores_file = out.parent_path() / (out.stem().string() + "_scores.h5");
+  const fs::path png = out.parent_path() / (out.stem().string() + ".png");
+  if (!out.parent_path().empty()) EnsureDirectory(out.parent_path());
+
+  json j;
+  j["format"] = "skyear-calibration-1";
+  j["toolkit_version"] = SKYEAR_VERSION;
+  j["checkpoint"] = fs::absolute(model.weights_dir).lexically_normal().string();
+  j["config_hash"] = model.state.config_hash;
+  j["scenario"] = model.scenario.name;
+  j["model_preset"] = model.model_preset;
+  j["mask_ratio"] = model.model.mask_ratio;
+  j["top_k_percent"] = model.model.top_k_percent;
+  j["score_mode"] = mode;
+  j["score_mode_auc"] = mode_auc;
+  j["threshold"] = choice.threshold;
+  j["policy"] = choice.policy;
+  j["policy_detail"] = choice.detail;
+  j["policy_options"] = {{"target_far_per_hour", o.threshold.target_far_per_hour}, {"gamma_quantile", o.threshold.gamma_quantile}};
+  j["auc"] = m.auc;
+  j["pauc"] = m.pauc;
+  j["pauc_max_fpr"] = o.pauc_max_fpr;
+  j["audio_auc"] = m.audio_auc;
+  j["tpr"] = m.counts.detection_rate();
+  j["fpr"] = m.counts.false_alarm_rate();
+  j["balanced_accuracy"] = m.counts.balanced_accuracy();
+  j["false_alarms_per_hour"] = m.counts.false_alarms_per_hour();
+  j["detection_rate_by_height"] = json::object();
+  j["mean_snr_db_by_height"] = json::object();
+  for (const auto& [hgt, hm] : m.by_height) {
+    j["detection_rate_by_height"][HeightKey(hgt)] = hm.counts.detection_rate();
+    j["mean_snr_db_by_height"][HeightKey(hgt)] = hm.mean_snr_db;
+  }
+  j["counts"] = {{"victim_audios", m.counts.victim_audios},
+                 {"detected", m.counts.detected},
+                 {"victim_free_audios", m.counts.victim_free_audios},
+                 {"false_alarm_audios", m.counts.false_alarm_audios},
+                 {"false_alarm_events", m.counts.false_alarm_events},
+                 {"victim_free_seconds", m.counts.victim_free_seconds},
+                 {"positive_windows", m.positive_windows},
+                 {"negative_windows", m.negative_windows}};
+  j["set"] = {{"purpose", spec.purpose},        {"seed", o.seed},
+              {"heights_m", spec.heights_m},     {"victims_per_height", spec.victims_per_height},
+              {"victim_free", spec.victim_free}, {"hop_seconds", o.hop_seconds},
+              {"window_overlap", o.window_overlap}, {"victim_fraction", o.victim_fraction},
+              {"clip_seconds", layout.ClipSeconds()}};
+  json seeds = json::array();
+  for (uint64_t s : AudioSetSeeds(spec)) seeds.push_back(s);
+  j["seeds"] = seeds;
+  j["corpus"] = {{"manifest", fs::absolute(request.manifest).lexically_normal().string()},
+                 {"training_manifest", model.manifest},
+                 {"uav_recordings", uav.size()},
+                 {"ambience_recordings", amb.size()},
+                 {"victim_recordings", victims.size()},
+                 {"training_files_excluded", training.size()}};
+  json vfiles = json::array();
+  for (const auto& f : CanonicalFiles(victims)) vfiles.push_back(f);
+  j["calibration_victim_files"] = vfiles;
+  j["propagation"] = {{"law", model.scenario.propagation.law},
+                      {"alpha", model.scenario.propagation.alpha},
+                      {"reference_distance_m", model.scenario.propagation.reference_distance_m}};
+  j["levels_db_spl"] = {{"uav", model.scenario.levels.uav_db_spl},
+                        {"ambience", model.scenario.levels.ambience_db_spl},
+                        {"victim", model.scenario.levels.victim_db_spl}};
+  j["config_file"] = request.config_file.string();
+  j["overrides"] = request.overrides;
+  j["scores_file"] = scores_file.filename().string();
+
+  std::ostringstream prov;
+  prov << "calibration of " << model.Describe() << "; corpus " << request.manifest << "; config "
+       << request.config_file.string() << "; seed " << o.seed << "; " << model.scenario.propagation.law
+       << " law, alpha " << model.scenario.propagation.alpha;
+  WriteScores(scores_file, set, layout, o.window_overlap, prov.str());
+  try {
+    WriteCalibrationPlot(png, set, layout, choice.threshold, o.window_overlap,
+                         model.scenario.name + ", rho " + Fixed(model.model.mask_ratio, 3) + ", " + mode + " masks, D_th " +
+                             Fixed(choice.threshold));
+  } catch (const OutputError& e) {
+    spdlog::warn("calibrate: no plot ({})", e.what());
+  }
+  WriteTextFileAtomic(out, j.dump(2) + "\n");
+
+  CalibrationResult result;
+  result.record = ReadCalibration(out);
+  std::ostringstream s;
+  s << prov.str() << "\n"
+    << "score mode " << mode << " (window AUC";
+  for (auto it = mode_auc.begin(); it != mode_auc.end(); ++it) s << " " << it.key() << " " << Fixed(it.value());
+  s << "), policy " << choice.policy << ": " << choice.detail << "\n"
+    << "D_th " << Fixed(choice.threshold) << "  AUC " << Fixed(m.auc) << "  pAUC(" << o.pauc_max_fpr << ") " << Fixed(m.pauc)
+    << "  detection " << Fixed(m.counts.detection_rate(), 3) << "  false alarms " << Fixed(m.counts.false_alarm_rate(), 3)
+    << " per audio, " << Fixed(m.counts.false_alarms_per_hour(), 2) << " per hour\n";
+  for (const auto& [hgt, hm] : m.by_height)
+    s << "  h " << HeightKey(hgt) << " m: detection " << Fixed(hm.counts.detection_rate(), 3) << ", mean SNR "
+      << Fixed(hm.mean_snr_db, 1) << " dB, window AUC " << Fixed(hm.auc) << "\n";
+  s << "wrote " << out.string() << ", " << scores_file.string();
+  result.summary = s.str();
+  return result;
+}
+
+CalibrationRecord ReadCalibration(const fs::path& file) {
+  std::error_code ec;
+  if (!fs::is_regular_file(file, ec))
+    throw InputError(file.string() + ": no calibration file (run `skyear calibrate` first, or pass --calibration)");
+  json j;
+  try {
+    j = json::parse(ReadTextFile(file));
+  } catch (const json::exception& e) {
+    throw InputError(file.string() + ": not JSON (" + e.what() + ")");
+  }
+  CalibrationRecord r;
+  r.file = file;
+  std::string key;
+  try {
+    key = "format";
+    if (j.at(key) != "skyear-calibration-1")
+      throw InputError(file.string() + ": format '" + j.at(key).dump() + "', expected skyear-calibration-1");
+    key = "config_hash", r.config_hash = j.at(key);
+    key = "scenario", r.scenario = j.at(key);
+    key = "score_mode", r.score_mode = j.at(key);
+    key = "policy", r.policy = j.at(key);
+    key = "mask_ratio", r.mask_ratio = j.at(key);
+    key = "threshold", r.threshold = j.at(key);
+    key = "pauc_max_fpr", r.pauc_max_fpr = j.at(key);
+    key = "policy_options", r.threshold_options.target_far_per_hour = j.at(key).at("target_far_per_hour");
+    r.threshold_options.gamma_quantile = j.at(key).at("gamma_quantile");
+    r.threshold_options.policy = r.policy;
+    key = "set";
+    const json& s = j.at(key);
+    r.set.purpose = s.at("purpose");
+    r.set.seed = s.at("seed").get<int64_t>();
+    r.set.heights_m = s.at("heights_m").get<std::vector<double>>();
+    r.set.victims_per_height = s.at("victims_per_height");
+    r.set.victim_free = s.at("victim_free");
+    r.hop_seconds = s.at("hop_seconds");
+    r.window_overlap = s.at("window_overlap");
+    key = "calibration_victim_files";
+    for (const auto& f : j.at(key)) r.victim_files.insert(f.get<std::string>());
+  } catch (const json::exception& e) {
+    throw InputError(file.string() + ": key '" + key + "' missing or malformed (" + e.what() + ")");
+  }
+  if (!std::isfinite(r.threshold)) throw InputError(file.string() + ": threshold is not a finite number");
+  return r;
+}
+
+}  // namespace skyear

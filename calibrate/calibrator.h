@@ -1,0 +1,70 @@
+// Threshold calibration (`skyear calibrate`): a seeded calibration set of test audio with
+// and without victims at the scenario's heights, built from recordings the model never
+// trained on, scored window by window with each candidate score mode; the mode with the
+// highest window-level AUC is kept and D_th chosen by the policy. Writes calib.json, the
+// window scores and labels as HDF5 (calib_scores.h5) and calib.png, all atomically.
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "calibrate/audio_set.h"
+#include "calibrate/calibrate_options.h"
+#include "datasets/data_config.h"
+#include "train/checkpoint_state.h"
+
+namespace skyear {
+
+// The config file with its calibrate/evaluate sections read and validated.
+struct HarnessConfig {
+  LoadedConfig config;
+  CalibrateOptions calibrate;
+  EvaluateOptions evaluate;
+};
+HarnessConfig LoadHarnessConfig(const std::filesystem::path& file, const std::vector<std::string>& overrides);
+
+// Throws ConfigError when the model's frontend or patch grid differ from the config's.
+void CheckModelMatchesConfig(const TrainedModelInfo& model, const LoadedConfig& config);
+
+// Canonical paths of the files the model trained on (its manifest, scenario and split).
+// Throws InputError when the training manifest cannot be read: without it nothing proves
+// that calibration audio is held out.
+std::set<std::string> TrainingFiles(const TrainedModelInfo& model);
+
+struct CalibrateRequest {
+  std::filesystem::path checkpoint;
+  std::filesystem::path config_file;
+  std::vector<std::string> overrides;
+  std::string manifest;           // the corpus to build calibration audio from
+  std::string scenario;           // optional: must equal the checkpoint's
+  std::optional<std::string> policy;
+  std::optional<double> target_far_per_hour;
+  std::filesystem::path out;      // calib.json; empty: <run>/calib.json
+  int threads = 0;
+};
+
+// What evaluation needs from a calib.json.
+struct CalibrationRecord {
+  std::filesystem::path file;
+  std::string config_hash, scenario, score_mode, policy;
+  double mask_ratio = 0, threshold = 0;
+  AudioSetSpec set;
+  double hop_seconds = 0.5, window_overlap = 0.5, pauc_max_fpr = 0.1;
+  ThresholdPolicyOptions threshold_options;
+  std::set<std::string> victim_files;  // canonical paths of the victim recordings calibration used
+};
+
+struct CalibrationResult {
+  CalibrationRecord record;
+  std::string summary;  // a few lines for the console: provenance and metrics
+};
+
+CalibrationResult Calibrate(const CalibrateRequest& request);
+
+// Throws InputError naming the file and key for anything missing or malformed.
+CalibrationRecord ReadCalibration(const std::filesystem::path& file);
+
+}  // namespace skyear

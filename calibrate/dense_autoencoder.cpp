@@ -1,0 +1,119 @@
+// DCASE-style dense autoencoder baseline (see dense_autoencoder.h).
+#include "calibrate/dense_autoencoder.h"
+
+#include <spdlog/spdlog.h>
+#include <torch/torch.h>
+
+#include <numeric>
+
+#include "core/error.h"
+#include "core/logging.h"
+#include "core/parallel.h"
+#include "core/rng.h"
+#include "datasets/feature_store.h"
+
+namespace skyear {
+
+void DenseAutoencoderOptions::Validate(int n_frames) const {
+  if (context_frames < 1 || context_frames > n_frames)
+    throw ConfigError("evaluate.dense_ae.context_frames: expected 1.." + std::to_string(n_frames) + ", got " +
+                      std::to_string(context_frames));
+  if (hidden < 1 || hidden_layers < 1 || bottleneck < 1)
+    throw ConfigError("evaluate.dense_ae: hidden, hidden_layers and bottleneck must be >= 1");
+  if (epochs < 1 || training_mixes < 1 || batch_size < 2)
+    throw ConfigError("evaluate.dense_ae: epochs and training_mixes must be >= 1, batch_size >= 2");
+  if (!(learning_rate > 0)) throw ConfigError("evaluate.dense_ae.learning_rate: expected > 0");
+}
+
+struct DenseAutoencoderDetector::Net {
+  torch::nn::Sequential seq;
+};
+
+namespace {
+
+torch::nn::Sequential MakeNet(int input, const DenseAutoencoderOptions& o) {
+  torch::nn::Sequential s;
+  auto block = [&](int in, int out) {
+    s->push_back(torch::nn::Linear(in, out));
+    s->push_back(torch::nn::BatchNorm1d(out));
+    s->push_back(torch::nn::ReLU());
+  };
+  int width = input;
+  for (int i = 0; i < o.hidden_layers; ++i, width = o.hidden) block(width, o.hidden);
+  block(width, o.bottleneck);
+  width = o.bottleneck;
+  for (int i = 0; i < o.hidden_layers; ++i, width = o.hidden) block(width, o.hidden);
+  s->push_back(torch::nn::Linear(width, input));
+  return s;
+}
+
+// [clips, F, T] log-Mel -> [clips * (T - ctx + 1), ctx * F] stacked frame vectors.
+torch::Tensor StackFrames(const torch::Tensor& clips, int ctx) {
+  const int64_t T = clips.size(2);
+  const torch::Tensor frames = clips.transpose(1, 2);  // [clips, T, F]
+  std::vector<torch::Tensor> parts;
+  for (int c = 0; c < ctx; ++c) parts.push_back(frames.slice(1, c, T - ctx + 1 + c));
+  return torch::cat(parts, 2).reshape({-1, ctx * clips.size(1)});
+}
+
+}  // namespace
+
+DenseAutoencoderDetector::DenseAutoencoderDetector(const FrontendOptions& frontend, const DenseAutoencoderOptions& options,
+                                                   const TrainingMixer& mixer, int threads)
+    : frontend_(frontend), options_(options), net_(std::make_unique<Net>()) {
+  options_.Validate(frontend.n_frames);
+  const int F = frontend.mel.n_mels, T = frontend.n_frames;
+  torch::Tensor clips = torch::empty({options_.training_mixes, F, T});
+  float* data = clips.data_ptr<float>();
+  ParallelFor(options_.training_mixes, threads, [&](int64_t i) {
+    const std::vector<float> wave = mixer.Sample(static_cast<uint64_t>(i));
+    frontend_.ComputeClip(wave.data(), data + i * F * T);
+  });
+  mean_ = clips.mean().item<double>();
+  std_ = std::max(clips.std().item<double>(), 1e-6);
+  const torch::Tensor x = StackFrames((clips - mean_) / std_, options_.context_frames);
+  torch::manual_seed(static_cast<uint64_t>(options_.seed));
+  net_->seq = MakeNet(static_cast<int>(x.size(1)), options_);
+  torch::optim::Adam optimizer(net_->seq->parameters(), torch::optim::AdamOptions(options_.learning_rate));
+  const int64_t n = x.size(0), steps_per_epoch = n / options_.batch_size;
+  Rng rng(DeriveSeed(static_cast<uint64_t>(options_.seed), {HashString("dense-ae-shuffle")}));
+  std::vector<int64_t> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  net_->seq->train();
+  Progress progress("dense-ae baseline training", options_.epochs * steps_per_epoch);
+  for (int e = 0; e < options_.epochs; ++e) {
+    for (int64_t i = n - 1; i > 0; --i) std::swap(order[i], order[rng.Below(static_cast<uint64_t>(i + 1))]);
+    const torch::Tensor perm = torch::from_blob(order.data(), {n}, torch::kLong);
+    double epoch_loss = 0;
+    for (int64_t b = 0; b < steps_per_epoch; ++b) {
+      const torch::Tensor batch = x.index_select(0, perm.slice(0, b * options_.batch_size, (b + 1) * options_.batch_size));
+      optimizer.zero_grad();
+      const torch::Tensor loss = torch::mse_loss(net_->seq->forward(batch), batch);
+      loss.backward();
+      optimizer.step();
+      epoch_loss += loss.item<double>();
+      progress.Update(e * steps_per_epoch + b + 1);
+    }
+    final_loss_ = epoch_loss / std::max<int64_t>(steps_per_epoch, 1);
+  }
+  progress.Finish();
+  net_->seq->eval();
+  spdlog::info("dense-ae baseline: {} vectors of {} values, {} epochs, final training MSE {:.4f}", n, x.size(1),
+               options_.epochs, final_loss_);
+}
+
+DenseAutoencoderDetector::~DenseAutoencoderDetector() = default;
+
+std::vector<double> DenseAutoencoderDetector::ScoreWindows(const std::vector<float>& audio, const WindowLayout& layout) {
+  torch::NoGradGuard no_grad;
+  const int F = frontend_.options().mel.n_mels, T = frontend_.options().n_frames;
+  const int64_t windows = layout.Count(static_cast<int64_t>(audio.size()));
+  if (windows == 0) return {};
+  torch::Tensor clips = torch::empty({windows, F, T});
+  for (int64_t w = 0; w < windows; ++w) frontend_.ComputeClip(audio.data() + layout.Start(w), clips.data_ptr<float>() + w * F * T);
+  const torch::Tensor x = StackFrames((clips - mean_) / std_, options_.context_frames);
+  const torch::Tensor err = (net_->seq->forward(x) - x).pow(2).mean(1).reshape({windows, -1}).mean(1).to(torch::kDouble).contiguous();
+  return std::vector<double>(err.data_ptr<double>(), err.data_ptr<double>() + windows);
+}
+
+}  // namespace skyear

@@ -1,0 +1,363 @@
+// The detection experiment (see evaluator.h).
+#include "calibrate/evaluator.h"
+
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <iostream>
+#include <sstream>
+
+#include "calibrate/audio_set.h"
+#include "calibrate/band_energy.h"
+#include "calibrate/calibrator.h"
+#include "calibrate/dense_autoencoder.h"
+#include "calibrate/mae_detector.h"
+#include "calibrate/set_metrics.h"
+#include "core/error.h"
+#include "core/files.h"
+#include "core/options.h"
+#include "core/plot.h"
+#include "core/rng.h"
+#include "datasets/audio_pool.h"
+#include "datasets/mixer.h"
+#include "skyear/version.h"
+#include "train/checkpoint.h"
+
+namespace skyear {
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+namespace {
+
+struct Model {
+  TrainedModelInfo info;
+  CalibrationRecord calib;
+};
+
+struct Row {
+  std::string detector;  // "mae" or a baseline name
+  std::string scenario;
+  double mask_ratio = 0;
+  double height_m = 0;
+  double threshold = 0;
+  HeightMetrics metrics;
+};
+
+std::string Num(double v, int digits = 4) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+  return buf;
+}
+
+std::vector<fs::path> RunFolders(const fs::path& sweep_dir) {
+  std::error_code ec;
+  if (!fs::is_directory(sweep_dir, ec)) throw InputError("--sweep " + sweep_dir.string() + ": not a folder");
+  std::vector<fs::path> runs;
+  for (const auto& e : fs::directory_iterator(sweep_dir))
+    if (e.is_directory() && fs::is_regular_file(e.path() / "config.yaml") && fs::is_regular_file(e.path() / "best" / "state.json"))
+      runs.push_back(e.path());
+  std::sort(runs.begin(), runs.end());
+  if (runs.empty()) throw InputError("--sweep " + sweep_dir.string() + ": no trained runs (folders with config.yaml and best/)");
+  return runs;
+}
+
+Model LoadModel(const fs::path& run, const fs::path& calibration, const EvaluateRequest& r) {
+  Model m;
+  m.info = ReadTrainedModelInfo(run);
+  const fs::path calib = !calibration.empty() ? calibration : m.info.run_dir / "calib.json";
+  std::error_code ec;
+  if (!fs::is_regular_file(calib, ec)) {
+    if (!calibration.empty()) throw InputError("--calibration " + calibration.string() + ": no such file");
+    spdlog::info("evaluate: {} has no calib.json; calibrating it on its training corpus {}", run.string(), m.info.manifest);
+    CalibrateRequest c;
+    c.checkpoint = run;
+    c.config_file = r.config_file;
+    c.overrides = r.overrides;
+    c.manifest = m.info.manifest;
+    c.threads = r.threads;
+    std::cout << Calibrate(c).summary << "\n";
+  }
+  m.calib = ReadCalibration(calib);
+  if (m.calib.scenario != m.info.scenario.name)
+    throw InputError(calib.string() + ": calibration of scenario " + m.calib.scenario + ", but " + m.info.weights_dir.string() +
+                     " is a model of scenario " + m.info.scenario.name);
+  if (m.calib.config_hash != m.info.state.config_hash)
+    throw InputError(calib.string() + ": calibration of another model (config hash " + m.calib.config_hash + ", " +
+                     m.info.weights_dir.string() + " has " + m.info.state.config_hash + ")");
+  return m;
+}
+
+// Pools of held-out background for a scenario.
+struct Background {
+  std::vector<CorpusEntry> uav, ambience;
+};
+
+Background HeldOutBackground(const Corpus& corpus, const std::set<std::string>& training, const std::string& where) {
+  Background b{Excluding(corpus.OfRole(Role::kUav), training), Excluding(corpus.OfRole(Role::kAmbience), training)};
+  if (b.uav.empty() || b.ambience.empty())
+    throw InputError(where + ": no UAV or ambience recording is left once the models' training files are excluded");
+  return b;
+}
+
+std::vector<CorpusEntry> EntriesIn(const std::vector<CorpusEntry>& entries, const std::set<std::string>& keep) {
+  std::vector<CorpusEntry> out;
+  for (const auto& e : entries)
+    if (keep.count(CanonicalFile(e))) out.push_back(e);
+  return out;
+}
+
+void WriteRows(const fs::path& file, const std::vector<Row>& rows, bool baselines) {
+  std::ostringstream csv;
+  csv << (baselines ? "detector," : "") << "scenario," << (baselines ? "" : "mask_ratio,")
+      << "height_m,detection_rate,false_alarm_rate,balanced_accuracy,auc,pauc\n";
+  for (const auto& r : rows) {
+    if ((r.detector == "mae") == baselines) continue;
+    if (baselines) csv << r.detector << ",";
+    csv << r.scenario << ",";
+    if (!baselines) csv << Num(r.mask_ratio, 3) << ",";
+    csv << r.height_m << "," << Num(r.metrics.counts.detection_rate()) << "," << Num(r.metrics.counts.false_alarm_rate())
+        << "," << Num(r.metrics.counts.balanced_accuracy()) << "," << Num(r.metrics.auc) << "," << Num(r.metrics.pauc) << "\n";
+  }
+  WriteTextFileAtomic(file, csv.str());
+}
+
+// One panel per scenario: `value` vs masking ratio, a line per height; baselines dashed.
+void WritePlot(const fs::path& png, const std::vector<Row>& rows, const std::string& what, const std::string& ylabel,
+               double (*value)(const HeightMetrics&)) {
+  if (!PlottingAvailable()) return;
+  std::map<std::string, std::map<double, PlotSeries>> lines;  // scenario -> height -> series
+  std::map<std::string, std::vector<PlotSeries>> flat;
+  std::map<std::string, std::pair<double, double>> range;
+  for (const auto& r : rows)
+    if (r.detector == "mae") {
+      auto& s = lines[r.scenario][r.height_m];
+      s.name = "h = " + Num(r.height_m, 0) + " m";
+      s.x.push_back(r.mask_ratio);
+      s.y.push_back(value(r.metrics));
+      auto& rg = range.emplace(r.scenario, std::make_pair(r.mask_ratio, r.mask_ratio)).first->second;
+      rg.first = std::min(rg.first, r.mask_ratio);
+      rg.second = std::max(rg.second, r.mask_ratio);
+    }
+  Figure fig;
+  fig.title = what + " vs masking ratio (MAE, calibrated D_th); dashed: baselines, mean over heights";
+  fig.height = 450 * std::max<size_t>(1, lines.size());
+  for (auto& [scenario, by_height] : lines) {
+    PlotPanel p{scenario, "masking ratio rho", ylabel, false, {}};
+    for (auto& [h, s] : by_height) p.series.push_back(s);
+    std::map<std::string, std::pair<double, int>> base;
+    for (const auto& r : rows)
+      if (r.detector != "mae" && r.scenario == scenario) {
+        base[r.detector].first += value(r.metrics);
+        base[r.detector].second += 1;
+      }
+    const auto rg = range[scenario];
+    for (const auto& [name, acc] : base) {
+      const double v = acc.first / acc.second;
+      p.series.push_back({name, {rg.first, rg.second == rg.first ? rg.first + 0.01 : rg.second}, {v, v}, "lines dashtype 2"});
+    }
+    fig.panels.push_back(p);
+  }
+  WritePlotPng(png, fig);
+}
+
+}  // namespace
+
+EvaluateResult Evaluate(const EvaluateRequest& request) {
+  if (request.checkpoint.empty() == request.sweep_dir.empty())
+    throw ConfigError("evaluate: give exactly one of --checkpoint DIR and --sweep DIR");
+  if (!request.calibration.empty() && request.checkpoint.empty())
+    throw ConfigError("--calibration: only with --checkpoint (sweep runs use their own calib.json)");
+  if (request.manifest.empty()) throw ConfigError("--manifest: expected the evaluation corpus manifest CSV");
+  HarnessConfig h = LoadHarnessConfig(request.config_file, request.overrides);
+  if (request.count) h.evaluate.count = *request.count;
+  h.evaluate.Validate();
+  for (double hm : request.heights_m)
+    if (!(hm > 0)) throw ConfigError("--heights: expected heights > 0 m, got " + std::to_string(hm));
+  if (request.out.empty()) throw ConfigError("--out: expected an output folder");
+
+  std::vector<fs::path> runs = request.checkpoint.empty() ? RunFolders(request.sweep_dir) : std::vector<fs::path>{request.checkpoint};
+  std::map<std::string, std::vector<Model>> by_scenario;
+  for (const auto& run : runs) {
+    Model m = LoadModel(run, request.calibration, request);
+    CheckModelMatchesConfig(m.info, h.config);
+    by_scenario[m.info.scenario.name].push_back(std::move(m));
+  }
+  EnsureDirectory(request.out);
+
+  std::vector<Row> rows;
+  std::ostringstream audio_csv;
+  audio_csv << "scenario,seed,height_m,has_victim,victim_start_s,victim_end_s,snr_db,victim_files\n";
+  json summary;
+  summary["toolkit_version"] = SKYEAR_VERSION;
+  summary["config_file"] = request.config_file.string();
+  summary["overrides"] = request.overrides;
+  summary["manifest"] = fs::absolute(request.manifest).lexically_normal().string();
+  summary["count"] = h.evaluate.count;
+  summary["seed"] = h.evaluate.seed;
+  summary["scenarios"] = json::object();
+
+  for (auto& [scenario_name, models] : by_scenario) {
+    std::sort(models.begin(), models.end(), [](const Model& a, const Model& b) { return a.info.model.mask_ratio < b.info.model.mask_ratio; });
+    const Model& first = models.front();
+    const ScenarioConfig& scenario = first.info.scenario;
+    const FrontendOptions& frontend = first.info.frontend;
+    const CorpusOptions& copts = first.info.corpus;
+    const int sr = frontend.stft.sample_rate;
+    std::set<std::string> training, calib_victims;
+    for (const auto& m : models) {
+      if (OptionsToString(m.info.scenario) != OptionsToString(scenario))
+        throw InputError(m.info.run_dir.string() + ": scenario " + scenario_name + " settings differ from " +
+                         first.info.run_dir.string() + "'s; evaluate them separately");
+      const auto t = TrainingFiles(m.info);
+      training.insert(t.begin(), t.end());
+      calib_victims.insert(m.calib.victim_files.begin(), m.calib.victim_files.end());
+    }
+
+    // Evaluation audio: held-out background, victims that calibration did not use.
+    const Corpus corpus = LoadManifest(request.manifest).ForScenario(scenario_name);
+    const Background bg = HeldOutBackground(corpus, training, request.manifest);
+    const auto victims = Excluding(corpus.OfRole(Role::kVictim), calib_victims);
+    if (victims.size() < 2)
+      throw InputError(request.manifest + ": " + std::to_string(victims.size()) +
+                       " victim recordings are left once calibration's are excluded; evaluation needs at least 2");
+    spdlog::info("evaluate {}: {} UAV, {} ambience, {} victim recordings (training and calibration files excluded)", scenario_name,
+                 bg.uav.size(), bg.ambience.size(), victims.size());
+    const AudioPool uav(bg.uav, sr, copts, request.threads), amb(bg.ambience, sr, copts, request.threads);
+    const AudioPool victim_pool(victims, sr, copts, request.threads);
+    const TestAudioGenerator generator(uav, amb, victim_pool, scenario, first.info.full_scale_db_spl, h.config.data.test_audio);
+    std::map<std::string, std::string> canonical;
+    for (const auto& v : victims) canonical[v.file] = CanonicalFile(v);
+
+    // Detectors: each model at its calibrated score mode, then the baselines.
+    const CalibrationRecord& cref = first.calib;
+    const WindowLayout layout{sr, frontend.ClipSamples(), std::max<int64_t>(1, std::llround(cref.hop_seconds * sr))};
+    std::vector<std::unique_ptr<WindowDetector>> detectors;
+    std::vector<double> thresholds;
+    for (const auto& m : models) {
+      if (std::llround(m.calib.hop_seconds * sr) != layout.hop_samples)
+        throw InputError(m.calib.file.string() + ": calibrated with hop " + Num(m.calib.hop_seconds, 3) + " s, " +
+                         cref.file.string() + " with " + Num(cref.hop_seconds, 3) + " s; recalibrate with one hop");
+      detectors.push_back(std::make_unique<MaeDetector>(LoadTrainedMae(m.info, m.calib.score_mode), frontend, h.calibrate.batch_size));
+      thresholds.push_back(m.calib.threshold);
+    }
+    std::vector<std::string> baseline_names = request.baselines ? h.evaluate.baselines : std::vector<std::string>{};
+    std::vector<WindowDetector*> baseline_ptrs;
+    std::unique_ptr<AudioPool> train_uav, train_amb;
+    std::unique_ptr<TrainingMixer> train_mixer;
+    for (const auto& name : baseline_names) {
+      if (name == "band-energy") {
+        detectors.push_back(std::make_unique<BandEnergyDetector>(frontend, h.evaluate.band_energy));
+      } else {
+        if (!train_mixer) {  // the dense AE trains on the scenario's training recordings, as the MAE did
+          const Corpus tc = LoadManifest(first.info.manifest).ForScenario(scenario_name);
+          const auto split = SplitByRecording(tc.entries, copts.split);
+          train_uav = std::make_unique<AudioPool>(EntriesOfRole(split.train, Role::kUav), sr, copts, request.threads);
+          train_amb = std::make_unique<AudioPool>(EntriesOfRole(split.train, Role::kAmbience), sr, copts, request.threads);
+          MixerOptions mo = h.config.data.mixer;
+          mo.seed = static_cast<int64_t>(DeriveSeed(static_cast<uint64_t>(mo.seed), {HashString("dense-ae")}));
+          train_mixer = std::make_unique<TrainingMixer>(*train_uav, *train_amb, scenario, first.info.full_scale_db_spl, mo,
+                                                        frontend.ClipSamples());
+        }
+        detectors.push_back(std::make_unique<DenseAutoencoderDetector>(frontend, h.evaluate.dense_ae, *train_mixer, request.threads));
+      }
+      baseline_ptrs.push_back(detectors.back().get());
+    }
+
+    // Baseline thresholds: the first model's calibration set, rebuilt from its record, the same policy.
+    if (!baseline_ptrs.empty()) {
+      json cj = json::parse(ReadTextFile(cref.file));
+      const std::string calib_manifest = cj.at("corpus").at("manifest");
+      const Corpus cc = LoadManifest(calib_manifest).ForScenario(scenario_name);
+      const Background cbg = HeldOutBackground(cc, TrainingFiles(first.info), calib_manifest);
+      const auto cvict = EntriesIn(cc.OfRole(Role::kVictim), cref.victim_files);
+      const AudioPool cu(cbg.uav, sr, copts, request.threads), ca(cbg.ambience, sr, copts, request.threads);
+      const AudioPool cv(cvict, sr, copts, request.threads);
+      const TestAudioGenerator cgen(cu, ca, cv, scenario, first.info.full_scale_db_spl, h.config.data.test_audio);
+      spdlog::info("evaluate {}: calibrating {} baseline(s) on {}'s calibration set", scenario_name, baseline_ptrs.size(),
+                   cref.file.string());
+      const auto csets = ScoreAudioSet(cgen, cref.set, baseline_ptrs, layout);
+      for (const auto& cs : csets) thresholds.push_back(ChooseThreshold(cs, layout, cref.threshold_options).threshold);
+    }
+
+    AudioSetSpec spec{"evaluation", static_cast<uint64_t>(h.evaluate.seed),
+                      request.heights_m.empty() ? scenario.heights_m : request.heights_m, h.evaluate.count, h.evaluate.count};
+    std::vector<WindowDetector*> all;
+    for (auto& d : detectors) all.push_back(d.get());
+    spdlog::info("evaluate {}: {} test audios x {} detectors", scenario_name, spec.total(), all.size());
+    const auto sets = ScoreAudioSet(generator, spec, all, layout);
+
+    json sj;
+    sj["models"] = json::array();
+    for (size_t d = 0; d < sets.size(); ++d) {
+      const bool is_mae = d < models.size();
+      const SetMetrics m = MeasureSet(sets[d], layout, thresholds[d], cref.window_overlap, cref.pauc_max_fpr);
+      for (const auto& [hgt, hm] : m.by_height) {
+        Row r{is_mae ? "mae" : all[d]->name(), scenario_name, is_mae ? models[d].info.model.mask_ratio : 0.0, hgt, thresholds[d], hm};
+        rows.push_back(r);
+      }
+      json mj = {{"detector", is_mae ? "mae" : all[d]->name()}, {"threshold", thresholds[d]}, {"auc", m.auc}, {"pauc", m.pauc},
+                 {"detection_rate", m.counts.detection_rate()}, {"false_alarm_rate", m.counts.false_alarm_rate()},
+                 {"false_alarms_per_hour", m.counts.false_alarms_per_hour()}, {"balanced_accuracy", m.counts.balanced_accuracy()}};
+      if (is_mae) {
+        mj["checkpoint"] = models[d].info.weights_dir.string();
+        mj["mask_ratio"] = models[d].info.model.mask_ratio;
+        mj["score_mode"] = models[d].calib.score_mode;
+        mj["calibration"] = models[d].calib.file.string();
+        mj["config_hash"] = models[d].info.state.config_hash;
+      }
+      sj["models"].push_back(mj);
+    }
+    for (const auto& a : sets.front()) {
+      std::string files;
+      for (const auto& f : a.victim_files) files += (files.empty() ? "" : ";") + canonical.at(f);
+      audio_csv << scenario_name << "," << a.seed << "," << a.height_m << "," << (a.has_victim ? 1 : 0) << ","
+                << Num(a.victim_start_s, 4) << "," << Num(a.victim_end_s, 4) << "," << Num(a.snr_db, 2) << ",\"" << files << "\"\n";
+    }
+    sj["heights_m"] = spec.heights_m;
+    sj["policy"] = cref.policy;
+    sj["propagation"] = {{"law", scenario.propagation.law}, {"alpha", scenario.propagation.alpha}};
+    sj["recordings"] = {{"uav", bg.uav.size()}, {"ambience", bg.ambience.size()}, {"victims", victims.size()},
+                        {"training_files_excluded", training.size()}, {"calibration_victims_excluded", calib_victims.size()}};
+    summary["scenarios"][scenario_name] = sj;
+  }
+
+  WriteRows(request.out / "results.csv", rows, false);
+  WriteRows(request.out / "baselines.csv", rows, true);
+  WriteTextFileAtomic(request.out / "evaluation_audio.csv", audio_csv.str());
+  WriteTextFileAtomic(request.out / "summary.json", summary.dump(2) + "\n");
+  try {
+    WritePlot(request.out / "accuracy_vs_rho.png", rows, "Detection accuracy", "detection rate",
+              [](const HeightMetrics& m) { return m.counts.detection_rate(); });
+    WritePlot(request.out / "auc_vs_rho.png", rows, "Window-level ROC AUC", "AUC", [](const HeightMetrics& m) { return m.auc; });
+  } catch (const OutputError& e) {
+    spdlog::warn("evaluate: no plots ({})", e.what());
+  }
+
+  EvaluateResult result;
+  result.out = request.out;
+  std::ostringstream t;
+  char line[256];
+  std::snprintf(line, sizeof line, "%-12s %-7s %6s %6s %9s %9s %9s %7s %7s %9s\n", "detector", "scenario", "rho", "h_m", "detect",
+                "false_al", "bal_acc", "auc", "pauc", "D_th");
+  t << line;
+  for (const auto& r : rows) {
+    std::snprintf(line, sizeof line, "%-12s %-7s %6s %6g %9.3f %9.3f %9.3f %7.4f %7.4f %9.4f\n", r.detector.c_str(),
+                  r.scenario.c_str(), r.detector == "mae" ? Num(r.mask_ratio, 3).c_str() : "-", r.height_m,
+                  r.metrics.counts.detection_rate(), r.metrics.counts.false_alarm_rate(), r.metrics.counts.balanced_accuracy(),
+                  r.metrics.auc, r.metrics.pauc, r.threshold);
+    t << line;
+  }
+  result.table = t.str();
+  std::ostringstream d;
+  d << runs.size() << " model(s); evaluation corpus " << request.manifest << "; " << h.evaluate.count
+    << " victim audios per height and " << h.evaluate.count << " victim-free; seed " << h.evaluate.seed << "; config "
+    << request.config_file.string() << "; thresholds from each model's calib.json (policy "
+    << by_scenario.begin()->second.front().calib.policy << "); propagation law per scenario in summary.json";
+  result.describe = d.str();
+  return result;
+}
+
+}  // namespace skyear

@@ -1,0 +1,157 @@
+// End-to-end tests for calibrate/calibrator and calibrate/evaluator through the `skyear`
+// program on a tiny model of the synthetic corpus: calibration and evaluation share no
+// seed and no victim recording; calib.json and results.csv carry what they promise; bad
+// input (a checkpoint of another scenario, an empty victim set, a count of 0, a
+// calibration of another model) fails with a clear error.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+
+#include "core/files.h"
+#include "tests/test_util.h"
+
+namespace skyear {
+namespace {
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+class EvaluatorTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new test::TempDir();
+    auto r = test::RunCommand(Skyear() + " synth-corpus --seconds 24 --out " + Corpus().parent_path().string());
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    for (const std::string scenario : {"desert", "forest"}) {
+      r = test::RunCommand(Skyear() + " train --config " + Config() + " --manifest " + Corpus().string() + " --scenario " +
+                           scenario + " --model tiny --epochs 2 --set train.samples_per_epoch=128 --set train.batch_size=32"
+                           " --set train.validation_samples=32 --set train.warmup_epochs=1 --seed 3 --out " + Run(scenario).string());
+      ASSERT_EQ(r.exit_code, 0) << r.output;
+    }
+    r = test::RunCommand(Skyear() + " calibrate --checkpoint " + Run("desert").string() + " --config " + Config() +
+                         " --manifest " + Corpus().string() + kSmall);
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+  }
+  static void TearDownTestSuite() { delete dir_; }
+
+  static std::string Skyear() { return test::SkyearBinary().string() + " --threads 1 --log-level warn"; }
+  static std::string Config() { return (test::SourceDir() / "configs" / "default.yaml").string(); }
+  static fs::path Corpus() { return dir_->path() / "corpus" / "manifest.csv"; }
+  static fs::path Run(const std::string& scenario) { return dir_->path() / ("run_" + scenario); }
+  static constexpr const char* kSmall = " --set calibrate.victims_per_height=3 --set calibrate.victim_free=6";
+  static constexpr const char* kFastBaselines = " --set evaluate.dense_ae.training_mixes=32 --set evaluate.dense_ae.epochs=1";
+
+  static test::TempDir* dir_;
+};
+test::TempDir* EvaluatorTest::dir_ = nullptr;
+
+TEST_F(EvaluatorTest, CalibrationFileHasThresholdMetricsAndProvenance) {
+  const json j = json::parse(ReadTextFile(Run("desert") / "calib.json"));
+  for (const char* key : {"threshold", "policy", "auc", "pauc", "tpr", "fpr", "false_alarms_per_hour",
+                          "detection_rate_by_height", "counts", "seeds", "corpus", "propagation", "score_mode", "config_hash"})
+    EXPECT_TRUE(j.contains(key)) << key;
+  EXPECT_EQ(j["policy"], "target-far");
+  EXPECT_EQ(j["propagation"]["law"], "amplitude");
+  EXPECT_EQ(j["detection_rate_by_height"].size(), 4u);  // desert: 5, 10, 15, 20 m
+  EXPECT_EQ(j["seeds"].size(), 4u * 3 + 6);
+  EXPECT_EQ(j["counts"]["victim_free_audios"], 6);
+  EXPECT_GE(j["auc"].get<double>(), 0.0);
+  EXPECT_LE(j["auc"].get<double>(), 1.0);
+  // No victim-free window fires at the threshold: 1 false alarm per hour allows none in 72 s.
+  EXPECT_EQ(j["counts"]["false_alarm_events"], 0);
+  EXPECT_TRUE(fs::is_regular_file(Run("desert") / "calib_scores.h5"));
+}
+
+TEST_F(EvaluatorTest, CalibrationAndEvaluationShareNoSeedAndNoVictimRecording) {
+  const fs::path out = dir_->path() / "eval";
+  const auto r = test::RunCommand(Skyear() + " evaluate --checkpoint " + Run("desert").string() + " --config " + Config() +
+                                  " --manifest " + Corpus().string() + " --count 4 --out " + out.string() + kFastBaselines);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const json calib = json::parse(ReadTextFile(Run("desert") / "calib.json"));
+  std::set<uint64_t> calib_seeds;
+  for (const auto& s : calib["seeds"]) calib_seeds.insert(s.get<uint64_t>());
+  std::set<std::string> calib_victims;
+  for (const auto& f : calib["calibration_victim_files"]) calib_victims.insert(f.get<std::string>());
+  ASSERT_GE(calib_victims.size(), 2u);
+
+  std::istringstream csv(ReadTextFile(out / "evaluation_audio.csv"));
+  std::string line;
+  std::getline(csv, line);
+  ASSERT_EQ(line, "scenario,seed,height_m,has_victim,victim_start_s,victim_end_s,snr_db,victim_files");
+  int audios = 0, victim_clips = 0;
+  while (std::getline(csv, line)) {
+    ++audios;
+    std::vector<std::string> cols;
+    std::string col;
+    std::istringstream ls(line);
+    while (std::getline(ls, col, ',')) cols.push_back(col);
+    ASSERT_EQ(cols.size(), 8u) << line;
+    EXPECT_EQ(calib_seeds.count(std::stoull(cols[1])), 0u) << "seed shared with calibration: " << line;
+    std::string files = cols[7].substr(1, cols[7].size() - 2);
+    std::istringstream fs_(files);
+    std::string f;
+    while (std::getline(fs_, f, ';')) {
+      ++victim_clips;
+      EXPECT_EQ(calib_victims.count(f), 0u) << "victim recording used by calibration: " << f;
+    }
+  }
+  EXPECT_EQ(audios, 4 * 4 + 4);
+  EXPECT_EQ(victim_clips, 4 * 4 * 2);  // two clips per victim audio
+
+  const std::string results = ReadTextFile(out / "results.csv");
+  EXPECT_EQ(results.substr(0, results.find('\n')),
+            "scenario,mask_ratio,height_m,detection_rate,false_alarm_rate,balanced_accuracy,auc,pauc");
+  EXPECT_EQ(std::count(results.begin(), results.end(), '\n'), 1 + 4);
+  const std::string baselines = ReadTextFile(out / "baselines.csv");
+  EXPECT_NE(baselines.find("band-energy,desert,5,"), std::string::npos);
+  EXPECT_NE(baselines.find("dense-ae,desert,20,"), std::string::npos);
+  EXPECT_TRUE(fs::exists(out / "summary.json"));
+}
+
+TEST_F(EvaluatorTest, CheckpointOfAnotherScenarioIsRefused) {
+  const auto r = test::RunCommand(Skyear() + " calibrate --checkpoint " + Run("desert").string() + " --scenario forest --config " +
+                                  Config() + " --manifest " + Corpus().string() + " --out " + (dir_->path() / "x.json").string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("is a model of scenario desert"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir_->path() / "x.json"));
+  // A desert calibration given to the forest model.
+  const auto e = test::RunCommand(Skyear() + " evaluate --checkpoint " + Run("forest").string() + " --calibration " +
+                                  (Run("desert") / "calib.json").string() + " --config " + Config() + " --manifest " +
+                                  Corpus().string() + " --count 2 --no-baselines --out " + (dir_->path() / "e2").string());
+  EXPECT_EQ(e.exit_code, 1);
+  EXPECT_NE(e.output.find("calibration of scenario desert"), std::string::npos) << e.output;
+}
+
+TEST_F(EvaluatorTest, EmptyVictimSetIsRefused) {
+  // The same corpus without its victim rows.
+  std::istringstream in(ReadTextFile(Corpus()));
+  std::string line, kept;
+  while (std::getline(in, line))
+    if (line.find(",victim,") == std::string::npos) kept += line + "\n";
+  const fs::path manifest = Corpus().parent_path() / "no_victims.csv";
+  WriteTextFileAtomic(manifest, kept);
+  const auto r = test::RunCommand(Skyear() + " calibrate --checkpoint " + Run("desert").string() + " --config " + Config() +
+                                  " --manifest " + manifest.string() + " --out " + (dir_->path() / "y.json").string() + kSmall);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("victim recordings"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir_->path() / "y.json"));
+  const auto e = test::RunCommand(Skyear() + " evaluate --checkpoint " + Run("desert").string() + " --config " + Config() +
+                                  " --manifest " + manifest.string() + " --count 2 --no-baselines --out " +
+                                  (dir_->path() / "e3").string());
+  EXPECT_EQ(e.exit_code, 1);
+  EXPECT_NE(e.output.find("victim recordings are left"), std::string::npos) << e.output;
+}
+
+TEST_F(EvaluatorTest, CountOfZeroIsRefused) {
+  const auto r = test::RunCommand(Skyear() + " evaluate --checkpoint " + Run("desert").string() + " --config " + Config() +
+                                  " --manifest " + Corpus().string() + " --count 0 --out " + (dir_->path() / "e4").string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("--count"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("expected >= 1"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir_->path() / "e4" / "results.csv"));
+}
+
+}  // namespace
+}  // namespace skyear

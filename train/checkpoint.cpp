@@ -1,0 +1,65 @@
+// Checkpoint folders with LibTorch: atomic writes and model loading (see checkpoint.h).
+#include "train/checkpoint.h"
+
+#include <nlohmann/json.hpp>
+
+#include "core/error.h"
+#include "core/files.h"
+#include "core/rng.h"
+#include "skyear/version.h"
+
+namespace skyear {
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+void WriteCheckpointDir(const fs::path& dir, const std::string& name, Mae& mae, torch::optim::Optimizer* optimizer,
+                        const CheckpointState& state) {
+  const fs::path target = dir / name, tmp = dir / (name + ".tmp"), old = dir / (name + ".old");
+  std::error_code ec;
+  fs::remove_all(tmp, ec);
+  EnsureDirectory(tmp);
+  mae.module().save((tmp / "model.pt").string());
+  if (optimizer) {
+    torch::serialize::OutputArchive archive;
+    optimizer->save(archive);
+    archive.save_to((tmp / "optimizer.pt").string());
+  }
+  json j;
+  j["format"] = kCheckpointFormat;
+  j["toolkit_version"] = SKYEAR_VERSION;
+  j["config_hash"] = state.config_hash;
+  j["epoch"] = state.epoch;
+  j["step"] = state.step;
+  j["best_epoch"] = state.best_epoch;
+  j["best_val_loss"] = state.best_val_loss;
+  j["epochs_without_improvement"] = state.epochs_without_improvement;
+  j["norm_mean"] = state.norm_mean;
+  j["norm_std"] = state.norm_std;
+  j["history"] = json::array();
+  for (const auto& e : state.history) j["history"].push_back(json::parse(EpochRecordJson(e)));
+  WriteTextFileAtomic(tmp / "state.json", j.dump(2) + "\n");
+  fs::remove_all(old, ec);
+  if (fs::exists(target)) fs::rename(target, old);
+  fs::rename(tmp, target);
+  fs::remove_all(old, ec);
+}
+
+torch::jit::Module LoadModule(const fs::path& file) {
+  std::error_code ec;
+  if (!fs::is_regular_file(file, ec)) throw InputError(file.string() + ": missing model archive");
+  try {
+    return torch::jit::load(file.string());
+  } catch (const c10::Error& e) {
+    throw InputError(file.string() + ": not a readable TorchScript archive (" + std::string(e.what_without_backtrace()) + ")");
+  }
+}
+std::unique_ptr<Mae> LoadTrainedMae(const TrainedModelInfo& info, const std::string& score_mode) {
+  MaeOptions options = info.model;
+  if (!score_mode.empty()) options.score_mode = score_mode;
+  const PatchGrid grid = PatchGrid::From(info.frontend, info.patch);
+  auto mae = std::make_unique<Mae>(options, grid, info.state.norm_mean, info.state.norm_std, /*init_seed=*/0);
+  mae->LoadStateFrom(LoadModule(info.weights_dir / "model.pt"));
+  return mae;
+}
+
+}  // namespace skyear
