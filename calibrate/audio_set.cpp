@@ -73,10 +73,12 @@ std::vector<std::vector<ScoredAudio>> ScoreAudioSet(const TestAudioGenerator& ge
   for (double h : spec.heights_m)
     for (int i = 0; i < spec.victims_per_height; ++i) items.push_back({h, true, i});
   for (int i = 0; i < spec.victim_free; ++i) items.push_back({0.0, false, i});
-  std::vector<std::vector<ScoredAudio>> out(detectors.size());
+  size_t outputs = 0;
+  for (auto* d : detectors) outputs += d->outputs().size();
+  std::vector<std::vector<ScoredAudio>> out(outputs);
   Progress progress(spec.purpose + " audio", static_cast<int64_t>(items.size()));
-  for (size_t k = 0; k < items.size(); ++k) {
-    const Item& it = items[k];
+  for (size_t n = 0; n < items.size(); ++n) {
+    const Item& it = items[n];
     ScoredAudio a;
     a.seed = AudioSetSeed(spec, it.height, !it.victim, it.index);
     const TestAudio t = generator.Make(a.seed, it.victim ? it.height : 1.0, it.victim);
@@ -87,12 +89,14 @@ std::vector<std::vector<ScoredAudio>> ScoreAudioSet(const TestAudioGenerator& ge
     a.snr_db = t.snr_db;
     a.duration_s = static_cast<double>(t.mix.size()) / t.sample_rate;
     a.victim_files = t.victim_files;
-    for (size_t d = 0; d < detectors.size(); ++d) {
-      ScoredAudio scored = a;
-      scored.window_scores = detectors[d]->ScoreWindows(t.mix, layout);
-      out[d].push_back(std::move(scored));
-    }
-    progress.Update(static_cast<int64_t>(k + 1));
+    size_t k = 0;
+    for (auto* d : detectors)
+      for (auto& scores : d->ScoreWindowOutputs(t.mix, layout)) {
+        ScoredAudio scored = a;
+        scored.window_scores = std::move(scores);
+        out[k++].push_back(std::move(scored));
+      }
+    progress.Update(static_cast<int64_t>(n + 1));
   }
   progress.Finish();
   return out;

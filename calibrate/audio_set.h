@@ -47,8 +47,8 @@ std::vector<CorpusEntry> Excluding(const std::vector<CorpusEntry>& entries, cons
 std::vector<CorpusEntry> CalibrationVictims(const std::vector<CorpusEntry>& victims, double fraction, int64_t seed,
                                             const std::string& group_regex);
 
-// Makes every audio of `spec` with `generator` and scores it with each detector:
-// result[d][i] is audio i scored by detectors[d].
+// Makes every audio of `spec` with `generator` and scores it with each detector: one
+// result per detector output, in order (result[k][i] is audio i scored by output k).
 std::vector<std::vector<ScoredAudio>> ScoreAudioSet(const TestAudioGenerator& generator, const AudioSetSpec& spec,
                                                     const std::vector<WindowDetector*>& detectors,
                                                     const WindowLayout& layout);

@@ -21,7 +21,9 @@ struct CalibrateOptions {
   double victim_fraction = 0.5;      // share of victim recording groups reserved for calibration
   double window_overlap = 0.5;       // window-level positives: at least this share inside the span
   double pauc_max_fpr = 0.1;
-  std::vector<std::string> score_modes = {"complementary", "fixed"};  // the highest window AUC wins
+  // Candidate scorings (every mode x space); the highest window AUC wins.
+  std::vector<std::string> score_modes = {"complementary", "fixed"};
+  std::vector<std::string> score_spaces = {"normalized", "input"};
   int64_t seed = 0;
   int batch_size = 64;               // windows per MAE call
 
@@ -35,6 +37,7 @@ struct CalibrateOptions {
     v("window_overlap", window_overlap);
     v("pauc_max_fpr", pauc_max_fpr);
     v("score_modes", score_modes);
+    v("score_spaces", score_spaces);
     v("seed", seed);
     v("batch_size", batch_size);
   }

@@ -37,6 +37,8 @@ void CalibrateOptions::Validate() const {
     throw ConfigError("calibrate.pauc_max_fpr: expected 0 < x <= 1, got " + std::to_string(pauc_max_fpr));
   if (score_modes.empty()) throw ConfigError("calibrate.score_modes: expected at least one of complementary, fixed");
   for (const auto& m : score_modes) RequireOneOf(m, {"complementary", "fixed"}, "calibrate.score_modes");
+  if (score_spaces.empty()) throw ConfigError("calibrate.score_spaces: expected at least one of normalized, input");
+  for (const auto& m : score_spaces) RequireOneOf(m, {"normalized", "input"}, "calibrate.score_spaces");
   if (batch_size < 1) throw ConfigError("calibrate.batch_size: expected >= 1");
 }
 
@@ -196,32 +198,36 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
   AudioSetSpec spec{"calibration", static_cast<uint64_t>(o.seed), model.scenario.heights_m, o.victims_per_height,
                     o.victim_free};
   const WindowLayout layout{sr, model.frontend.ClipSamples(), std::max<int64_t>(1, std::llround(o.hop_seconds * sr))};
+  // One detector per score mode, each giving every score space from the same passes.
   std::vector<std::unique_ptr<MaeDetector>> detectors;
   std::vector<WindowDetector*> pointers;
+  std::vector<std::pair<std::string, std::string>> candidates;  // (mode, space) per output
   for (const auto& mode : o.score_modes) {
-    detectors.push_back(std::make_unique<MaeDetector>(LoadTrainedMae(model, mode), model.frontend, o.batch_size));
+    detectors.push_back(std::make_unique<MaeDetector>(LoadTrainedMae(model, mode), model.frontend, o.batch_size, o.score_spaces));
     pointers.push_back(detectors.back().get());
+    for (const auto& space : o.score_spaces) candidates.emplace_back(mode, space);
   }
-  spdlog::info("calibrate: {} test audios x {} score mode(s), hop {} s", spec.total(), o.score_modes.size(), o.hop_seconds);
+  spdlog::info("calibrate: {} test audios x {} score mode(s) x {} score space(s), hop {} s", spec.total(),
+               o.score_modes.size(), o.score_spaces.size(), o.hop_seconds);
   const auto sets = ScoreAudioSet(generator, spec, pointers, layout);
 
-  // Score mode by window-level AUC.
-  json mode_auc = json::object();
+  // Scoring by window-level AUC.
+  json candidate_auc = json::object();
   size_t best = 0;
   double best_auc = -1;
   for (size_t d = 0; d < sets.size(); ++d) {
-    std::vector<double> s;
+    std::vector<double> sc;
     std::vector<int> l;
-    WindowLabels(sets[d], layout, o.window_overlap, &s, &l);
-    const double auc = RocAuc(s, l);
-    mode_auc[o.score_modes[d]] = auc;
+    WindowLabels(sets[d], layout, o.window_overlap, &sc, &l);
+    const double auc = RocAuc(sc, l);
+    candidate_auc[candidates[d].first + "/" + candidates[d].second] = auc;
     if (auc > best_auc) {
       best_auc = auc;
       best = d;
     }
   }
   const auto& set = sets[best];
-  const std::string mode = o.score_modes[best];
+  const std::string mode = candidates[best].first, space = candidates[best].second;
   const ThresholdChoice choice = ChooseThreshold(set, layout, o.threshold);
   const SetMetrics m = MeasureSet(set, layout, choice.threshold, o.window_overlap, o.pauc_max_fpr);
 
@@ -240,7 +246,8 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
   j["mask_ratio"] = model.model.mask_ratio;
   j["top_k_percent"] = model.model.top_k_percent;
   j["score_mode"] = mode;
-  j["score_mode_auc"] = mode_auc;
+  j["score_space"] = space;
+  j["scoring_auc"] = candidate_auc;  // window AUC of every (mode/space) candidate
   j["threshold"] = choice.threshold;
   j["policy"] = choice.policy;
   j["policy_detail"] = choice.detail;
@@ -301,7 +308,7 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
   WriteScores(scores_file, set, layout, o.window_overlap, prov.str());
   try {
     WriteCalibrationPlot(png, set, layout, choice.threshold, o.window_overlap,
-                         model.scenario.name + ", rho " + Fixed(model.model.mask_ratio, 3) + ", " + mode + " masks, D_th " +
+                         model.scenario.name + ", rho " + Fixed(model.model.mask_ratio, 3) + ", " + mode + " masks, " + space + " space, D_th " +
                              Fixed(choice.threshold));
   } catch (const OutputError& e) {
     spdlog::warn("calibrate: no plot ({})", e.what());
@@ -312,8 +319,8 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
   result.record = ReadCalibration(out);
   std::ostringstream s;
   s << prov.str() << "\n"
-    << "score mode " << mode << " (window AUC";
-  for (auto it = mode_auc.begin(); it != mode_auc.end(); ++it) s << " " << it.key() << " " << Fixed(it.value());
+    << "scoring " << mode << " masks, " << space << " space (window AUC";
+  for (auto it = candidate_auc.begin(); it != candidate_auc.end(); ++it) s << " " << it.key() << " " << Fixed(it.value());
   s << "), policy " << choice.policy << ": " << choice.detail << "\n"
     << "D_th " << Fixed(choice.threshold) << "  AUC " << Fixed(m.auc) << "  pAUC(" << o.pauc_max_fpr << ") " << Fixed(m.pauc)
     << "  detection " << Fixed(m.counts.detection_rate(), 3) << "  false alarms " << Fixed(m.counts.false_alarm_rate(), 3)
@@ -346,6 +353,7 @@ CalibrationRecord ReadCalibration(const fs::path& file) {
     key = "config_hash", r.config_hash = j.at(key);
     key = "scenario", r.scenario = j.at(key);
     key = "score_mode", r.score_mode = j.at(key);
+    key = "score_space", r.score_space = j.at(key);
     key = "policy", r.policy = j.at(key);
     key = "mask_ratio", r.mask_ratio = j.at(key);
     key = "threshold", r.threshold = j.at(key);

@@ -1,7 +1,7 @@
 // Threshold calibration (`skyear calibrate`): a seeded calibration set of test audio with
 // and without victims at the scenario's heights, built from recordings the model never
-// trained on, scored window by window with each candidate score mode; the mode with the
-// highest window-level AUC is kept and D_th chosen by the policy. Writes calib.json, the
+// trained on, scored window by window with each candidate scoring (score mode x score
+// space); the one with the highest window-level AUC is kept and D_th chosen by the policy. Writes calib.json, the
 // window scores and labels as HDF5 (calib_scores.h5) and calib.png, all atomically.
 #pragma once
 
@@ -49,7 +49,7 @@ struct CalibrateRequest {
 // What evaluation needs from a calib.json.
 struct CalibrationRecord {
   std::filesystem::path file;
-  std::string config_hash, scenario, score_mode, policy;
+  std::string config_hash, scenario, score_mode, score_space, policy;
   double mask_ratio = 0, threshold = 0;
   AudioSetSpec set;
   double hop_seconds = 0.5, window_overlap = 0.5, pauc_max_fpr = 0.1;

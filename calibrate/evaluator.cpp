@@ -240,7 +240,8 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
       if (std::llround(m.calib.hop_seconds * sr) != layout.hop_samples)
         throw InputError(m.calib.file.string() + ": calibrated with hop " + Num(m.calib.hop_seconds, 3) + " s, " +
                          cref.file.string() + " with " + Num(cref.hop_seconds, 3) + " s; recalibrate with one hop");
-      detectors.push_back(std::make_unique<MaeDetector>(LoadTrainedMae(m.info, m.calib.score_mode), frontend, h.calibrate.batch_size));
+      detectors.push_back(std::make_unique<MaeDetector>(LoadTrainedMae(m.info, m.calib.score_mode, m.calib.score_space), frontend,
+                                                        h.calibrate.batch_size, std::vector<std::string>{m.calib.score_space}));
       thresholds.push_back(m.calib.threshold);
     }
     std::vector<std::string> baseline_names = request.baselines ? h.evaluate.baselines : std::vector<std::string>{};
@@ -305,6 +306,7 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
         mj["checkpoint"] = models[d].info.weights_dir.string();
         mj["mask_ratio"] = models[d].info.model.mask_ratio;
         mj["score_mode"] = models[d].calib.score_mode;
+        mj["score_space"] = models[d].calib.score_space;
         mj["calibration"] = models[d].calib.file.string();
         mj["config_hash"] = models[d].info.state.config_hash;
       }

@@ -16,6 +16,13 @@ class WindowDetector {
   virtual std::string name() const = 0;
   // One score per window of `layout` (layout.Count(audio.size()) values).
   virtual std::vector<double> ScoreWindows(const std::vector<float>& audio, const WindowLayout& layout) = 0;
+
+  // A detector may give several scores per window from one computation (the MAE: one per
+  // score space); outputs() names them, ScoreWindowOutputs returns one vector per output.
+  virtual std::vector<std::string> outputs() const { return {name()}; }
+  virtual std::vector<std::vector<double>> ScoreWindowOutputs(const std::vector<float>& audio, const WindowLayout& layout) {
+    return {ScoreWindows(audio, layout)};
+  }
 };
 
 }  // namespace skyear

@@ -66,7 +66,8 @@ calibrate:
   victim_fraction: 0.5       # share of victim recording groups reserved for calibration
   window_overlap: 0.5        # window-level positives: >= half the clip inside the victim span
   pauc_max_fpr: 0.1
-  score_modes: [complementary, fixed]   # the one with the higher window AUC is kept
+  score_modes: [complementary, fixed]   # candidate scorings: every mode x space;
+  score_spaces: [normalized, input]     # the one with the highest window AUC is kept
   seed: 0
   batch_size: 64
 evaluate:

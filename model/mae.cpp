@@ -127,8 +127,9 @@ std::string MaeSource(const MaeOptions& o, const PatchGrid& g, const MaeSizes& s
       << "    errors, mask, pred = self.run(imgs, noise)\n";
   if (N == L) src << "    return errors.mean()\n\n";
   else src << "    return (errors * mask).sum() / mask.sum()\n\n";
-  // Deterministic per-patch errors: each patch's error from the score pass(es) that mask it.
-  src << "def error_map(self, imgs: Tensor) -> Tensor:\n"
+  // Deterministic per-patch errors: each patch's normalised-target error from the score
+  // pass(es) that mask it (-1 for a patch no pass masks), and each target patch's variance.
+  src << "def error_parts(self, imgs: Tensor) -> Tuple[Tensor, Tensor]:\n"
       << "    B = imgs.size(0)\n"
       << "    total = torch.zeros([B, " << N << "], dtype=imgs.dtype)\n"
       << "    count = torch.zeros([B, " << N << "], dtype=imgs.dtype)\n"
@@ -137,10 +138,24 @@ std::string MaeSource(const MaeOptions& o, const PatchGrid& g, const MaeSizes& s
   if (N == L) src << "        mask = torch.ones_like(mask)\n";
   src << "        total = total + errors * mask\n"
       << "        count = count + mask\n"
-      << "    return torch.where(count > 0, total / count.clamp_min(1.0), -torch.ones_like(total))\n\n";
+      << "    errors = torch.where(count > 0, total / count.clamp_min(1.0), -torch.ones_like(total))\n"
+      << "    target = self.patchify((imgs - self.norm_mean) / self.norm_std)\n"
+      << "    return errors, target.var(-1, True)\n\n";
+  // The error map and D_re in both score spaces (MaeOptions::score_space): normalized, and
+  // input (scaled back by the target patch's variance).
+  src << "def space_maps(self, imgs: Tensor) -> Tuple[Tensor, Tensor]:\n"
+      << "    errors, var = self.error_parts(imgs)\n"
+      << "    return errors, torch.where(errors >= 0, errors * (var + 1e-06), errors)\n\n";
   // D_re: mean of the top-K% per-patch errors (patches never masked rank last at -1).
+  src << "def space_scores(self, imgs: Tensor) -> Tuple[Tensor, Tensor]:\n"
+      << "    normalized, input = self.space_maps(imgs)\n"
+      << "    return torch.topk(normalized, " << s.top_k << ", 1)[0].mean(1), torch.topk(input, " << s.top_k
+      << ", 1)[0].mean(1)\n\n";
+  const int space = o.score_space == "input" ? 1 : 0;
+  src << "def error_map(self, imgs: Tensor) -> Tensor:\n"
+      << "    return self.space_maps(imgs)[" << space << "]\n\n";
   src << "def forward(self, imgs: Tensor) -> Tensor:\n"
-      << "    return torch.topk(self.error_map(imgs), " << s.top_k << ", 1)[0].mean(1)\n";
+      << "    return self.space_scores(imgs)[" << space << "]\n";
   return src.str();
 }
 
@@ -225,6 +240,12 @@ torch::Tensor Mae::Loss(const torch::Tensor& imgs, const torch::Tensor& noise) {
 torch::Tensor Mae::ErrorMap(const torch::Tensor& imgs) {
   torch::NoGradGuard no_grad;
   return module_.get_method("error_map")({imgs}).toTensor();
+}
+
+std::pair<torch::Tensor, torch::Tensor> Mae::SpaceScores(const torch::Tensor& imgs) {
+  torch::NoGradGuard no_grad;
+  const auto t = module_.get_method("space_scores")({imgs}).toTuple();
+  return {t->elements()[0].toTensor(), t->elements()[1].toTensor()};
 }
 
 torch::Tensor Mae::Score(const torch::Tensor& imgs) {

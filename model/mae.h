@@ -7,8 +7,13 @@
 // Methods of the module (imgs: [B, F, T] log-Mel in dB; noise: [B, N]):
 //   loss(imgs, noise) -> scalar        per-patch MSE on masked patches (all when rho = 0)
 //   run(imgs, noise) -> (errors [B, N], mask [B, N] 1 = masked, pred [B, N, P*P])
-//   error_map(imgs) -> [B, N]          deterministic per-patch errors (score masks)
-//   forward(imgs) -> [B]               D_re: mean of the top-K% of error_map
+//   error_parts(imgs) -> ([B, N], [B, N])  deterministic normalised-target errors (score
+//                                      masks; -1 where no pass masks) and target variances
+//   space_maps(imgs) -> (normalized [B, N], input [B, N])   per-patch errors in both score
+//                                      spaces (input = normalized x (variance + 1e-6))
+//   space_scores(imgs) -> ([B], [B])   D_re in both score spaces
+//   error_map(imgs) -> [B, N]          per-patch errors in the options' score space
+//   forward(imgs) -> [B]               D_re: mean of the top-K% of error_map (options' space)
 //   patchify / unpatchify              [B, F, T] <-> [B, N, P*P]
 #pragma once
 
@@ -16,6 +21,7 @@
 
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "frontend/frontend_options.h"
@@ -37,6 +43,8 @@ class Mae {
 
   torch::Tensor Loss(const torch::Tensor& imgs, const torch::Tensor& noise);
   torch::Tensor ErrorMap(const torch::Tensor& imgs);
+  // D_re in the normalized and the input score space, from one set of score passes.
+  std::pair<torch::Tensor, torch::Tensor> SpaceScores(const torch::Tensor& imgs);
   torch::Tensor Score(const torch::Tensor& imgs);
 
   // Trainable parameters split as MAE's optimiser does: weight decay on weight matrices

@@ -26,6 +26,7 @@ void MaeOptions::Validate() const {
   if (!(top_k_percent > 0 && top_k_percent <= 100))
     throw ConfigError("model.top_k_percent: expected 0 < K <= 100, got " + std::to_string(top_k_percent));
   RequireOneOf(score_mode, {"complementary", "fixed"}, "model.score_mode");
+  RequireOneOf(score_space, {"normalized", "input"}, "model.score_space");
 }
 
 MaeSizes ComputeMaeSizes(const MaeOptions& o, int num_patches, int patch_dim) {

@@ -18,6 +18,11 @@ struct MaeOptions {
   double mask_ratio = 0.1;      // rho: fraction of patches hidden from the encoder
   double top_k_percent = 10.0;  // D_re = mean of the top K% per-patch errors
   std::string score_mode = "complementary";  // complementary | fixed
+  // Where per-patch errors are measured: normalized (against the per-patch-normalised
+  // target, the paper's D_re) or input (the same error scaled back by the target patch's
+  // variance, i.e. in globally normalised log-Mel units, so flat unpredictable noise
+  // counts less than mispredicted structure). Calibration picks by measured AUC.
+  std::string score_space = "normalized";
   int64_t score_seed = 0;       // the fixed permutation behind deterministic score masks
 
   template <class V>
@@ -32,6 +37,7 @@ struct MaeOptions {
     v("mask_ratio", mask_ratio);
     v("top_k_percent", top_k_percent);
     v("score_mode", score_mode);
+    v("score_space", score_space);
     v("score_seed", score_seed);
   }
   void Validate() const;

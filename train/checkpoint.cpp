@@ -53,9 +53,11 @@ torch::jit::Module LoadModule(const fs::path& file) {
     throw InputError(file.string() + ": not a readable TorchScript archive (" + std::string(e.what_without_backtrace()) + ")");
   }
 }
-std::unique_ptr<Mae> LoadTrainedMae(const TrainedModelInfo& info, const std::string& score_mode) {
+std::unique_ptr<Mae> LoadTrainedMae(const TrainedModelInfo& info, const std::string& score_mode,
+                                    const std::string& score_space) {
   MaeOptions options = info.model;
   if (!score_mode.empty()) options.score_mode = score_mode;
+  if (!score_space.empty()) options.score_space = score_space;
   const PatchGrid grid = PatchGrid::From(info.frontend, info.patch);
   auto mae = std::make_unique<Mae>(options, grid, info.state.norm_mean, info.state.norm_std, /*init_seed=*/0);
   mae->LoadStateFrom(LoadModule(info.weights_dir / "model.pt"));

@@ -21,7 +21,9 @@ void WriteCheckpointDir(const std::filesystem::path& dir, const std::string& nam
 // torch::jit::load with an InputError naming the file for anything unreadable.
 torch::jit::Module LoadModule(const std::filesystem::path& file);
 
-// The trained MAE of `info`, scoring with `score_mode` (empty: the trained options').
-std::unique_ptr<Mae> LoadTrainedMae(const TrainedModelInfo& info, const std::string& score_mode = "");
+// The trained MAE of `info`, scoring with `score_mode` and `score_space` (empty: the
+// trained options').
+std::unique_ptr<Mae> LoadTrainedMae(const TrainedModelInfo& info, const std::string& score_mode = "",
+                                    const std::string& score_space = "");
 
 }  // namespace skyear

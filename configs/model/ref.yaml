@@ -9,3 +9,4 @@ mlp_ratio: 4
 mask_ratio: 0.1
 top_k_percent: 10
 score_mode: complementary
+score_space: normalized  # or input; calibration chooses by measured AUC

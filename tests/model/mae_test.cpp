@@ -107,6 +107,24 @@ TEST(MaeTest, ScoringIsDeterministicAndIndependentOfTheBatch) {
   }
 }
 
+TEST(MaeTest, InputScoreSpaceScalesErrorsByTargetVariance) {
+  MaeOptions o = Tiny(0.25);
+  Mae normalized(o, kGrid, -30.0, 6.0, 8);
+  o.score_space = "input";
+  Mae input(o, kGrid, -30.0, 6.0, 8);
+  const auto x = Images(3);
+  // Same weights (same seed): the input-space map is the normalised one times (var + 1e-6).
+  const auto target = normalized.module().get_method("patchify")({(x + 30.0) / 6.0}).toTensor();
+  const auto expected = normalized.ErrorMap(x) * (target.var(-1, true) + 1e-6);
+  EXPECT_TRUE(torch::allclose(input.ErrorMap(x), expected, 1e-5, 1e-7));
+  // Both spaces from one call equal each model's forward.
+  const auto both = normalized.SpaceScores(x);
+  EXPECT_TRUE(torch::allclose(both.first, normalized.Score(x), 0, 0));
+  EXPECT_TRUE(torch::allclose(both.second, input.Score(x), 1e-6, 0));
+  o.score_space = "raw";
+  EXPECT_THROW(o.Validate(), ConfigError);
+}
+
 TEST(MaeTest, ComplementaryMasksCoverEveryPatch) {
   MaeOptions o = Tiny(0.3);
   const MaeSizes s = ComputeMaeSizes(o, 96, 64);
