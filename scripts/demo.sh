@@ -2,7 +2,8 @@
 # The main job on the built-in default, no external data: builds the toolkit (installing
 # packages if needed), then synthetic corpus -> corpus report -> test audio by the paper's
 # protocol (with and without a victim) -> log-Mel features (training mixes and one test
-# file) -> a tiny MAE trained on the synthetic desert mixes, and prints what it made.
+# file) -> a tiny MAE trained on the synthetic desert mixes -> its calibrated threshold ->
+# an evaluation against the baselines on fresh test audio, and prints what it made.
 # Output: runs/demo/ (or the folder given as $1).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -27,10 +28,16 @@ run $skyear train --config $cfg --manifest "$out/corpus/manifest.csv" --scenario
   --seed $seed --set train.samples_per_epoch=512 --set train.validation_samples=128 --set train.warmup_epochs=1 \
   --set train.base_lr=2e-3 \
   --out "$out/train/desert_tiny_rho0.1"
+run $skyear calibrate --checkpoint "$out/train/desert_tiny_rho0.1" --config $cfg --manifest "$out/corpus/manifest.csv" \
+  --set calibrate.victims_per_height=10 --set calibrate.victim_free=20
+run $skyear evaluate --checkpoint "$out/train/desert_tiny_rho0.1" --config $cfg --manifest "$out/corpus/manifest.csv" \
+  --count 10 --set evaluate.dense_ae.training_mixes=128 --set evaluate.dense_ae.epochs=3 --out "$out/eval/desert_tiny"
 echo
 echo "demo: made under $out/"
 echo "  corpus/            synthetic corpus (WAV + manifest.csv), corpus_report.json"
 echo "  mix/*/             12 s test audio, labels.csv, mix.json (provenance), resolved_config.yaml"
 echo "  features/*.h5      log-Mel [clips, 64, 96] with frontend attributes (open with h5py)"
-echo "  train/*/           tiny MAE: last/ and best/ checkpoints, metrics.jsonl, loss.png, train.log"
+echo "  train/*/           tiny MAE: last/ and best/ checkpoints, metrics.jsonl, loss.png, train.log,"
+echo "                     calib.json (D_th and its metrics), calib_scores.h5, calib.png"
+echo "  eval/*/            results.csv, baselines.csv, summary.json, accuracy_vs_rho.png, auc_vs_rho.png"
 head -3 "$out/mix/desert_h5/labels.csv"
