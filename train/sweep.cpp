@@ -3,12 +3,12 @@
 
 #include <cmath>
 #include <cstdio>
-#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "core/error.h"
 #include "core/files.h"
 #include "core/options.h"
+#include "train/checkpoint_state.h"
 
 namespace skyear {
 namespace fs = std::filesystem;
@@ -37,22 +37,17 @@ LoadedSweep LoadSweep(const fs::path& file, const std::vector<std::string>& over
 }
 
 namespace {
-nlohmann::json ReadState(const SweepRun& run) {
-  const fs::path state = run.out / "last" / "state.json";
-  std::error_code ec;
-  if (!fs::is_regular_file(state, ec)) return nullptr;
+// The run's last checkpoint state; empty history when it has none or it is unreadable.
+CheckpointState ReadState(const SweepRun& run) {
   try {
-    return nlohmann::json::parse(ReadTextFile(state));
-  } catch (const nlohmann::json::exception&) {
-    return nullptr;
+    return ReadCheckpointState(run.out / "last");
+  } catch (const InputError&) {
+    return CheckpointState{};
   }
 }
 }  // namespace
 
-int CompletedEpochs(const SweepRun& run) {
-  const auto j = ReadState(run);
-  return j.is_object() && j.contains("epoch") ? j["epoch"].get<int>() : 0;
-}
+int CompletedEpochs(const SweepRun& run) { return ReadState(run).epoch; }
 
 std::string WriteSweepSummary(const LoadedSweep& sweep) {
   std::ostringstream csv, table;
@@ -62,15 +57,15 @@ std::string WriteSweepSummary(const LoadedSweep& sweep) {
                 "final_val_loss");
   table << line;
   for (const auto& run : sweep.runs) {
-    const auto j = ReadState(run);
-    if (!j.is_object() || j["history"].empty()) {
+    const CheckpointState state = ReadState(run);
+    if (state.history.empty()) {
       csv << run.scenario << ',' << run.mask_ratio << ",0,,,," << run.out.string() << '\n';
       std::snprintf(line, sizeof line, "%-8s %6.3f %6s\n", run.scenario.c_str(), run.mask_ratio, "-");
       table << line;
       continue;
     }
-    const int epochs = j["epoch"], best = j["best_epoch"];
-    const double best_loss = j["best_val_loss"], final_loss = j["history"].back()["val_loss"];
+    const int epochs = state.epoch, best = state.best_epoch;
+    const double best_loss = state.best_val_loss, final_loss = state.history.back().val_loss;
     std::snprintf(line, sizeof line, "%s,%.3f,%d,%d,%.6f,%.6f,", run.scenario.c_str(), run.mask_ratio, epochs, best,
                   best_loss, final_loss);
     csv << line << run.out.string() << '\n';
