@@ -49,6 +49,7 @@ add_subdirectory(datasets)   # corpora, mixer, test audio, synthetic corpus, fea
 add_subdirectory(model)      # the MAE (TorchScript module built from C++)
 add_subdirectory(train)      # the trainer and its checkpoints
 add_subdirectory(calibrate)  # thresholds, the detection experiment, baselines
+add_subdirectory(runtime)    # what flies: ring buffer (Sentinel, Responder, localisation to come)
 add_subdirectory(apps)       # the `skyear` program
 
 if(SKYEAR_BUILD_TESTS)

@@ -144,7 +144,7 @@ void WriteCalibrationPlot(const fs::path& png, const std::vector<ScoredAudio>& a
   PlotPanel roc_panel{"window-level ROC", "false-positive rate", "true-positive rate", false, {}};
   roc_panel.series.push_back({"ROC", roc.fpr, roc.tpr, "lines"});
   roc_panel.series.push_back({"chance", {0, 1}, {0, 1}, "lines dashtype 2"});
-  PlotPanel score_panel{"audio scores (sorted)", "rank", "D_re", true, {}};
+  PlotPanel score_panel{"audio scores (sorted)", "rank", "D_{re}", true, {}};
   PlotSeries pos{"with victim", {}, {}, "points"}, neg{"victim-free", {}, {}, "points"};
   std::vector<double> p, n;
   for (const auto& a : audios) (a.has_victim ? p : n).push_back(AudioScore(a, layout));
@@ -152,7 +152,7 @@ void WriteCalibrationPlot(const fs::path& png, const std::vector<ScoredAudio>& a
   std::sort(n.begin(), n.end());
   for (size_t i = 0; i < p.size(); ++i) pos.x.push_back(static_cast<double>(i) / std::max<size_t>(1, p.size() - 1)), pos.y.push_back(p[i]);
   for (size_t i = 0; i < n.size(); ++i) neg.x.push_back(static_cast<double>(i) / std::max<size_t>(1, n.size() - 1)), neg.y.push_back(n[i]);
-  score_panel.series = {pos, neg, {"D_th", {0, 1}, {threshold, threshold}, "lines dashtype 2"}};
+  score_panel.series = {pos, neg, {"D_{th}", {0, 1}, {threshold, threshold}, "lines dashtype 2"}};
   score_panel.xlabel = "rank (fraction)";
   WritePlotPng(png, Figure{title, 900, 900, {roc_panel, score_panel}});
 }
@@ -308,7 +308,7 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
   WriteScores(scores_file, set, layout, o.window_overlap, prov.str());
   try {
     WriteCalibrationPlot(png, set, layout, choice.threshold, o.window_overlap,
-                         model.scenario.name + ", rho " + Fixed(model.model.mask_ratio, 3) + ", " + mode + " masks, " + space + " space, D_th " +
+                         model.scenario.name + ", rho " + Fixed(model.model.mask_ratio, 3) + ", " + mode + " masks, " + space + " space, D_{th} " +
                              Fixed(choice.threshold));
   } catch (const OutputError& e) {
     spdlog::warn("calibrate: no plot ({})", e.what());
