@@ -15,7 +15,7 @@ struct CalibrateArgs {
   CLI::Option *policy_opt = nullptr, *far_opt = nullptr;
 };
 struct EvaluateArgs {
-  std::string checkpoint, sweep, calibration, config, manifest, out;
+  std::string checkpoint, sweep, scenario, calibration, config, manifest, out;
   int count = 100;
   std::vector<double> heights;
   bool no_baselines = false;
@@ -55,7 +55,9 @@ void RegisterCalibrateCommands(CLI::App& app, GlobalOptions& global) {
   auto* ev = app.add_subcommand("evaluate",
                                 "detection rate, false alarms, balanced accuracy, AUC and pAUC per model and height, with baselines");
   auto* ck = ev->add_option("--checkpoint", e.checkpoint, "one training run folder");
-  auto* sw = ev->add_option("--sweep", e.sweep, "a sweep folder: every run in it (runs without calib.json are calibrated first)");
+  auto* sw = ev->add_option("--sweep", e.sweep,
+                            "a sweep folder: every completed run in it (runs without calib.json are calibrated first)");
+  ev->add_option("--scenario", e.scenario, "only the models of this scenario");
   ck->excludes(sw);
   ev->add_option("--calibration", e.calibration, "calib.json of --checkpoint (default: <run>/calib.json)")->needs(ck);
   AddConfigOptions(ev, &e.config, &global);
@@ -69,6 +71,7 @@ void RegisterCalibrateCommands(CLI::App& app, GlobalOptions& global) {
     EvaluateRequest r;
     r.checkpoint = e.checkpoint;
     r.sweep_dir = e.sweep;
+    r.scenario = e.scenario;
     r.calibration = e.calibration;
     r.config_file = e.config;
     r.overrides = global.overrides;

@@ -181,10 +181,19 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
   std::vector<fs::path> runs = request.checkpoint.empty() ? RunFolders(request.sweep_dir) : std::vector<fs::path>{request.checkpoint};
   std::map<std::string, std::vector<Model>> by_scenario;
   for (const auto& run : runs) {
+    const TrainedModelInfo info = ReadTrainedModelInfo(run);
+    if (!request.scenario.empty() && info.scenario.name != request.scenario) continue;
+    if (!request.sweep_dir.empty() && !info.complete()) {
+      spdlog::warn("evaluate: {} has trained {} of {} epochs; left out", run.string(), info.completed_epochs, info.planned_epochs);
+      continue;
+    }
     Model m = LoadModel(run, request.calibration, request);
     CheckModelMatchesConfig(m.info, h.config);
     by_scenario[m.info.scenario.name].push_back(std::move(m));
   }
+  if (by_scenario.empty())
+    throw InputError("evaluate: no completed model" + (request.scenario.empty() ? "" : " of scenario " + request.scenario) +
+                     " to evaluate");
   EnsureDirectory(request.out);
 
   std::vector<Row> rows;
@@ -354,7 +363,9 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
   }
   result.table = t.str();
   std::ostringstream d;
-  d << runs.size() << " model(s); evaluation corpus " << request.manifest << "; " << h.evaluate.count
+  size_t models = 0;
+  for (const auto& [name, ms] : by_scenario) models += ms.size();
+  d << models << " model(s); evaluation corpus " << request.manifest << "; " << h.evaluate.count
     << " victim audios per height and " << h.evaluate.count << " victim-free; seed " << h.evaluate.seed << "; config "
     << request.config_file.string() << "; thresholds from each model's calib.json (policy "
     << by_scenario.begin()->second.front().calib.policy << "); propagation law per scenario in summary.json";

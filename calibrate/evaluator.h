@@ -19,7 +19,8 @@ namespace skyear {
 
 struct EvaluateRequest {
   std::filesystem::path checkpoint;   // one run, or
-  std::filesystem::path sweep_dir;    // every run folder below it
+  std::filesystem::path sweep_dir;    // every completed run folder below it
+  std::string scenario;               // optional: only this scenario's models
   std::filesystem::path calibration;  // calib.json for --checkpoint (default: <run>/calib.json)
   std::filesystem::path config_file;
   std::vector<std::string> overrides;

@@ -105,15 +105,19 @@ TrainedModelInfo ReadTrainedModelInfo(const fs::path& dir) {
   ReadSection(root, file, "scenario_resolved", info.scenario);
   ReadSection(root, file, "model_resolved", info.model);
   if (!root["manifest"] || !root["array_resolved"] || !root["array_resolved"]["full_scale_db_spl"] ||
-      !root["train_resolved"] || !root["train_resolved"]["model_preset"])
-    throw InputError(file + ": missing 'manifest', 'array_resolved.full_scale_db_spl' or 'train_resolved.model_preset'");
+      !root["train_resolved"] || !root["train_resolved"]["model_preset"] || !root["train_resolved"]["epochs"])
+    throw InputError(file + ": missing 'manifest', 'array_resolved.full_scale_db_spl' or 'train_resolved.model_preset/epochs'");
   try {
     info.manifest = root["manifest"].as<std::string>();
     info.full_scale_db_spl = root["array_resolved"]["full_scale_db_spl"].as<double>();
     info.model_preset = root["train_resolved"]["model_preset"].as<std::string>();
+    info.planned_epochs = root["train_resolved"]["epochs"].as<int>();
   } catch (const YAML::Exception& e) {
     throw InputError(file + ": " + e.what());
   }
+  info.completed_epochs = fs::is_regular_file(info.run_dir / "last" / "state.json", ec)
+                              ? ReadCheckpointState(info.run_dir / "last").epoch
+                              : info.state.epoch;
   info.frontend.Validate();
   info.scenario.Validate();
   info.model.Validate();

@@ -52,6 +52,8 @@ struct TrainedModelInfo {
   CheckpointState state;
   std::string manifest;               // the training corpus
   std::string model_preset;
+  int planned_epochs = 0;    // train_resolved.epochs
+  int completed_epochs = 0;  // of last/ (a run still training has fewer than planned)
   FrontendOptions frontend;
   PatchOptions patch;
   CorpusOptions corpus;               // includes the train/validation split
@@ -59,6 +61,7 @@ struct TrainedModelInfo {
   MaeOptions model;
   double full_scale_db_spl = 120.0;
 
+  bool complete() const { return completed_epochs >= planned_epochs; }
   std::string Describe() const;  // one line: run, scenario, preset, rho, epoch, hash
 };
 
