@@ -26,5 +26,7 @@ void RegisterTrainCommands(CLI::App& app, GlobalOptions& global);
 void RegisterSweepCommand(CLI::App& app, GlobalOptions& global);
 // calibrate, evaluate
 void RegisterCalibrateCommands(CLI::App& app, GlobalOptions& global);
+// export
+void RegisterExportCommand(CLI::App& app, GlobalOptions& global);
 
 }  // namespace skyear

@@ -21,6 +21,10 @@ class LogMel {
   LogMel& operator=(const LogMel&) = delete;
 
   const FrontendOptions& options() const { return options_; }
+  // The analysis window (n_fft values: periodic Hann of win_length, centred) and the mel
+  // filterbank, for exporting the same frontend to TorchScript.
+  const std::vector<float>& window() const { return window_; }
+  const MelFilterbank& filterbank() const { return filterbank_; }
 
   // Log-Mel of a whole waveform: returns [n_mels x frames] row-major (torchaudio's
   // (n_mels, time) layout); `frames` receives options().NumFrames(n).

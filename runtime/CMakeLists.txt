@@ -1,3 +1,5 @@
-# runtime: what flies. Links no training or calibration code.
-add_library(skyear_runtime ring_buffer.cpp)
-target_link_libraries(skyear_runtime PUBLIC skyear_core Threads::Threads)
+# runtime: what flies: the exported model, the ring buffer (Sentinel and Responder to come).
+# Links no training or calibration code.
+add_library(skyear_runtime exported_model.cpp ring_buffer.cpp)
+target_link_libraries(skyear_runtime PUBLIC skyear_core skyear_frontend Threads::Threads)
+skyear_torch_sources(skyear_runtime exported_model.cpp)

@@ -1,0 +1,94 @@
+// Loading exported models (see exported_model.h).
+#include "runtime/exported_model.h"
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "core/error.h"
+#include "core/options.h"
+
+namespace skyear {
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+ExportedModel ExportedModel::Load(const fs::path& path) {
+  const std::string name = path.string();
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) throw InputError(name + ": no such model file");
+  const auto size = fs::file_size(path, ec);
+  if (size == 0) throw InputError(name + ": empty file, expected a TorchScript archive from `skyear export`");
+  {
+    std::ifstream in(path, std::ios::binary);
+    char magic[4] = {0, 0, 0, 0};
+    in.read(magic, 4);
+    if (!in || magic[0] != 'P' || magic[1] != 'K' || magic[2] != 3 || magic[3] != 4)
+      throw InputError(name + ": not a TorchScript archive (no zip header); expected a model from `skyear export`");
+  }
+  torch::jit::ExtraFilesMap extra{{kExportMetadataFile, ""}};
+  torch::jit::Module module;
+  try {
+    module = torch::jit::load(name, torch::kCPU, extra);
+  } catch (const c10::Error& e) {
+    throw InputError(name + ": not a readable TorchScript archive (truncated or not TorchScript): " +
+                     e.what_without_backtrace());
+  } catch (const std::exception& e) {
+    throw InputError(name + ": not a readable TorchScript archive: " + e.what());
+  }
+  const std::string& text = extra[kExportMetadataFile];
+  if (text.empty())
+    throw InputError(name + ": a TorchScript archive without " + kExportMetadataFile +
+                     " metadata; only models written by `skyear export` can be loaded");
+  ExportMetadata m;
+  m.json = text;
+  std::string key;
+  try {
+    const json j = json::parse(text);
+    key = "format_version", m.format_version = j.at(key);
+    if (m.format_version > kExportFormatVersion)
+      throw InputError(name + ": metadata format_version " + std::to_string(m.format_version) +
+                       " is newer than this runtime reads (" + std::to_string(kExportFormatVersion) + "); update skyear");
+    if (m.format_version < 1) throw InputError(name + ": metadata format_version " + std::to_string(m.format_version) + " is not valid");
+    key = "scenario", m.scenario = j.at(key);
+    key = "score_mode", m.score_mode = j.at(key);
+    key = "score_space", m.score_space = j.at(key);
+    key = "config_hash", m.config_hash = j.at(key);
+    key = "toolkit_version", m.toolkit_version = j.at(key);
+    key = "mask_ratio", m.mask_ratio = j.at(key);
+    key = "top_k_percent", m.top_k_percent = j.at(key);
+    key = "threshold", m.threshold = j.at(key);
+    key = "norm_mean", m.norm_mean = j.at(key);
+    key = "norm_std", m.norm_std = j.at(key);
+    key = "patch_size", m.patch_size = j.at(key);
+    key = "frontend_yaml";
+    ReadOptions(YAML::Load(j.at(key).get<std::string>()), name + ":" + kExportMetadataFile, m.frontend);
+    m.frontend.Validate();
+  } catch (const json::exception& e) {
+    throw InputError(name + ": " + kExportMetadataFile + " key '" + key + "' missing or malformed (" + e.what() + ")");
+  } catch (const YAML::Exception& e) {
+    throw InputError(name + ": " + kExportMetadataFile + " frontend_yaml is not YAML (" + e.what() + ")");
+  } catch (const ConfigError& e) {
+    throw InputError(name + ": " + kExportMetadataFile + " frontend: " + e.what());
+  }
+  for (const char* method : {"forward", "error_map", "logmel", "score_waveform"})
+    if (!module.find_method(method)) throw InputError(name + ": archive lacks the method '" + std::string(method) + "'");
+  return ExportedModel(std::move(module), std::move(m));
+}
+
+void ExportedModel::CheckFrontend(const FrontendOptions& runtime, const std::string& runtime_source) const {
+  const std::string mine = OptionsToString(metadata_.frontend), theirs = OptionsToString(runtime);
+  if (mine != theirs)
+    throw ConfigError(runtime_source + ": frontend differs from the exported model's (" + metadata_.scenario +
+                      "):\nmodel:\n" + mine + "runtime:\n" + theirs);
+}
+
+torch::Tensor ExportedModel::Score(const torch::Tensor& logmel) {
+  torch::NoGradGuard no_grad;
+  return module_.forward({logmel}).toTensor();
+}
+
+torch::Tensor ExportedModel::ErrorMap(const torch::Tensor& logmel) {
+  torch::NoGradGuard no_grad;
+  return module_.get_method("error_map")({logmel}).toTensor();
+}
+
+}  // namespace skyear

@@ -1,0 +1,32 @@
+#!/usr/bin/env python3
+"""Scores inputs with an exported Sky-Ear model from Python, as any PyTorch user would.
+
+Usage: score_exported.py MODEL LOGMEL.f32 WAVE.f32 OUT_DIR
+  LOGMEL.f32: float32 [B, F, T] (B from the size); WAVE.f32: float32 [B, clip_samples].
+Writes OUT_DIR/forward.f32 (D_re of the log-Mel input), OUT_DIR/error_map.f32 and
+OUT_DIR/score_waveform.f32, and prints the metadata's scenario and threshold.
+"""
+import json
+import os
+import sys
+
+import numpy as np
+import torch
+
+
+def main(model_path, logmel_path, wave_path, out_dir):
+    files = {"skyear_meta.json": ""}
+    model = torch.jit.load(model_path, _extra_files=files)
+    meta = json.loads(files["skyear_meta.json"])
+    f, t = meta["frontend"]["n_mels"], meta["frontend"]["n_frames"]
+    logmel = torch.from_numpy(np.fromfile(logmel_path, dtype=np.float32).reshape(-1, f, t))
+    wave = torch.from_numpy(np.fromfile(wave_path, dtype=np.float32).reshape(-1, meta["clip_samples"]))
+    with torch.no_grad():
+        outputs = {"forward": model(logmel), "error_map": model.error_map(logmel), "score_waveform": model.score_waveform(wave)}
+    for name, value in outputs.items():
+        value.numpy().astype(np.float32).tofile(os.path.join(out_dir, name + ".f32"))
+    print(meta["scenario"], meta["threshold"])
+
+
+if __name__ == "__main__":
+    main(*sys.argv[1:5])

@@ -1,0 +1,187 @@
+// Tests for export/exporter and runtime/exported_model on a tiny model of the synthetic
+// corpus: the archive equals the in-memory model within 1e-5 on random and real input, in
+// C++ and loaded in Python (python3-torch); its waveform method equals the C++ frontend
+// within a tolerance set by log-Mel parity; hostile files are refused with clear errors.
+#include "runtime/exported_model.h"
+
+#include <gtest/gtest.h>
+#include <torch/script.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "audio/audio_file.h"
+#include "core/error.h"
+#include "core/files.h"
+#include "core/rng.h"
+#include "frontend/log_mel.h"
+#include "tests/test_util.h"
+#include "train/checkpoint.h"
+
+namespace skyear {
+namespace {
+namespace fs = std::filesystem;
+
+class ExporterTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new test::TempDir();
+    const std::string skyear = test::SkyearBinary().string() + " --threads 1 --log-level warn ";
+    const std::string cfg = (test::SourceDir() / "configs" / "default.yaml").string();
+    const std::string corpus = (dir_->path() / "c" / "manifest.csv").string();
+    for (const std::string& cmd :
+         {skyear + "synth-corpus --seconds 24 --out " + (dir_->path() / "c").string(),
+          skyear + "train --config " + cfg + " --manifest " + corpus + " --scenario desert --model tiny --epochs 1 --seed 2"
+                   " --set train.samples_per_epoch=64 --set train.batch_size=32 --set train.validation_samples=32"
+                   " --set train.warmup_epochs=1 --out " + Run().string(),
+          skyear + "calibrate --checkpoint " + Run().string() + " --config " + cfg + " --manifest " + corpus +
+                   " --set calibrate.victims_per_height=2 --set calibrate.victim_free=4",
+          skyear + "export --checkpoint " + Run().string() + " --out " + Model().string()}) {
+      const auto r = test::RunCommand(cmd);
+      ASSERT_EQ(r.exit_code, 0) << cmd << "\n" << r.output;
+    }
+  }
+  static void TearDownTestSuite() { delete dir_; }
+  static fs::path Run() { return dir_->path() / "run"; }
+  static fs::path Model() { return dir_->path() / "models" / "desert.pt"; }
+
+  // The in-memory model the archive was made from, with the calibrated scoring.
+  static std::unique_ptr<Mae> InMemory() {
+    const auto calib = nlohmann::json::parse(ReadTextFile(Run() / "calib.json"));
+    return LoadTrainedMae(ReadTrainedModelInfo(Run()), calib["score_mode"], calib["score_space"]);
+  }
+  // Real input: the first clips of a synthetic UAV recording.
+  static torch::Tensor RealLogMel(const LogMel& frontend, std::vector<float>* waves) {
+    const AudioBuffer a = ReadAudio(dir_->path() / "c" / "uav" / "synth_quad" / "synth_uav_r000.wav");
+    const int64_t clip = frontend.options().ClipSamples();
+    torch::Tensor x = torch::empty({2, frontend.options().mel.n_mels, frontend.options().n_frames});
+    for (int i = 0; i < 2; ++i) {
+      frontend.ComputeClip(a.samples.data() + i * clip, x.data_ptr<float>() + i * x[0].numel());
+      waves->insert(waves->end(), a.samples.begin() + i * clip, a.samples.begin() + (i + 1) * clip);
+    }
+    return x;
+  }
+
+  static test::TempDir* dir_;
+};
+test::TempDir* ExporterTest::dir_ = nullptr;
+
+TEST_F(ExporterTest, ArchiveEqualsTheInMemoryModelOnRandomAndRealInput) {
+  ExportedModel model = ExportedModel::Load(Model());
+  auto mae = InMemory();
+  const auto& meta = model.metadata();
+  EXPECT_EQ(meta.scenario, "desert");
+  EXPECT_EQ(meta.format_version, kExportFormatVersion);
+  const auto calib = nlohmann::json::parse(ReadTextFile(Run() / "calib.json"));
+  EXPECT_DOUBLE_EQ(meta.threshold, calib["threshold"].get<double>());
+  const torch::Tensor random = meta.norm_mean + meta.norm_std * torch::randn({5, 64, 96});
+  EXPECT_LE((model.Score(random) - mae->Score(random)).abs().max().item<double>(), 1e-5);
+  EXPECT_LE((model.ErrorMap(random) - mae->ErrorMap(random)).abs().max().item<double>(), 1e-5);
+  const LogMel frontend(meta.frontend);
+  std::vector<float> waves;
+  const torch::Tensor real = RealLogMel(frontend, &waves);
+  EXPECT_LE((model.Score(real) - mae->Score(real)).abs().max().item<double>(), 1e-5);
+  // The archive's own frontend (torch.stft) against the C++ one: log-Mel within 0.01 dB of
+  // torchaudio on both sides, so scores agree to ~1e-3 relative, not to 1e-5.
+  const torch::Tensor wave = torch::from_blob(waves.data(), {2, frontend.options().ClipSamples()}).clone();
+  const torch::Tensor ts_logmel = model.module().get_method("logmel")({wave}).toTensor().slice(2, 0, 96);
+  const torch::Tensor above_floor = real > -90.0;
+  EXPECT_LE((ts_logmel - real).abs().masked_select(above_floor).max().item<double>(), 0.01);
+  const torch::Tensor from_wave = model.module().get_method("score_waveform")({wave}).toTensor();
+  EXPECT_LE(((from_wave - model.Score(real)).abs() / model.Score(real)).max().item<double>(), 1e-3);
+}
+
+TEST_F(ExporterTest, PythonLoadsTheArchiveAndGetsTheSameScores) {
+  const std::string python = test::PythonWith({"torch", "numpy"});
+  if (python.empty()) GTEST_SKIP() << "python3-torch not installed";
+  ExportedModel model = ExportedModel::Load(Model());
+  const LogMel frontend(model.metadata().frontend);
+  std::vector<float> waves;
+  const torch::Tensor real = RealLogMel(frontend, &waves);
+  const torch::Tensor x = torch::cat({real, model.metadata().norm_mean + model.metadata().norm_std * torch::randn({3, 64, 96})});
+  test::TempDir out;
+  test::WriteFloat32File(out / "logmel.f32", std::vector<float>(x.data_ptr<float>(), x.data_ptr<float>() + x.numel()));
+  test::WriteFloat32File(out / "wave.f32", waves);
+  const auto r = test::RunCommand(python + " " + (test::SourceDir() / "scripts" / "score_exported.py").string() + " " +
+                                  Model().string() + " " + (out / "logmel.f32").string() + " " + (out / "wave.f32").string() +
+                                  " " + out.path().string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto forward = test::ReadFloat32File(out / "forward.f32");
+  const auto error_map = test::ReadFloat32File(out / "error_map.f32");
+  const auto from_wave = test::ReadFloat32File(out / "score_waveform.f32");
+  const torch::Tensor cpp = model.Score(x), cpp_map = model.ErrorMap(x).contiguous();
+  const torch::Tensor cpp_wave = model.module().get_method("score_waveform")(
+      {torch::from_blob(waves.data(), {2, frontend.options().ClipSamples()}).clone()}).toTensor();
+  ASSERT_EQ(forward.size(), 5u);
+  for (int i = 0; i < 5; ++i) EXPECT_NEAR(forward[i], cpp[i].item<float>(), 1e-5) << i;
+  ASSERT_EQ(error_map.size(), static_cast<size_t>(cpp_map.numel()));
+  for (size_t i = 0; i < error_map.size(); ++i) ASSERT_NEAR(error_map[i], cpp_map.data_ptr<float>()[i], 1e-5) << i;
+  for (int i = 0; i < 2; ++i) EXPECT_NEAR(from_wave[i], cpp_wave[i].item<float>(), 1e-5) << i;
+  EXPECT_NE(r.output.find("desert"), std::string::npos) << r.output;
+}
+
+void ExpectRefused(const fs::path& file, const std::string& needle) {
+  try {
+    ExportedModel::Load(file);
+    ADD_FAILURE() << file << " was loaded";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(file.string()), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(ExporterTest, HostileFilesAreRefusedWithClearErrors) {
+  test::TempDir d;
+  const std::string good = ReadTextFile(Model());
+  test::WriteBytes(d / "empty.pt", "");
+  ExpectRefused(d / "empty.pt", "empty file");
+  test::WriteBytes(d / "truncated.pt", good.substr(0, good.size() / 2));
+  ExpectRefused(d / "truncated.pt", "not a readable TorchScript archive");
+  std::string noise(4096, '\0');
+  Rng rng(1);
+  for (auto& c : noise) c = static_cast<char>(rng.Below(256));
+  test::WriteBytes(d / "random.pt", noise);
+  ExpectRefused(d / "random.pt", "no zip header");
+  test::WriteBytes(d / "random_zip.pt", "PK\x03\x04" + noise);
+  ExpectRefused(d / "random_zip.pt", "not a readable TorchScript archive");
+  // A TorchScript archive without metadata: the training checkpoint itself.
+  ExpectRefused(Run() / "best" / "model.pt", "without skyear_meta.json");
+  // Newer-format metadata.
+  torch::jit::ExtraFilesMap extra{{kExportMetadataFile, ""}};
+  auto module = torch::jit::load(Model().string(), torch::kCPU, extra);
+  auto meta = nlohmann::json::parse(extra[kExportMetadataFile]);
+  meta["format_version"] = kExportFormatVersion + 1;
+  module.save((d / "newer.pt").string(), {{kExportMetadataFile, meta.dump()}});
+  ExpectRefused(d / "newer.pt", "newer than this runtime reads");
+  meta["format_version"] = kExportFormatVersion;
+  meta.erase("threshold");
+  module.save((d / "no_threshold.pt").string(), {{kExportMetadataFile, meta.dump()}});
+  ExpectRefused(d / "no_threshold.pt", "key 'threshold'");
+  ExpectRefused(d / "missing.pt", "no such model file");
+}
+
+TEST_F(ExporterTest, FrontendThatDisagreesWithTheRuntimeIsAConfigError) {
+  ExportedModel model = ExportedModel::Load(Model());
+  FrontendOptions runtime = model.metadata().frontend;
+  EXPECT_NO_THROW(model.CheckFrontend(runtime, "runtime.yaml"));
+  runtime.mel.n_mels = 128;
+  EXPECT_THROW(model.CheckFrontend(runtime, "runtime.yaml"), ConfigError);
+  runtime = model.metadata().frontend;
+  runtime.stft.hop_length = 320;
+  EXPECT_THROW(model.CheckFrontend(runtime, "runtime.yaml"), ConfigError);
+}
+
+TEST_F(ExporterTest, ExportRefusesAnotherModelsCalibration) {
+  test::TempDir d;
+  auto calib = nlohmann::json::parse(ReadTextFile(Run() / "calib.json"));
+  calib["config_hash"] = "0000000000000000";
+  WriteTextFileAtomic(d / "calib.json", calib.dump());
+  const auto r = test::RunCommand(test::SkyearBinary().string() + " export --checkpoint " + Run().string() +
+                                  " --calibration " + (d / "calib.json").string() + " --out " + (d / "m.pt").string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("calibration of another model"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(d / "m.pt"));
+}
+
+}  // namespace
+}  // namespace skyear
