@@ -3,7 +3,8 @@
 # packages if needed), then synthetic corpus -> corpus report -> test audio by the paper's
 # protocol (with and without a victim) -> log-Mel features (training mixes and one test
 # file) -> a tiny MAE trained on the synthetic desert mixes -> its calibrated threshold ->
-# an evaluation against the baselines on fresh test audio, and prints what it made.
+# an evaluation against the baselines on fresh test audio -> the exported TorchScript model,
+# and prints what it made.
 # Output: runs/demo/ (or the folder given as $1).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -32,6 +33,7 @@ run $skyear calibrate --checkpoint "$out/train/desert_tiny_rho0.1" --config $cfg
   --set calibrate.victims_per_height=10 --set calibrate.victim_free=20
 run $skyear evaluate --checkpoint "$out/train/desert_tiny_rho0.1" --config $cfg --manifest "$out/corpus/manifest.csv" \
   --count 10 --set evaluate.dense_ae.training_mixes=128 --set evaluate.dense_ae.epochs=3 --out "$out/eval/desert_tiny"
+run $skyear export --checkpoint "$out/train/desert_tiny_rho0.1" --out "$out/models/desert_tiny.pt"
 echo
 echo "demo: made under $out/"
 echo "  corpus/            synthetic corpus (WAV + manifest.csv), corpus_report.json"
@@ -40,4 +42,5 @@ echo "  features/*.h5      log-Mel [clips, 64, 96] with frontend attributes (ope
 echo "  train/*/           tiny MAE: last/ and best/ checkpoints, metrics.jsonl, loss.png, train.log,"
 echo "                     calib.json (D_th and its metrics), calib_scores.h5, calib.png"
 echo "  eval/*/            results.csv, baselines.csv, summary.json, accuracy_vs_rho.png, auc_vs_rho.png"
+echo "  models/*.pt        frozen TorchScript archive with skyear_meta.json (torch.jit.load in Python)"
 head -3 "$out/mix/desert_h5/labels.csv"
