@@ -28,5 +28,7 @@ void RegisterSweepCommand(CLI::App& app, GlobalOptions& global);
 void RegisterCalibrateCommands(CLI::App& app, GlobalOptions& global);
 // export
 void RegisterExportCommand(CLI::App& app, GlobalOptions& global);
+// detect, score
+void RegisterRuntimeCommands(CLI::App& app, GlobalOptions& global);
 
 }  // namespace skyear

@@ -30,4 +30,41 @@ std::vector<float> Resample(const std::vector<float>& input, int channels, int i
   return output;
 }
 
+StreamResampler::StreamResampler(int in_rate, int out_rate) : in_rate_(in_rate), out_rate_(out_rate) {
+  if (in_rate <= 0 || out_rate <= 0)
+    throw Error("StreamResampler: invalid rates " + std::to_string(in_rate) + " -> " + std::to_string(out_rate));
+  const soxr_io_spec_t io = soxr_io_spec(SOXR_FLOAT32_I, SOXR_FLOAT32_I);
+  const soxr_quality_spec_t quality = soxr_quality_spec(SOXR_HQ, 0);
+  soxr_error_t err = nullptr;
+  soxr_ = soxr_create(in_rate, out_rate, 1, &err, &io, &quality, nullptr);
+  if (err) throw Error(std::string("libsoxr: ") + err);
+}
+
+StreamResampler::~StreamResampler() {
+  if (soxr_) soxr_delete(static_cast<soxr_t>(soxr_));
+}
+
+void StreamResampler::Process(const float* in, size_t n, std::vector<float>* out) {
+  const size_t capacity = static_cast<size_t>(std::ceil(static_cast<double>(n) * out_rate_ / in_rate_)) + 64;
+  const size_t old = out->size();
+  out->resize(old + capacity);
+  size_t used = 0, done = 0;
+  const soxr_error_t err = soxr_process(static_cast<soxr_t>(soxr_), in, n, &used, out->data() + old, capacity, &done);
+  if (err) throw Error(std::string("libsoxr: ") + err);
+  out->resize(old + done);
+  if (used < n) Process(in + used, n - used, out);  // output space ran out: continue with the rest
+}
+
+void StreamResampler::Flush(std::vector<float>* out) {
+  for (;;) {
+    const size_t old = out->size();
+    out->resize(old + 4096);
+    size_t done = 0;
+    const soxr_error_t err = soxr_process(static_cast<soxr_t>(soxr_), nullptr, 0, nullptr, out->data() + old, 4096, &done);
+    if (err) throw Error(std::string("libsoxr: ") + err);
+    out->resize(old + done);
+    if (done == 0) return;
+  }
+}
+
 }  // namespace skyear

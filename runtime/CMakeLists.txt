@@ -1,5 +1,5 @@
 # runtime: what flies: the exported model, the ring buffer (Sentinel and Responder to come).
 # Links no training or calibration code.
-add_library(skyear_runtime exported_model.cpp ring_buffer.cpp)
-target_link_libraries(skyear_runtime PUBLIC skyear_core skyear_frontend Threads::Threads)
-skyear_torch_sources(skyear_runtime exported_model.cpp)
+add_library(skyear_runtime exported_model.cpp ring_buffer.cpp sentinel.cpp)
+target_link_libraries(skyear_runtime PUBLIC skyear_core skyear_audio skyear_frontend Threads::Threads)
+skyear_torch_sources(skyear_runtime exported_model.cpp sentinel.cpp)

@@ -1,0 +1,141 @@
+// The runtime subcommands `detect` and `score`: thin layers over runtime/Sentinel and the
+// exported model.
+#include <sys/resource.h>
+
+#include <cstdio>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "apps/commands.h"
+#include "audio/audio_file.h"
+#include "audio/resample.h"
+#include "core/error.h"
+#include "core/plot.h"
+#include "frontend/log_mel.h"
+#include "runtime/exported_model.h"
+#include "runtime/sentinel.h"
+
+namespace skyear {
+
+namespace {
+
+double CpuSeconds() {
+  struct rusage u {};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_utime.tv_sec + u.ru_stime.tv_sec + 1e-6 * (u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
+std::vector<float> Channel(const AudioBuffer& audio, int channel, const std::string& input) {
+  if (channel < 0 || channel >= audio.channels)
+    throw InputError(input + ": --channel " + std::to_string(channel) + " but the file has " + std::to_string(audio.channels) +
+                     " channel(s)");
+  return ExtractChannel(audio, channel);
+}
+
+struct DetectArgs {
+  std::string model, input, plot;
+  int channel = 0;
+  double hop = 0.5, refractory = 2.0, chunk = 0.1;
+  int confirm_k = 1, confirm_n = 1;
+};
+
+}  // namespace
+
+void RegisterRuntimeCommands(CLI::App& app, GlobalOptions& global) {
+  static DetectArgs d;
+  auto* det = app.add_subcommand("detect", "run the Sentinel over a recording as a stream; one JSON line per trigger");
+  det->add_option("--model", d.model, "exported model (skyear export)")->required();
+  det->add_option("--input", d.input, "audio file (any rate; resampled to the model's)")->required();
+  det->add_option("--channel", d.channel, "channel to listen to (the array's mic 0 by default)")->capture_default_str();
+  det->add_option("--hop", d.hop, "seconds between clips")->capture_default_str()->check(CLI::PositiveNumber);
+  det->add_option("--refractory", d.refractory, "seconds without a new trigger after one")->capture_default_str();
+  det->add_option("--confirm-k", d.confirm_k, "trigger when k of the last n windows exceed D_th")->capture_default_str();
+  det->add_option("--confirm-n", d.confirm_n, "n of k-of-n confirmation")->capture_default_str();
+  det->add_option("--chunk", d.chunk, "seconds of audio per AcceptWaveform call")->capture_default_str()->check(CLI::PositiveNumber);
+  det->add_option("--plot", d.plot, "PNG of the score timeline with D_th and the triggers");
+  det->callback([] {
+    ExportedModel model = ExportedModel::Load(d.model);
+    SentinelOptions o;
+    o.hop_seconds = d.hop;
+    o.refractory_seconds = d.refractory;
+    o.confirm_k = d.confirm_k;
+    o.confirm_n = d.confirm_n;
+    Sentinel sentinel(model, o);
+    const AudioBuffer audio = ReadAudio(d.input);
+    const std::vector<float> mono = Channel(audio, d.channel, d.input);
+    const int64_t chunk = std::max<int64_t>(1, std::llround(d.chunk * audio.sample_rate));
+    const double cpu0 = CpuSeconds();
+    std::vector<SentinelTrigger> triggers;
+    auto emit = [&](const std::vector<SentinelTrigger>& ts) {
+      for (const auto& t : ts) {
+        nlohmann::json j = {{"type", "trigger"}, {"t_trig", t.t_trig}, {"d_re", t.d_re}, {"d_th", t.d_th},
+                            {"clip_start_s", t.clip_start_s}, {"clip_end_s", t.clip_end_s}};
+        std::cout << j.dump() << "\n";
+        triggers.push_back(t);
+      }
+    };
+    for (int64_t i = 0; i < static_cast<int64_t>(mono.size()); i += chunk) {
+      sentinel.AcceptWaveform(audio.sample_rate, mono.data() + i, std::min<int64_t>(chunk, mono.size() - i));
+      while (sentinel.IsReady()) emit(sentinel.Decode());
+    }
+    sentinel.InputFinished();
+    emit(sentinel.Decode());
+    const double cpu = CpuSeconds() - cpu0, seconds = audio.seconds();
+    double max_d_re = 0;
+    for (const auto& w : sentinel.windows()) max_d_re = std::max(max_d_re, w.d_re);
+    struct rusage u {};
+    getrusage(RUSAGE_SELF, &u);
+    nlohmann::json s = {{"type", "summary"},
+                        {"input", d.input},
+                        {"channel", d.channel},
+                        {"model", d.model},
+                        {"scenario", model.metadata().scenario},
+                        {"d_th", sentinel.threshold()},
+                        {"hop_s", d.hop},
+                        {"refractory_s", d.refractory},
+                        {"confirm", std::to_string(d.confirm_k) + "-of-" + std::to_string(d.confirm_n)},
+                        {"audio_seconds", seconds},
+                        {"windows", sentinel.windows().size()},
+                        {"triggers", triggers.size()},
+                        {"max_d_re", max_d_re},
+                        {"cpu_seconds", cpu},
+                        {"cpu_seconds_per_audio_second", seconds > 0 ? cpu / seconds : 0.0},
+                        {"real_time_factor", seconds > 0 ? cpu / seconds : 0.0},
+                        {"peak_rss_mib", u.ru_maxrss / 1024.0}};
+    std::cout << s.dump() << "\n";
+    if (!d.plot.empty()) {
+      PlotSeries score{"D_re", {}, {}, "lines"}, trig{"trigger", {}, {}, "points pt 7 ps 1.5"};
+      for (const auto& w : sentinel.windows()) score.x.push_back(w.end_s), score.y.push_back(w.d_re);
+      for (const auto& t : triggers) trig.x.push_back(t.t_trig), trig.y.push_back(t.d_re);
+      const double end = seconds;
+      PlotPanel p{"Sentinel scores (clip end time)", "time (s)", "D_{re}", false,
+                  {score, {"D_{th}", {0, end}, {sentinel.threshold(), sentinel.threshold()}, "lines dashtype 2"}, trig}};
+      WritePlotPng(d.plot, Figure{d.input + " (" + model.metadata().scenario + ")", 1000, 450, {p}});
+    }
+  });
+
+  static std::string score_model, score_input;
+  static int score_channel = 0;
+  auto* sc = app.add_subcommand("score", "print the D_re of one clip (the first 0.96 s of the input)");
+  sc->add_option("--model", score_model, "exported model (skyear export)")->required();
+  sc->add_option("--input", score_input, "audio file")->required();
+  sc->add_option("--channel", score_channel, "channel")->capture_default_str();
+  sc->callback([] {
+    ExportedModel model = ExportedModel::Load(score_model);
+    const auto& f = model.metadata().frontend;
+    const AudioBuffer audio = ReadAudio(score_input);
+    const std::vector<float> wave = Resample(Channel(audio, score_channel, score_input), 1, audio.sample_rate, f.stft.sample_rate);
+    if (static_cast<int64_t>(wave.size()) < f.ClipSamples())
+      throw InputError(score_input + ": " + std::to_string(wave.size()) + " samples at " + std::to_string(f.stft.sample_rate) +
+                       " Hz, a clip needs " + std::to_string(f.ClipSamples()));
+    const LogMel frontend(f);
+    torch::Tensor clip = torch::empty({1, f.mel.n_mels, f.n_frames});
+    frontend.ComputeClip(wave.data(), clip.data_ptr<float>());
+    const double d_re = model.Score(clip)[0].item<double>();
+    std::printf("%.6f\n", d_re);
+    std::fprintf(stderr, "score: D_re %.6f, D_th %.6f (%s) for the first %.2f s of %s\n", d_re, model.metadata().threshold,
+                 d_re > model.metadata().threshold ? "above: victim-like" : "below", f.ClipSeconds(), score_input.c_str());
+  });
+}
+
+}  // namespace skyear

@@ -1,0 +1,99 @@
+// The streaming Sentinel (see sentinel.h).
+#include "runtime/sentinel.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/error.h"
+#include "core/options.h"
+
+namespace skyear {
+
+void SentinelOptions::Validate() const {
+  RequirePositive(hop_seconds, "sentinel.hop_seconds (--hop)");
+  if (!(refractory_seconds >= 0)) throw ConfigError("sentinel.refractory_seconds: expected >= 0");
+  if (confirm_n < 1 || confirm_k < 1 || confirm_k > confirm_n)
+    throw ConfigError("sentinel.confirm_k/confirm_n: expected 1 <= k <= n, got k " + std::to_string(confirm_k) + ", n " +
+                      std::to_string(confirm_n));
+  if (!(threshold >= 0)) throw ConfigError("sentinel.threshold: expected >= 0 (0: the model's D_th)");
+}
+
+Sentinel::Sentinel(ExportedModel& model, const SentinelOptions& options)
+    : model_(model), options_(options), frontend_(model.metadata().frontend) {
+  options_.Validate();
+  threshold_ = options_.threshold > 0 ? options_.threshold : model.metadata().threshold;
+  model_rate_ = model.metadata().frontend.stft.sample_rate;
+  clip_ = model.metadata().frontend.ClipSamples();
+  hop_ = std::max<int64_t>(1, std::llround(options_.hop_seconds * model_rate_));
+}
+
+void Sentinel::AcceptWaveform(int sample_rate, const float* samples, int64_t n) {
+  if (n < 0) throw ConfigError("Sentinel: negative sample count");
+  if (sample_rate != model_rate_) {
+    if (!resampler_) resampler_ = std::make_unique<StreamResampler>(sample_rate, model_rate_);
+    if (resampler_->in_rate() != sample_rate)
+      throw InputError("Sentinel: the stream's sample rate changed from " + std::to_string(resampler_->in_rate()) + " to " +
+                       std::to_string(sample_rate) + " Hz");
+    const size_t before = buffer_.size();
+    resampler_->Process(samples, static_cast<size_t>(n), &buffer_);
+    received_ += static_cast<int64_t>(buffer_.size() - before);
+  } else {
+    if (resampler_) throw InputError("Sentinel: the stream's sample rate changed to " + std::to_string(sample_rate) + " Hz");
+    buffer_.insert(buffer_.end(), samples, samples + n);
+    received_ += n;
+  }
+}
+
+void Sentinel::InputFinished() {
+  if (!resampler_) return;
+  const size_t before = buffer_.size();
+  resampler_->Flush(&buffer_);
+  received_ += static_cast<int64_t>(buffer_.size() - before);
+}
+
+bool Sentinel::IsReady() const { return next_window_ * hop_ + clip_ <= received_; }
+
+std::vector<SentinelTrigger> Sentinel::Decode() {
+  std::vector<SentinelTrigger> triggers;
+  const int F = frontend_.options().mel.n_mels, T = frontend_.options().n_frames;
+  while (IsReady()) {
+    const int64_t start = next_window_ * hop_;
+    torch::Tensor clip = torch::empty({1, F, T});
+    frontend_.ComputeClip(buffer_.data() + (start - buffer_start_), clip.data_ptr<float>());
+    SentinelWindow w;
+    w.index = next_window_;
+    w.start_s = static_cast<double>(start) / model_rate_;
+    w.end_s = static_cast<double>(start + clip_) / model_rate_;
+    w.d_re = model_.Score(clip)[0].item<double>();
+    windows_.push_back(w);
+    recent_.push_back(w.d_re > threshold_);
+    if (static_cast<int>(recent_.size()) > options_.confirm_n) recent_.erase(recent_.begin());
+    const int above = static_cast<int>(std::count(recent_.begin(), recent_.end(), true));
+    if (recent_.back() && above >= options_.confirm_k && w.end_s - last_trigger_s_ >= options_.refractory_seconds) {
+      triggers.push_back({w.end_s, w.d_re, threshold_, w.start_s, w.end_s, w.index});
+      last_trigger_s_ = w.end_s;
+    }
+    ++next_window_;
+  }
+  // Drop samples no future window needs.
+  const int64_t keep_from = next_window_ * hop_;
+  if (keep_from > buffer_start_) {
+    const int64_t drop = std::min<int64_t>(keep_from - buffer_start_, static_cast<int64_t>(buffer_.size()));
+    buffer_.erase(buffer_.begin(), buffer_.begin() + drop);
+    buffer_start_ += drop;
+  }
+  return triggers;
+}
+
+void Sentinel::Reset() {
+  resampler_.reset();
+  buffer_.clear();
+  buffer_start_ = received_ = next_window_ = 0;
+  last_trigger_s_ = -1e300;
+  recent_.clear();
+  windows_.clear();
+}
+
+double Sentinel::seconds_accepted() const { return static_cast<double>(received_) / model_rate_; }
+
+}  // namespace skyear

@@ -1,0 +1,151 @@
+// Tests for runtime/sentinel with a tiny exported model: streaming equals offline for
+// random-size chunks (at the model rate and through the resampler), window scores equal the
+// model's score of each clip, triggers obey the threshold, refractory period and k-of-n
+// confirmation, memory stays flat, Reset starts over.
+#include "runtime/sentinel.h"
+
+#include <gtest/gtest.h>
+
+#include "core/error.h"
+#include "core/rng.h"
+#include "tests/test_util.h"
+
+namespace skyear {
+namespace {
+namespace fs = std::filesystem;
+
+class SentinelTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new test::TempDir();
+    const std::string skyear = test::SkyearBinary().string() + " --threads 1 --log-level warn ";
+    const std::string cfg = (test::SourceDir() / "configs" / "default.yaml").string();
+    const std::string corpus = (dir_->path() / "c" / "manifest.csv").string(), run = (dir_->path() / "run").string();
+    for (const std::string& cmd :
+         {skyear + "synth-corpus --seconds 24 --out " + (dir_->path() / "c").string(),
+          skyear + "train --config " + cfg + " --manifest " + corpus + " --scenario desert --model tiny --epochs 1 --seed 4"
+                   " --set train.samples_per_epoch=64 --set train.batch_size=32 --set train.validation_samples=32"
+                   " --set train.warmup_epochs=1 --out " + run,
+          skyear + "calibrate --checkpoint " + run + " --config " + cfg + " --manifest " + corpus +
+                   " --set calibrate.victims_per_height=2 --set calibrate.victim_free=4",
+          skyear + "export --checkpoint " + run + " --out " + (dir_->path() / "m.pt").string()}) {
+      const auto r = test::RunCommand(cmd);
+      ASSERT_EQ(r.exit_code, 0) << cmd << "\n" << r.output;
+    }
+    model_ = new ExportedModel(ExportedModel::Load(dir_->path() / "m.pt"));
+  }
+  static void TearDownTestSuite() {
+    delete model_;
+    delete dir_;
+  }
+
+  // Noise with bursts, so scores vary.
+  static std::vector<float> Audio(int rate, double seconds, uint64_t seed) {
+    Rng rng(seed);
+    std::vector<float> x(static_cast<size_t>(rate * seconds));
+    for (size_t i = 0; i < x.size(); ++i) {
+      const double t = static_cast<double>(i) / rate;
+      const double burst = std::fmod(t, 3.0) < 0.7 ? 0.2 * std::sin(2 * M_PI * (600 + 300 * std::sin(3 * t)) * t) : 0.0;
+      x[i] = static_cast<float>(0.02 * (rng.Uniform() - 0.5) + burst);
+    }
+    return x;
+  }
+
+  static std::vector<double> Scores(Sentinel& s, int rate, const std::vector<float>& x, uint64_t chunk_seed) {
+    s.Reset();
+    Rng rng(chunk_seed);
+    for (size_t i = 0; i < x.size();) {
+      const size_t n = chunk_seed == 0 ? x.size() : std::min<size_t>(x.size() - i, 1 + rng.Below(9000));
+      s.AcceptWaveform(rate, x.data() + i, static_cast<int64_t>(n));
+      if (rng.Below(2)) s.Decode();  // decode at random moments, or let windows pile up
+      i += n;
+    }
+    s.InputFinished();
+    s.Decode();
+    std::vector<double> out;
+    for (const auto& w : s.windows()) out.push_back(w.d_re);
+    return out;
+  }
+
+  static test::TempDir* dir_;
+  static ExportedModel* model_;
+};
+test::TempDir* SentinelTest::dir_ = nullptr;
+ExportedModel* SentinelTest::model_ = nullptr;
+
+TEST_F(SentinelTest, StreamingEqualsOfflineForRandomChunks) {
+  Sentinel s(*model_, SentinelOptions{});
+  for (int rate : {16000, 48000}) {
+    const auto x = Audio(rate, 10.0, 3);
+    const auto offline = Scores(s, rate, x, 0);
+    ASSERT_GE(offline.size(), 17u) << rate;
+    for (uint64_t seed : {1, 2, 3}) EXPECT_EQ(Scores(s, rate, x, seed), offline) << "rate " << rate << ", chunking " << seed;
+  }
+}
+
+TEST_F(SentinelTest, WindowScoresAreTheModelsScoresOfEachClip) {
+  Sentinel s(*model_, SentinelOptions{});
+  const auto x = Audio(16000, 6.0, 5);
+  const auto scores = Scores(s, 16000, x, 7);
+  const LogMel frontend(model_->metadata().frontend);
+  ASSERT_EQ(static_cast<int64_t>(scores.size()), 1 + (static_cast<int64_t>(x.size()) - s.clip_samples()) / s.hop_samples());
+  for (size_t w = 0; w < scores.size(); ++w) {
+    torch::Tensor clip = torch::empty({1, 64, 96});
+    frontend.ComputeClip(x.data() + w * s.hop_samples(), clip.data_ptr<float>());
+    EXPECT_NEAR(scores[w], model_->Score(clip)[0].item<double>(), 1e-6) << w;
+  }
+}
+
+TEST_F(SentinelTest, TriggersObeyThresholdRefractoryAndConfirmation) {
+  const auto x = Audio(16000, 30.0, 9);
+  SentinelOptions probe;
+  Sentinel p(*model_, probe);
+  auto scores = Scores(p, 16000, x, 0);
+  std::vector<double> sorted = scores;
+  std::sort(sorted.begin(), sorted.end());
+  SentinelOptions o;
+  o.threshold = sorted[sorted.size() / 2];  // half the windows exceed it
+  o.refractory_seconds = 3.0;
+  o.confirm_k = 2;
+  o.confirm_n = 3;
+  Sentinel s(*model_, o);
+  EXPECT_DOUBLE_EQ(s.threshold(), o.threshold);
+  s.AcceptWaveform(16000, x.data(), static_cast<int64_t>(x.size()));
+  const auto triggers = s.Decode();
+  ASSERT_GE(triggers.size(), 2u);
+  for (size_t i = 0; i < triggers.size(); ++i) {
+    const auto& t = triggers[i];
+    EXPECT_GT(t.d_re, o.threshold);
+    EXPECT_DOUBLE_EQ(t.t_trig, t.clip_end_s);
+    int above = 0;
+    for (int64_t w = std::max<int64_t>(0, t.window - 2); w <= t.window; ++w) {
+      above += scores[w] > o.threshold;
+    }
+    EXPECT_GE(above, 2) << "window " << t.window;
+    if (i > 0) {
+      EXPECT_GE(t.t_trig - triggers[i - 1].t_trig, 3.0 - 1e-9);
+    }
+  }
+  EXPECT_DOUBLE_EQ(Sentinel(*model_, SentinelOptions{}).threshold(), model_->metadata().threshold);
+  o.confirm_k = 4;
+  EXPECT_THROW(Sentinel(*model_, o), ConfigError);
+}
+
+TEST_F(SentinelTest, MemoryStaysFlatWithStreamLength) {
+  Sentinel s(*model_, SentinelOptions{});
+  const auto x = Audio(48000, 5.0, 11);
+  int64_t most = 0;
+  for (int rep = 0; rep < 12; ++rep) {  // a minute of audio
+    for (size_t i = 0; i < x.size(); i += 4800) {
+      s.AcceptWaveform(48000, x.data() + i, std::min<int64_t>(4800, x.size() - i));
+      s.Decode();
+      most = std::max(most, s.buffered_samples());
+    }
+  }
+  EXPECT_NEAR(s.seconds_accepted(), 60.0, 0.05);
+  EXPECT_LE(most, s.clip_samples() + s.hop_samples() + 1600 + 64);
+  EXPECT_THROW(s.AcceptWaveform(44100, x.data(), 10), InputError);  // the rate may not change within a stream
+}
+
+}  // namespace
+}  // namespace skyear
