@@ -49,7 +49,7 @@ add_subdirectory(datasets)   # corpora, mixer, test audio, synthetic corpus, fea
 add_subdirectory(model)      # the MAE (TorchScript module built from C++)
 add_subdirectory(train)      # the trainer and its checkpoints
 add_subdirectory(calibrate)  # thresholds, the detection experiment, baselines
-add_subdirectory(runtime)    # what flies: exported model, ring buffer (Sentinel, Responder to come)
+add_subdirectory(runtime)    # what flies: exported model, Sentinel, ring buffer (Responder to come)
 add_subdirectory(export)     # calibrated checkpoint -> frozen TorchScript archive + metadata
 add_subdirectory(apps)       # the `skyear` program
 

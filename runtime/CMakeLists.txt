@@ -1,4 +1,5 @@
-# runtime: what flies: the exported model, the ring buffer (Sentinel and Responder to come).
+# runtime: what flies: the exported model, the streaming Sentinel, the ring buffer (the
+# Responder to come).
 # Links no training or calibration code.
 add_library(skyear_runtime exported_model.cpp ring_buffer.cpp sentinel.cpp)
 target_link_libraries(skyear_runtime PUBLIC skyear_core skyear_audio skyear_frontend Threads::Threads)
