@@ -3,8 +3,8 @@
 # packages if needed), then synthetic corpus -> corpus report -> test audio by the paper's
 # protocol (with and without a victim) -> log-Mel features (training mixes and one test
 # file) -> a tiny MAE trained on the synthetic desert mixes -> its calibrated threshold ->
-# an evaluation against the baselines on fresh test audio -> the exported TorchScript model,
-# and prints what it made.
+# an evaluation against the baselines on fresh test audio -> the exported TorchScript model ->
+# the streaming Sentinel on one mixed file, and prints what it made.
 # Output: runs/demo/ (or the folder given as $1).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -13,7 +13,7 @@ bash scripts/build.sh release
 skyear=build/bin/skyear
 cfg=configs/default.yaml
 seed=7
-run() { echo "+ $*"; "$@"; }
+run() { echo "+ $*" >&2; "$@"; }
 rm -rf "$out"
 run $skyear synth-corpus --out "$out/corpus" --seconds 40 --seed $seed
 run $skyear corpus --manifest "$out/corpus/manifest.csv" --json "$out/corpus_report.json"
@@ -34,6 +34,9 @@ run $skyear calibrate --checkpoint "$out/train/desert_tiny_rho0.1" --config $cfg
 run $skyear evaluate --checkpoint "$out/train/desert_tiny_rho0.1" --config $cfg --manifest "$out/corpus/manifest.csv" \
   --count 10 --set evaluate.dense_ae.training_mixes=128 --set evaluate.dense_ae.epochs=3 --out "$out/eval/desert_tiny"
 run $skyear export --checkpoint "$out/train/desert_tiny_rho0.1" --out "$out/models/desert_tiny.pt"
+mkdir -p "$out/detect"
+run $skyear detect --model "$out/models/desert_tiny.pt" --input "$out/mix/desert_h5/desert_h5_victim_00000.wav" \
+  --plot "$out/detect/desert_h5_victim_00000.png" | tee "$out/detect/desert_h5_victim_00000.jsonl"
 echo
 echo "demo: made under $out/"
 echo "  corpus/            synthetic corpus (WAV + manifest.csv), corpus_report.json"
@@ -43,4 +46,5 @@ echo "  train/*/           tiny MAE: last/ and best/ checkpoints, metrics.jsonl,
 echo "                     calib.json (D_th and its metrics), calib_scores.h5, calib.png"
 echo "  eval/*/            results.csv, baselines.csv, summary.json, accuracy_vs_rho.png, auc_vs_rho.png"
 echo "  models/*.pt        frozen TorchScript archive with skyear_meta.json (torch.jit.load in Python)"
+echo "  detect/*           the Sentinel on one mixed file: triggers and summary (JSON lines), score timeline"
 head -3 "$out/mix/desert_h5/labels.csv"
