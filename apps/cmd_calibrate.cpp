@@ -87,4 +87,17 @@ void RegisterCalibrateCommands(CLI::App& app, GlobalOptions& global) {
   });
 }
 
+void RegisterPlotResultsCommand(CLI::App& app, GlobalOptions& global) {
+  static std::vector<std::string> inputs;
+  static std::string out;
+  auto* p = app.add_subcommand("plot-results", "redraw the accuracy and AUC vs masking-ratio plots from evaluation folders");
+  p->add_option("--in", inputs, "evaluation folder(s) with results.csv and baselines.csv (one panel per scenario)")->required();
+  p->add_option("--out", out, "folder for accuracy_vs_rho.png and auc_vs_rho.png")->required();
+  p->callback([] {
+    std::vector<std::filesystem::path> dirs(inputs.begin(), inputs.end());
+    WriteEvaluationPlots(dirs, out);
+    std::cout << "plot-results: wrote " << out << "/{accuracy_vs_rho.png,auc_vs_rho.png}\n";
+  });
+}
+
 }  // namespace skyear

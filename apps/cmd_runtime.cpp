@@ -32,6 +32,59 @@ std::vector<float> Channel(const AudioBuffer& audio, int channel, const std::str
   return ExtractChannel(audio, channel);
 }
 
+PlotImage Image(const float* v, int rows, int cols, double x0, double dx, double y0, double dy) {
+  PlotImage im;
+  im.rows = rows;
+  im.cols = cols;
+  im.values.assign(v, v + static_cast<size_t>(rows) * cols);
+  im.x0 = x0, im.dx = dx, im.y0 = y0, im.dy = dy;
+  return im;
+}
+
+// The score timeline with D_th and the triggers across the top; for the first triggers, the
+// clip's log-Mel, the model's reconstruction and the per-patch error map.
+void WriteDetectPlot(const std::string& png, const std::string& input, ExportedModel& model, const Sentinel& sentinel,
+                     const std::vector<SentinelTrigger>& triggers, double seconds) {
+  PlotSeries score{"D_{re}", {}, {}, "lines"}, trig{"trigger", {}, {}, "points pt 7 ps 1.5"};
+  for (const auto& w : sentinel.windows()) score.x.push_back(w.end_s), score.y.push_back(w.d_re);
+  for (const auto& t : triggers) trig.x.push_back(t.t_trig), trig.y.push_back(t.d_re);
+  Figure fig;
+  std::string name;  // file names keep their underscores in gnuplot's enhanced text
+  for (char c : input) name += c == '_' ? std::string("\\_") : std::string(1, c);
+  char th[32];
+  std::snprintf(th, sizeof th, "%.4f", sentinel.threshold());
+  fig.title = name + " (" + model.metadata().scenario + " model, D_{th} " + th + ")";
+  fig.columns = 3;
+  PlotPanel timeline{"Sentinel scores at clip end", "time (s)", "D_{re}", false,
+                     {score, {"D_{th}", {0, seconds}, {sentinel.threshold(), sentinel.threshold()}, "lines dashtype 2"}, trig}};
+  timeline.span = 3;
+  fig.panels.push_back(timeline);
+  const auto& f = model.metadata().frontend;
+  const int F = f.mel.n_mels, T = f.n_frames, P = model.metadata().patch_size;
+  const double frame_s = static_cast<double>(f.stft.hop_length) / f.stft.sample_rate;
+  const size_t shown = std::min<size_t>(triggers.size(), 3);
+  for (size_t k = 0; k < shown; ++k) {
+    const auto& t = triggers[k];
+    const torch::Tensor x = torch::from_blob(const_cast<float*>(t.logmel.data()), {1, F, T}).clone();
+    const torch::Tensor rec = model.Reconstruct(x).contiguous(), err = model.ErrorMap(x).contiguous();
+    char title[96];
+    std::snprintf(title, sizeof title, "trigger %zu at %.2f s: log-Mel (dB)", k + 1, t.t_trig);
+    PlotPanel a{title, "time (s)", "mel bin", false, {}};
+    a.image = Image(t.logmel.data(), F, T, t.clip_start_s, frame_s, 0, 1);
+    PlotPanel b{"reconstruction (dB)", "time (s)", "mel bin", false, {}};
+    b.image = Image(rec.data_ptr<float>(), F, T, t.clip_start_s, frame_s, 0, 1);
+    std::snprintf(title, sizeof title, "per-patch error (D_{re} %.3f)", t.d_re);
+    PlotPanel c{title, "time patch", "frequency patch", false, {}};
+    c.image = Image(err.data_ptr<float>(), F / P, T / P, 0, 1, 0, 1);
+    fig.panels.push_back(a);
+    fig.panels.push_back(b);
+    fig.panels.push_back(c);
+  }
+  fig.width = 1200;
+  fig.height = 350 * static_cast<int>(1 + shown);
+  WritePlotPng(png, fig);
+}
+
 struct DetectArgs {
   std::string model, input, plot;
   int channel = 0;
@@ -61,26 +114,36 @@ void RegisterRuntimeCommands(CLI::App& app, GlobalOptions& global) {
     o.confirm_k = d.confirm_k;
     o.confirm_n = d.confirm_n;
     Sentinel sentinel(model, o);
-    const AudioBuffer audio = ReadAudio(d.input);
-    const std::vector<float> mono = Channel(audio, d.channel, d.input);
-    const int64_t chunk = std::max<int64_t>(1, std::llround(d.chunk * audio.sample_rate));
+    // The file is read in chunks as a live stream would arrive: memory does not grow with it.
+    AudioReader reader(d.input);
+    const AudioInfo& info = reader.info();
+    if (d.channel < 0 || d.channel >= info.channels)
+      throw InputError(d.input + ": --channel " + std::to_string(d.channel) + " but the file has " +
+                       std::to_string(info.channels) + " channel(s)");
+    const int64_t chunk = std::max<int64_t>(1, std::llround(d.chunk * info.sample_rate));
     const double cpu0 = CpuSeconds();
     std::vector<SentinelTrigger> triggers;
-    auto emit = [&](const std::vector<SentinelTrigger>& ts) {
-      for (const auto& t : ts) {
+    auto emit = [&](std::vector<SentinelTrigger> ts) {
+      for (auto& t : ts) {
         nlohmann::json j = {{"type", "trigger"}, {"t_trig", t.t_trig}, {"d_re", t.d_re}, {"d_th", t.d_th},
                             {"clip_start_s", t.clip_start_s}, {"clip_end_s", t.clip_end_s}};
         std::cout << j.dump() << "\n";
-        triggers.push_back(t);
+        if (triggers.size() >= 3) t.logmel.clear();  // only the first triggers are plotted
+        triggers.push_back(std::move(t));
       }
     };
-    for (int64_t i = 0; i < static_cast<int64_t>(mono.size()); i += chunk) {
-      sentinel.AcceptWaveform(audio.sample_rate, mono.data() + i, std::min<int64_t>(chunk, mono.size() - i));
+    std::vector<float> interleaved, mono;
+    int64_t frames_read = 0;
+    while (const int64_t got = reader.Read(chunk, &interleaved)) {
+      mono.resize(got);
+      for (int64_t i = 0; i < got; ++i) mono[i] = interleaved[i * info.channels + d.channel];
+      frames_read += got;
+      sentinel.AcceptWaveform(info.sample_rate, mono.data(), got);
       while (sentinel.IsReady()) emit(sentinel.Decode());
     }
     sentinel.InputFinished();
     emit(sentinel.Decode());
-    const double cpu = CpuSeconds() - cpu0, seconds = audio.seconds();
+    const double cpu = CpuSeconds() - cpu0, seconds = static_cast<double>(frames_read) / info.sample_rate;
     double max_d_re = 0;
     for (const auto& w : sentinel.windows()) max_d_re = std::max(max_d_re, w.d_re);
     struct rusage u {};
@@ -103,15 +166,7 @@ void RegisterRuntimeCommands(CLI::App& app, GlobalOptions& global) {
                         {"real_time_factor", seconds > 0 ? cpu / seconds : 0.0},
                         {"peak_rss_mib", u.ru_maxrss / 1024.0}};
     std::cout << s.dump() << "\n";
-    if (!d.plot.empty()) {
-      PlotSeries score{"D_re", {}, {}, "lines"}, trig{"trigger", {}, {}, "points pt 7 ps 1.5"};
-      for (const auto& w : sentinel.windows()) score.x.push_back(w.end_s), score.y.push_back(w.d_re);
-      for (const auto& t : triggers) trig.x.push_back(t.t_trig), trig.y.push_back(t.d_re);
-      const double end = seconds;
-      PlotPanel p{"Sentinel scores (clip end time)", "time (s)", "D_{re}", false,
-                  {score, {"D_{th}", {0, end}, {sentinel.threshold(), sentinel.threshold()}, "lines dashtype 2"}, trig}};
-      WritePlotPng(d.plot, Figure{d.input + " (" + model.metadata().scenario + ")", 1000, 450, {p}});
-    }
+    if (!d.plot.empty()) WriteDetectPlot(d.plot, d.input, model, sentinel, triggers, seconds);
   });
 
   static std::string score_model, score_input;

@@ -24,8 +24,9 @@ void RegisterDataCommands(CLI::App& app, GlobalOptions& global);
 // train, sweep
 void RegisterTrainCommands(CLI::App& app, GlobalOptions& global);
 void RegisterSweepCommand(CLI::App& app, GlobalOptions& global);
-// calibrate, evaluate
+// calibrate, evaluate, plot-results
 void RegisterCalibrateCommands(CLI::App& app, GlobalOptions& global);
+void RegisterPlotResultsCommand(CLI::App& app, GlobalOptions& global);
 // export
 void RegisterExportCommand(CLI::App& app, GlobalOptions& global);
 // detect, score

@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
   skyear::RegisterTrainCommands(app, global);
   skyear::RegisterSweepCommand(app, global);
   skyear::RegisterCalibrateCommands(app, global);
+  skyear::RegisterPlotResultsCommand(app, global);
   skyear::RegisterExportCommand(app, global);
   skyear::RegisterRuntimeCommands(app, global);
   app.parse_complete_callback([&global] {

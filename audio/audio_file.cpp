@@ -74,6 +74,34 @@ AudioBuffer ReadAudio(const fs::path& path) {
   return audio;
 }
 
+AudioReader::AudioReader(const fs::path& path) : path_(path) {
+  SF_INFO info;
+  SndfilePtr f = OpenForRead(path, &info);
+  if (info.frames <= 0) throw InputError(path.string() + ": no audio frames (truncated or empty data chunk)");
+  if (info.channels <= 0 || info.samplerate <= 0)
+    throw InputError(path.string() + ": invalid header (channels " + std::to_string(info.channels) +
+                     ", sample rate " + std::to_string(info.samplerate) + ")");
+  info_ = AudioInfo{info.samplerate, info.channels, static_cast<int64_t>(info.frames), FormatName(info.format)};
+  file_ = f.release();
+}
+
+AudioReader::~AudioReader() {
+  if (file_) sf_close(static_cast<SNDFILE*>(file_));
+}
+
+int64_t AudioReader::Read(int64_t frames, std::vector<float>* out) {
+  out->resize(static_cast<size_t>(frames) * info_.channels);
+  const sf_count_t got = sf_readf_float(static_cast<SNDFILE*>(file_), out->data(), frames);
+  if (got < 0) throw InputError(path_.string() + ": cannot decode samples (" + sf_strerror(static_cast<SNDFILE*>(file_)) + ")");
+  out->resize(static_cast<size_t>(got) * info_.channels);
+  for (size_t i = 0; i < out->size(); ++i)
+    if (!std::isfinite((*out)[i]))
+      throw InputError(path_.string() + ": sample " + std::to_string(position_ + static_cast<int64_t>(i) / info_.channels) +
+                       " channel " + std::to_string(i % info_.channels) + " is NaN or infinite, expected finite samples");
+  position_ += got;
+  return got;
+}
+
 void WriteAudio(const fs::path& path, const AudioBuffer& audio, SampleEncoding encoding) {
   if (audio.channels <= 0 || audio.sample_rate <= 0)
     throw OutputError(path.string() + ": cannot write audio with " + std::to_string(audio.channels) +

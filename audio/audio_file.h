@@ -31,6 +31,25 @@ AudioInfo ProbeAudio(const std::filesystem::path& path);
 // missing, not decodable, empty (no frames), or holds NaN/Inf samples.
 AudioBuffer ReadAudio(const std::filesystem::path& path);
 
+// Reads a file in chunks, for streams longer than memory should hold (`skyear detect`).
+// Same checks as ReadAudio, applied to each chunk as it is read.
+class AudioReader {
+ public:
+  explicit AudioReader(const std::filesystem::path& path);
+  ~AudioReader();
+  AudioReader(const AudioReader&) = delete;
+  AudioReader& operator=(const AudioReader&) = delete;
+  const AudioInfo& info() const { return info_; }
+  // Up to `frames` more frames, interleaved, into `out` (resized); 0 at the end.
+  int64_t Read(int64_t frames, std::vector<float>* out);
+
+ private:
+  std::filesystem::path path_;
+  AudioInfo info_;
+  void* file_ = nullptr;  // SNDFILE*
+  int64_t position_ = 0;
+};
+
 // Sample encodings for WriteAudio.
 enum class SampleEncoding { kFloat32, kPcm16, kPcm24 };
 

@@ -7,3 +7,7 @@ add_executable(train_bench train_bench.cpp)
 target_link_libraries(train_bench PRIVATE skyear_train benchmark::benchmark)
 target_compile_definitions(train_bench PRIVATE SKYEAR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 skyear_torch_sources(train_bench train_bench.cpp)
+
+add_executable(sentinel_bench sentinel_bench.cpp)
+target_link_libraries(sentinel_bench PRIVATE skyear_runtime benchmark::benchmark)
+skyear_torch_sources(sentinel_bench sentinel_bench.cpp)

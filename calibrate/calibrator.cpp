@@ -154,7 +154,7 @@ void WriteCalibrationPlot(const fs::path& png, const std::vector<ScoredAudio>& a
   for (size_t i = 0; i < n.size(); ++i) neg.x.push_back(static_cast<double>(i) / std::max<size_t>(1, n.size() - 1)), neg.y.push_back(n[i]);
   score_panel.series = {pos, neg, {"D_{th}", {0, 1}, {threshold, threshold}, "lines dashtype 2"}};
   score_panel.xlabel = "rank (fraction)";
-  WritePlotPng(png, Figure{title, 900, 900, {roc_panel, score_panel}});
+  WritePlotPng(png, Figure{title, 900, 900, 1, {roc_panel, score_panel}});
 }
 
 }  // namespace

@@ -124,33 +124,36 @@ void WriteRows(const fs::path& file, const std::vector<Row>& rows, bool baseline
   WriteTextFileAtomic(file, csv.str());
 }
 
-// One panel per scenario: `value` vs masking ratio, a line per height; baselines dashed.
-void WritePlot(const fs::path& png, const std::vector<Row>& rows, const std::string& what, const std::string& ylabel,
-               double (*value)(const HeightMetrics&)) {
+// One panel per scenario: detection rate or AUC vs masking ratio, a line per height;
+// baselines dashed (their mean over heights).
+void WritePlot(const fs::path& png, const std::vector<ResultRow>& rows, const std::string& what, const std::string& ylabel,
+               bool auc) {
   if (!PlottingAvailable()) return;
+  auto value = [auc](const ResultRow& r) { return auc ? r.auc : r.detection_rate; };
   std::map<std::string, std::map<double, PlotSeries>> lines;  // scenario -> height -> series
-  std::map<std::string, std::vector<PlotSeries>> flat;
   std::map<std::string, std::pair<double, double>> range;
   for (const auto& r : rows)
     if (r.detector == "mae") {
       auto& s = lines[r.scenario][r.height_m];
       s.name = "h = " + Num(r.height_m, 0) + " m";
       s.x.push_back(r.mask_ratio);
-      s.y.push_back(value(r.metrics));
+      s.y.push_back(value(r));
       auto& rg = range.emplace(r.scenario, std::make_pair(r.mask_ratio, r.mask_ratio)).first->second;
       rg.first = std::min(rg.first, r.mask_ratio);
       rg.second = std::max(rg.second, r.mask_ratio);
     }
   Figure fig;
-  fig.title = what + " vs masking ratio (MAE, calibrated D_th); dashed: baselines, mean over heights";
-  fig.height = 450 * std::max<size_t>(1, lines.size());
+  fig.title = what + " vs masking ratio (MAE at its calibrated D_{th}); dashed: baselines, mean over heights";
+  fig.height = 420 * std::max<size_t>(1, lines.size());
   for (auto& [scenario, by_height] : lines) {
     PlotPanel p{scenario, "masking ratio rho", ylabel, false, {}};
+    p.y_min = auc ? 0.4 : -0.02;
+    p.y_max = 1.02;
     for (auto& [h, s] : by_height) p.series.push_back(s);
     std::map<std::string, std::pair<double, int>> base;
     for (const auto& r : rows)
       if (r.detector != "mae" && r.scenario == scenario) {
-        base[r.detector].first += value(r.metrics);
+        base[r.detector].first += value(r);
         base[r.detector].second += 1;
       }
     const auto rg = range[scenario];
@@ -161,6 +164,14 @@ void WritePlot(const fs::path& png, const std::vector<Row>& rows, const std::str
     fig.panels.push_back(p);
   }
   WritePlotPng(png, fig);
+}
+
+std::vector<std::string> SplitCsvLine(const std::string& line) {
+  std::vector<std::string> cols;
+  std::string col;
+  std::istringstream in(line);
+  while (std::getline(in, col, ',')) cols.push_back(col);
+  return cols;
 }
 
 }  // namespace
@@ -340,9 +351,11 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
   WriteTextFileAtomic(request.out / "evaluation_audio.csv", audio_csv.str());
   WriteTextFileAtomic(request.out / "summary.json", summary.dump(2) + "\n");
   try {
-    WritePlot(request.out / "accuracy_vs_rho.png", rows, "Detection accuracy", "detection rate",
-              [](const HeightMetrics& m) { return m.counts.detection_rate(); });
-    WritePlot(request.out / "auc_vs_rho.png", rows, "Window-level ROC AUC", "AUC", [](const HeightMetrics& m) { return m.auc; });
+    std::vector<ResultRow> plotted;
+    for (const auto& r : rows)
+      plotted.push_back({r.detector, r.scenario, r.mask_ratio, r.height_m, r.metrics.counts.detection_rate(), r.metrics.auc});
+    WritePlot(request.out / "accuracy_vs_rho.png", plotted, "Detection accuracy", "detection rate", false);
+    WritePlot(request.out / "auc_vs_rho.png", plotted, "Window-level ROC AUC", "AUC", true);
   } catch (const OutputError& e) {
     spdlog::warn("evaluate: no plots ({})", e.what());
   }
@@ -371,6 +384,54 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
     << by_scenario.begin()->second.front().calib.policy << "); propagation law per scenario in summary.json";
   result.describe = d.str();
   return result;
+}
+
+std::vector<ResultRow> ReadResultRows(const fs::path& dir) {
+  std::vector<ResultRow> rows;
+  for (const char* name : {"results.csv", "baselines.csv"}) {
+    const fs::path file = dir / name;
+    std::istringstream in(ReadTextFile(file));
+    std::string line;
+    std::getline(in, line);
+    const auto header = SplitCsvLine(line);
+    const bool baselines = std::string(name) == "baselines.csv";
+    const std::vector<std::string> expected =
+        baselines ? std::vector<std::string>{"detector", "scenario", "height_m", "detection_rate", "false_alarm_rate",
+                                             "balanced_accuracy", "auc", "pauc"}
+                  : std::vector<std::string>{"scenario", "mask_ratio", "height_m", "detection_rate", "false_alarm_rate",
+                                             "balanced_accuracy", "auc", "pauc"};
+    if (header != expected) throw InputError(file.string() + ": unexpected header '" + line + "'");
+    int n = 1;
+    while (std::getline(in, line)) {
+      ++n;
+      const auto c = SplitCsvLine(line);
+      if (c.size() != expected.size()) throw InputError(file.string() + ":" + std::to_string(n) + ": expected 8 columns");
+      try {
+        ResultRow r;
+        r.detector = baselines ? c[0] : "mae";
+        r.scenario = baselines ? c[1] : c[0];
+        r.mask_ratio = baselines ? 0.0 : std::stod(c[1]);
+        r.height_m = std::stod(c[2]);
+        r.detection_rate = std::stod(c[3]);
+        r.auc = std::stod(c[6]);
+        rows.push_back(r);
+      } catch (const std::exception&) {
+        throw InputError(file.string() + ":" + std::to_string(n) + ": not a number where one is expected");
+      }
+    }
+  }
+  return rows;
+}
+
+void WriteEvaluationPlots(const std::vector<fs::path>& result_dirs, const fs::path& out) {
+  std::vector<ResultRow> rows;
+  for (const auto& d : result_dirs) {
+    const auto r = ReadResultRows(d);
+    rows.insert(rows.end(), r.begin(), r.end());
+  }
+  EnsureDirectory(out);
+  WritePlot(out / "accuracy_vs_rho.png", rows, "Detection accuracy", "detection rate", false);
+  WritePlot(out / "auc_vs_rho.png", rows, "Window-level ROC AUC", "AUC", true);
 }
 
 }  // namespace skyear

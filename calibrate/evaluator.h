@@ -38,6 +38,18 @@ struct EvaluateResult {
   std::filesystem::path out;
 };
 
+// One row of results.csv or baselines.csv, as the plots need it.
+struct ResultRow {
+  std::string detector;  // "mae" or a baseline
+  std::string scenario;
+  double mask_ratio = 0, height_m = 0, detection_rate = 0, auc = 0;
+};
+std::vector<ResultRow> ReadResultRows(const std::filesystem::path& dir);
+
+// Redraws accuracy_vs_rho.png and auc_vs_rho.png into `out` from the results.csv and
+// baselines.csv of one or more evaluation folders (e.g. one per scenario: one panel each).
+void WriteEvaluationPlots(const std::vector<std::filesystem::path>& result_dirs, const std::filesystem::path& out);
+
 // Runs that lack a calib.json are calibrated first (on their training corpus, with the
 // config's calibrate section), writing <run>/calib.json.
 EvaluateResult Evaluate(const EvaluateRequest& request);

@@ -1,6 +1,7 @@
 // gnuplot-backed PNG plots (see plot.h).
 #include "core/plot.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -34,13 +35,47 @@ void WritePlotPng(const fs::path& png, const Figure& figure) {
   gp << "set terminal pngcairo size " << figure.width << "," << figure.height << " font 'Sans,10'\n"
      << "set output " << Quote(out.temp_path().string()) << "\n"
      << "set grid\nset key outside right top\n";
-  if (figure.panels.size() > 1)
-    gp << "set multiplot layout " << figure.panels.size() << ",1 title " << Quote(figure.title) << "\n";
+  // Grid placement: panels fill rows of `columns` cells, a panel taking `span` cells.
+  const int columns = std::max(1, figure.columns);
+  std::vector<std::pair<int, int>> cell;  // (row, column) of each panel
+  int row = 0, col = 0;
+  for (const auto& panel : figure.panels) {
+    const int span = std::clamp(panel.span, 1, columns);
+    if (col + span > columns) row += 1, col = 0;
+    cell.emplace_back(row, col);
+    col += span;
+  }
+  const int rows = figure.panels.empty() ? 1 : row + 1;
+  const bool multi = figure.panels.size() > 1;
+  const double top = multi ? 0.96 : 1.0;  // room for the figure title
+  if (multi) gp << "set multiplot title " << Quote(figure.title) << "\n";
   for (size_t p = 0; p < figure.panels.size(); ++p) {
     const PlotPanel& panel = figure.panels[p];
-    gp << "set title " << Quote(figure.panels.size() > 1 ? panel.title : (figure.title.empty() ? panel.title : figure.title))
+    if (multi) {
+      const double w = 1.0 / columns, h = top / rows;
+      gp << "set origin " << cell[p].second * w << "," << top - (cell[p].first + 1) * h << "\nset size "
+         << w * std::clamp(panel.span, 1, columns) << "," << h << "\n";
+    }
+    gp << "set title " << Quote(multi ? panel.title : (figure.title.empty() ? panel.title : figure.title))
        << "\nset xlabel " << Quote(panel.xlabel) << "\nset ylabel " << Quote(panel.ylabel) << "\n"
        << (panel.log_y ? "set logscale y\n" : "unset logscale y\n");
+    if (std::isfinite(panel.y_min) && std::isfinite(panel.y_max))
+      gp << "set yrange [" << panel.y_min << ":" << panel.y_max << "]\n";
+    else
+      gp << "set autoscale y\n";
+    if (!panel.image.values.empty()) {
+      const PlotImage& im = panel.image;
+      const fs::path data = work / ("p" + std::to_string(p) + "_image.dat");
+      std::ofstream d(data);
+      for (int r = 0; r < im.rows; ++r) {
+        for (int c = 0; c < im.cols; ++c) d << (c ? " " : "") << im.values[static_cast<size_t>(r) * im.cols + c];
+        d << '\n';
+      }
+      gp << "set autoscale xfix\nset autoscale yfix\nunset grid\n"
+         << "plot " << Quote(data.string()) << " matrix using (" << im.x0 << "+$1*" << im.dx << "):(" << im.y0 << "+$2*"
+         << im.dy << "):3 with image notitle\nset grid\nset autoscale\n";
+      continue;
+    }
     std::string plot = "plot ";
     for (size_t s = 0; s < panel.series.size(); ++s) {
       const PlotSeries& series = panel.series[s];

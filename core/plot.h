@@ -4,8 +4,10 @@
 // complete.
 #pragma once
 
+#include <cmath>
 #include <filesystem>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace skyear {
@@ -16,16 +18,32 @@ struct PlotSeries {
   std::string style = "linespoints";  // any gnuplot `with` style
 };
 
+// A heat map (spectrogram, error map): rows x cols values, row-major, row 0 at the bottom;
+// cell (r, c) is drawn at x = x0 + c * dx, y = y0 + r * dy.
+struct PlotImage {
+  int rows = 0, cols = 0;
+  std::vector<double> values;
+  double x0 = 0, dx = 1, y0 = 0, dy = 1;
+};
+
 struct PlotPanel {
+  PlotPanel(std::string title_ = "", std::string xlabel_ = "", std::string ylabel_ = "", bool log_y_ = false,
+            std::vector<PlotSeries> series_ = {})
+      : title(std::move(title_)), xlabel(std::move(xlabel_)), ylabel(std::move(ylabel_)), log_y(log_y_),
+        series(std::move(series_)) {}
   std::string title, xlabel, ylabel;
   bool log_y = false;
   std::vector<PlotSeries> series;
+  PlotImage image;  // drawn instead of the series when it has values
+  double y_min = NAN, y_max = NAN;  // y range; NAN: autoscale
+  int span = 1;     // grid columns this panel spans
 };
 
 struct Figure {
   std::string title;
   int width = 900, height = 600;  // pixels
-  std::vector<PlotPanel> panels;  // stacked vertically
+  int columns = 1;                // panels fill a grid of this many columns, row by row
+  std::vector<PlotPanel> panels;
 };
 
 // True when gnuplot is on the PATH.

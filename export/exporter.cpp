@@ -25,6 +25,29 @@ namespace {
 
 // The frontend as TorchScript, numerically as frontend/log_mel (torchaudio's MelSpectrogram
 // + AmplitudeToDB): the window is already centred in n_fft, so win_length = n_fft here.
+// The reconstruction the score passes make, in dB like the input: each patch from the pass
+// that masks it (every patch when rho = 0), de-normalised with the target patch's own mean
+// and variance (the model predicts per-patch-normalised pixels), then the input scaling.
+std::string ReconstructSource(const MaeSizes& z) {
+  std::ostringstream s;
+  const bool all_visible = z.len_keep == z.num_patches;
+  s << "def reconstruct(self, imgs: Tensor) -> Tensor:\n"
+    << "    B = imgs.size(0)\n"
+    << "    target = self.patchify((imgs - self.norm_mean) / self.norm_std)\n"
+    << "    mean = target.mean(-1, True)\n"
+    << "    var = target.var(-1, True, True)\n"
+    << "    total = torch.zeros_like(target)\n"
+    << "    count = torch.zeros([B, " << z.num_patches << ", 1], dtype=imgs.dtype)\n"
+    << "    for j in range(" << z.score_passes << "):\n"
+    << "        errors, mask, pred = self.run(imgs, self.score_noise[j].unsqueeze(0).expand(B, " << z.num_patches << "))\n";
+  if (all_visible) s << "        mask = torch.ones_like(mask)\n";
+  s << "        total = total + pred * mask.unsqueeze(-1)\n"
+    << "        count = count + mask.unsqueeze(-1)\n"
+    << "    pixels = total / count.clamp_min(1.0) * torch.sqrt(var + 1e-06) + mean\n"
+    << "    return self.unpatchify(pixels) * self.norm_std + self.norm_mean\n\n";
+  return s.str();
+}
+
 std::string FrontendSource(const FrontendOptions& f) {
   std::ostringstream s;
   const bool power2 = f.mel.power == 2.0;
@@ -63,10 +86,10 @@ ExportResult ExportModel(const ExportRequest& request) {
   const auto& fb = frontend.filterbank();
   module.register_buffer("stft_window", torch::tensor(frontend.window()));
   module.register_buffer("mel_fb", torch::tensor(fb.Dense()).reshape({fb.num_bins(), fb.num_mels()}));
-  module.define(FrontendSource(info.frontend));
+  module.define(FrontendSource(info.frontend) + "\n" + ReconstructSource(mae->sizes()));
   module.eval();
   torch::jit::Module frozen =
-      torch::jit::freeze(module, std::vector<std::string>{"error_map", "logmel", "score_waveform"}, /*optimize_numerics=*/false);
+      torch::jit::freeze(module, std::vector<std::string>{"error_map", "logmel", "score_waveform", "reconstruct"}, /*optimize_numerics=*/false);
 
   const json calib_json = json::parse(ReadTextFile(calib_file));
   json meta;

@@ -129,15 +129,19 @@ std::string MaeSource(const MaeOptions& o, const PatchGrid& g, const MaeSizes& s
   else src << "    return (errors * mask).sum() / mask.sum()\n\n";
   // Deterministic per-patch errors: each patch's normalised-target error from the score
   // pass(es) that mask it (-1 for a patch no pass masks), and each target patch's variance.
+  // All passes run as one batch of passes x B clips: bigger matrix products than a loop.
+  const int K = s.score_passes;
   src << "def error_parts(self, imgs: Tensor) -> Tuple[Tensor, Tensor]:\n"
       << "    B = imgs.size(0)\n"
-      << "    total = torch.zeros([B, " << N << "], dtype=imgs.dtype)\n"
-      << "    count = torch.zeros([B, " << N << "], dtype=imgs.dtype)\n"
-      << "    for j in range(" << s.score_passes << "):\n"
-      << "        errors, mask, pred = self.run(imgs, self.score_noise[j].unsqueeze(0).expand(B, " << N << "))\n";
-  if (N == L) src << "        mask = torch.ones_like(mask)\n";
-  src << "        total = total + errors * mask\n"
-      << "        count = count + mask\n"
+      << "    x = imgs.unsqueeze(0).expand(" << K << ", B, " << F << ", " << T << ").reshape(" << K << " * B, " << F << ", " << T
+      << ")\n"
+      << "    noise = self.score_noise.unsqueeze(1).expand(" << K << ", B, " << N << ").reshape(" << K << " * B, " << N << ")\n"
+      << "    errors, mask, pred = self.run(x, noise)\n"
+      << "    errors = errors.reshape(" << K << ", B, " << N << ")\n";
+  if (N == L) src << "    mask = torch.ones_like(errors)\n";
+  else src << "    mask = mask.reshape(" << K << ", B, " << N << ")\n";
+  src << "    total = (errors * mask).sum(0)\n"
+      << "    count = mask.sum(0)\n"
       << "    errors = torch.where(count > 0, total / count.clamp_min(1.0), -torch.ones_like(total))\n"
       << "    target = self.patchify((imgs - self.norm_mean) / self.norm_std)\n"
       << "    return errors, target.var(-1, True)\n\n";

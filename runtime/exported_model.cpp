@@ -69,7 +69,7 @@ ExportedModel ExportedModel::Load(const fs::path& path) {
   } catch (const ConfigError& e) {
     throw InputError(name + ": " + kExportMetadataFile + " frontend: " + e.what());
   }
-  for (const char* method : {"forward", "error_map", "logmel", "score_waveform"})
+  for (const char* method : {"forward", "error_map", "logmel", "score_waveform", "reconstruct"})
     if (!module.find_method(method)) throw InputError(name + ": archive lacks the method '" + std::string(method) + "'");
   return ExportedModel(std::move(module), std::move(m));
 }
@@ -89,6 +89,11 @@ torch::Tensor ExportedModel::Score(const torch::Tensor& logmel) {
 torch::Tensor ExportedModel::ErrorMap(const torch::Tensor& logmel) {
   torch::NoGradGuard no_grad;
   return module_.get_method("error_map")({logmel}).toTensor();
+}
+
+torch::Tensor ExportedModel::Reconstruct(const torch::Tensor& logmel) {
+  torch::NoGradGuard no_grad;
+  return module_.get_method("reconstruct")({logmel}).toTensor();
 }
 
 }  // namespace skyear

@@ -4,7 +4,8 @@
 // random file, a zip that is not TorchScript, missing or newer-format metadata.
 //
 // Methods of the archive: forward(logmel [B, F, T]) -> D_re [B]; error_map(logmel) -> [B, N];
-// logmel(wave [B, samples]) -> [B, F, frames]; score_waveform(wave [B, clip samples]) -> [B].
+// logmel(wave [B, samples]) -> [B, F, frames]; score_waveform(wave [B, clip samples]) -> [B];
+// reconstruct(logmel) -> [B, F, T] the score passes' reconstruction in dB.
 #pragma once
 
 #include <torch/script.h>
@@ -42,6 +43,7 @@ class ExportedModel {
 
   torch::Tensor Score(const torch::Tensor& logmel);     // [B, F, T] -> [B]
   torch::Tensor ErrorMap(const torch::Tensor& logmel);  // [B, F, T] -> [B, N]
+  torch::Tensor Reconstruct(const torch::Tensor& logmel);  // [B, F, T] -> [B, F, T] in dB
 
  private:
   ExportedModel(torch::jit::Module module, ExportMetadata metadata)

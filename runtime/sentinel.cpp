@@ -70,7 +70,8 @@ std::vector<SentinelTrigger> Sentinel::Decode() {
     if (static_cast<int>(recent_.size()) > options_.confirm_n) recent_.erase(recent_.begin());
     const int above = static_cast<int>(std::count(recent_.begin(), recent_.end(), true));
     if (recent_.back() && above >= options_.confirm_k && w.end_s - last_trigger_s_ >= options_.refractory_seconds) {
-      triggers.push_back({w.end_s, w.d_re, threshold_, w.start_s, w.end_s, w.index});
+      triggers.push_back({w.end_s, w.d_re, threshold_, w.start_s, w.end_s, w.index,
+                          std::vector<float>(clip.data_ptr<float>(), clip.data_ptr<float>() + clip.numel())});
       last_trigger_s_ = w.end_s;
     }
     ++next_window_;

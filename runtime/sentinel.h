@@ -46,6 +46,7 @@ struct SentinelTrigger {
   double d_re = 0, d_th = 0;
   double clip_start_s = 0, clip_end_s = 0;
   int64_t window = 0;
+  std::vector<float> logmel;  // the triggering clip's log-Mel, [F x T] row-major, for plots
 };
 
 class Sentinel {
