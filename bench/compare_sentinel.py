@@ -39,28 +39,10 @@ def read_preset(path):
 
 class ScoringMae(train_peer.Mae):
     def errors(self, imgs, noise):
-        B = imgs.shape[0]
-        x = self.patchify((imgs - self.mean) / self.std)
-        target = x
-        x = self.patch_embed(x) + self.pos_embed[:, 1:]
-        ids_shuffle = torch.argsort(noise, 1)
-        ids_restore = torch.argsort(ids_shuffle, 1)
-        x = torch.gather(x, 1, ids_shuffle[:, :self.L, None].expand(-1, -1, x.shape[-1]))
-        x = torch.cat([(self.cls_token + self.pos_embed[:, :1]).expand(B, -1, -1), x], 1)
-        for b in self.blocks:
-            x = b(x)
-        x = self.decoder_embed(self.norm(x))
-        tokens = torch.cat([x[:, 1:], self.mask_token.expand(B, self.N - self.L, -1)], 1)
-        tokens = torch.gather(tokens, 1, ids_restore[:, :, None].expand(-1, -1, x.shape[-1]))
-        x = torch.cat([x[:, :1], tokens], 1) + self.decoder_pos_embed
-        for b in self.decoder_blocks:
-            x = b(x)
-        pred = self.decoder_pred(self.decoder_norm(x))[:, 1:]
+        pred, target, mask = self.predict(imgs, noise)
         var = target.var(-1, keepdim=True)
         norm = (target - target.mean(-1, keepdim=True)) / (var + 1e-6).sqrt()
-        err = ((pred - norm) ** 2).mean(-1)
-        mask = torch.cat([torch.zeros(B, self.L), torch.ones(B, self.N - self.L)], 1)
-        return err, torch.gather(mask, 1, ids_restore), var.squeeze(-1)
+        return ((pred - norm) ** 2).mean(-1), mask, var.squeeze(-1)
 
 
 def python_ms_per_clip(meta, preset, seconds=3.0):

@@ -125,7 +125,8 @@ class Mae(torch.nn.Module):
         B = imgs.shape[0]
         return imgs.reshape(B, self.fp, P, self.tp, P).permute(0, 1, 3, 2, 4).reshape(B, self.N, P * P)
 
-    def forward(self, imgs, noise):
+    def predict(self, imgs, noise):
+        """(prediction [B, N, P*P], input-normalised target patches, mask 1 = masked)."""
         B = imgs.shape[0]
         x = self.patchify((imgs - self.mean) / self.std)
         target = x
@@ -143,10 +144,13 @@ class Mae(torch.nn.Module):
         for b in self.decoder_blocks:
             x = b(x)
         pred = self.decoder_pred(self.decoder_norm(x))[:, 1:]
+        mask = torch.cat([torch.zeros(B, self.L), torch.ones(B, self.N - self.L)], 1)
+        return pred, target, torch.gather(mask, 1, ids_restore)
+
+    def forward(self, imgs, noise):
+        pred, target, mask = self.predict(imgs, noise)
         target = (target - target.mean(-1, keepdim=True)) / (target.var(-1, keepdim=True) + 1e-6).sqrt()
         err = ((pred - target) ** 2).mean(-1)
-        mask = torch.cat([torch.zeros(B, self.L), torch.ones(B, self.N - self.L)], 1)
-        mask = torch.gather(mask, 1, ids_restore)
         return (err * mask).sum() / mask.sum() if self.N > self.L else err.mean()
 
 
