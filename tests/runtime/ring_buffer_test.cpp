@@ -13,8 +13,8 @@
 namespace skyear {
 namespace {
 
-// Sample n of channel c: a value that names both.
-float Value(int c, int64_t n) { return static_cast<float>(c * 1000000 + n); }
+// Sample n of channel c: a value that names both (exact in float for any n).
+float Value(int c, int64_t n) { return static_cast<float>(c * 2000000 + n % 1000003); }
 
 void WriteRange(RingBuffer& rb, int64_t from, int64_t frames) {
   std::vector<float> inter(frames * rb.channels());
@@ -85,15 +85,18 @@ TEST(RingBufferTest, PlanarAndInterleavedWritesAgree) {
 TEST(RingBufferTest, OneProducerOneConsumerReadConsistentWindows) {
   RingBuffer rb(2, 4096);
   std::atomic<bool> done{false};
+  std::atomic<int64_t> reads{0};
+  int64_t bad = 0;
+  // The producer keeps writing (wrapping many times) until the consumer has read enough
+  // windows while it runs, however the threads are scheduled; bounded for safety.
   std::thread producer([&] {
     int64_t n = 0;
-    for (int i = 0; i < 2000; ++i) {
+    for (int i = 0; i < 2000 || (reads < 200 && i < 5000000); ++i) {
       WriteRange(rb, n, 97);
       n += 97;
     }
     done = true;
   });
-  int64_t reads = 0, bad = 0;
   while (!done) {
     const int64_t end = rb.end_sample();
     if (end < 512) continue;
