@@ -370,6 +370,7 @@ CalibrationRecord ReadCalibration(const fs::path& file) {
     r.set.victim_free = s.at("victim_free");
     r.hop_seconds = s.at("hop_seconds");
     r.window_overlap = s.at("window_overlap");
+    key = "corpus", r.manifest = j.at(key).at("manifest");
     key = "calibration_victim_files";
     for (const auto& f : j.at(key)) r.victim_files.insert(f.get<std::string>());
   } catch (const json::exception& e) {

@@ -50,6 +50,7 @@ struct CalibrateRequest {
 struct CalibrationRecord {
   std::filesystem::path file;
   std::string config_hash, scenario, score_mode, score_space, policy;
+  std::string manifest;  // the corpus the calibration audio was built from
   double mask_ratio = 0, threshold = 0;
   AudioSetSpec set;
   double hop_seconds = 0.5, window_overlap = 0.5, pauc_max_fpr = 0.1;

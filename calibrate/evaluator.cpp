@@ -64,9 +64,9 @@ std::vector<fs::path> RunFolders(const fs::path& sweep_dir) {
   return runs;
 }
 
-Model LoadModel(const fs::path& run, const fs::path& calibration, const EvaluateRequest& r) {
+Model LoadModel(TrainedModelInfo info, const fs::path& run, const fs::path& calibration, const EvaluateRequest& r) {
   Model m;
-  m.info = ReadTrainedModelInfo(run);
+  m.info = std::move(info);
   const fs::path calib = !calibration.empty() ? calibration : m.info.run_dir / "calib.json";
   std::error_code ec;
   if (!fs::is_regular_file(calib, ec)) {
@@ -198,7 +198,7 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
       spdlog::warn("evaluate: {} has trained {} of {} epochs; left out", run.string(), info.completed_epochs, info.planned_epochs);
       continue;
     }
-    Model m = LoadModel(run, request.calibration, request);
+    Model m = LoadModel(info, run, request.calibration, request);
     CheckModelMatchesConfig(m.info, h.config);
     by_scenario[m.info.scenario.name].push_back(std::move(m));
   }
@@ -289,8 +289,7 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
 
     // Baseline thresholds: the first model's calibration set, rebuilt from its record, the same policy.
     if (!baseline_ptrs.empty()) {
-      json cj = json::parse(ReadTextFile(cref.file));
-      const std::string calib_manifest = cj.at("corpus").at("manifest");
+      const std::string& calib_manifest = cref.manifest;
       const Corpus cc = LoadManifest(calib_manifest).ForScenario(scenario_name);
       const Background cbg = HeldOutBackground(cc, TrainingFiles(first.info), calib_manifest);
       const auto cvict = EntriesIn(cc.OfRole(Role::kVictim), cref.victim_files);
