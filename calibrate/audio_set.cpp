@@ -51,6 +51,55 @@ std::vector<CorpusEntry> Excluding(const std::vector<CorpusEntry>& entries, cons
   return out;
 }
 
+std::vector<CorpusEntry> EntriesIn(const std::vector<CorpusEntry>& entries, const std::set<std::string>& keep) {
+  std::vector<CorpusEntry> out;
+  for (const auto& e : entries)
+    if (keep.count(CanonicalFile(e))) out.push_back(e);
+  return out;
+}
+
+BackgroundPools HeldOutBackground(const Corpus& corpus, const std::set<std::string>& training, const std::string& where) {
+  BackgroundPools b{Excluding(corpus.OfRole(Role::kUav), training), Excluding(corpus.OfRole(Role::kAmbience), training)};
+  if (b.uav.empty() || b.ambience.empty())
+    throw InputError(where + ": every UAV or ambience recording of the scenario was used to train the model; calibration and evaluation need held-out ones");
+  return b;
+}
+
+BackgroundShares SplitHeldOutBackground(const Corpus& corpus, const std::set<std::string>& training, double fraction,
+                                        int64_t seed, const std::string& group_regex, const std::string& where) {
+  const BackgroundPools held_out = HeldOutBackground(corpus, training, where);
+  SplitOptions split;
+  split.validation_fraction = fraction;
+  split.seed = static_cast<int64_t>(DeriveSeed(static_cast<uint64_t>(seed), {HashString("calibration-background")}));
+  split.group_regex = group_regex;
+  BackgroundShares shares;
+  auto share = [&](const std::vector<CorpusEntry>& pool, const char* role, std::vector<CorpusEntry>* calibration,
+                   std::vector<CorpusEntry>* evaluation) {
+    CorpusSplit s = SplitByRecording(pool, split);
+    if (s.validation.empty() || s.train.empty())
+      throw InputError(where + ": the held-out " + role + " recordings (" + std::to_string(pool.size()) +
+                       " files outside the model's training split) form fewer than 2 recording groups; calibration and "
+                       "evaluation each need their own (raise corpus.split.validation_fraction and retrain, or add recordings)");
+    *calibration = std::move(s.validation);
+    *evaluation = std::move(s.train);
+  };
+  share(held_out.uav, "UAV", &shares.calibration.uav, &shares.evaluation.uav);
+  share(held_out.ambience, "ambience", &shares.calibration.ambience, &shares.evaluation.ambience);
+  return shares;
+}
+
+UnseenPools UnseenRecordings(const Corpus& corpus, const std::set<std::string>& training,
+                             const std::set<std::string>& calibration_background,
+                             const std::set<std::string>& calibration_victims, const std::string& where) {
+  const BackgroundPools held_out = HeldOutBackground(corpus, training, where);
+  UnseenPools p{Excluding(held_out.uav, calibration_background), Excluding(held_out.ambience, calibration_background),
+                Excluding(corpus.OfRole(Role::kVictim), calibration_victims)};
+  if (p.uav.empty() || p.ambience.empty())
+    throw InputError(where + ": no held-out UAV or ambience recording is left once calibration's " +
+                     std::to_string(calibration_background.size()) + " are excluded");
+  return p;
+}
+
 std::vector<CorpusEntry> CalibrationVictims(const std::vector<CorpusEntry>& victims, double fraction, int64_t seed,
                                             const std::string& group_regex) {
   SplitOptions split;

@@ -2,8 +2,9 @@
 //
 // Isolation: the set's seeds derive from (seed, purpose, height, victim flag, index), so the
 // calibration and evaluation sets never share a seed; background recordings exclude the
-// model's training files; calibration takes the victim recording groups that a seeded
-// split reserves for it, and evaluation every other victim recording of its corpus.
+// model's training files, and the rest (the held-out background) is split by recording
+// group between calibration and evaluation, as the victim recordings are: calibration takes
+// the groups that a seeded split reserves for it, evaluation every other recording.
 #pragma once
 
 #include <cstdint>
@@ -41,6 +42,39 @@ std::set<std::string> CanonicalFiles(const std::vector<CorpusEntry>& entries);
 
 // Entries whose canonical file is not in `exclude`.
 std::vector<CorpusEntry> Excluding(const std::vector<CorpusEntry>& entries, const std::set<std::string>& exclude);
+
+// The held-out background of a scenario: its UAV and ambience recordings minus `training`.
+struct BackgroundPools {
+  std::vector<CorpusEntry> uav, ambience;
+};
+// Throws InputError naming `where` when a role has no recording left.
+BackgroundPools HeldOutBackground(const Corpus& corpus, const std::set<std::string>& training, const std::string& where);
+
+// The held-out background split by recording group (per role): `fraction` of the groups go
+// to calibration, the rest to evaluation. A threshold set at a low false-alarm rate is the
+// tail of the background's score distribution, and recording groups differ far more than
+// slices of one recording do, so evaluation must measure false alarms on groups that
+// calibration did not see. Throws InputError naming `where` when a role has fewer than two
+// held-out groups (either share would be empty).
+struct BackgroundShares {
+  BackgroundPools calibration, evaluation;
+};
+BackgroundShares SplitHeldOutBackground(const Corpus& corpus, const std::set<std::string>& training, double fraction,
+                                        int64_t seed, const std::string& group_regex, const std::string& where);
+
+// The recordings that neither trained nor calibrated a model: the held-out background minus
+// `calibration_background`, the victims minus `calibration_victims` (canonical paths). What
+// evaluation and `skyear mix --unseen-by` draw from. Throws InputError naming `where` when
+// no UAV or ambience recording is left.
+struct UnseenPools {
+  std::vector<CorpusEntry> uav, ambience, victims;
+};
+UnseenPools UnseenRecordings(const Corpus& corpus, const std::set<std::string>& training,
+                             const std::set<std::string>& calibration_background,
+                             const std::set<std::string>& calibration_victims, const std::string& where);
+
+// Entries whose canonical file is in `keep`.
+std::vector<CorpusEntry> EntriesIn(const std::vector<CorpusEntry>& entries, const std::set<std::string>& keep);
 
 // The victim recordings reserved for calibration: a seeded split by recording group in
 // which `fraction` of the groups go to calibration.

@@ -19,6 +19,7 @@ struct CalibrateOptions {
   int victim_free = 100;             // test audios without
   double hop_seconds = 0.5;          // sliding-clip hop when scoring a test audio
   double victim_fraction = 0.5;      // share of victim recording groups reserved for calibration
+  double background_fraction = 0.5;  // share of held-out UAV / ambience recording groups, likewise
   double window_overlap = 0.5;       // window-level positives: at least this share inside the span
   double pauc_max_fpr = 0.1;
   // Candidate scorings (every mode x space); the highest window AUC wins.
@@ -34,6 +35,7 @@ struct CalibrateOptions {
     v("victim_free", victim_free);
     v("hop_seconds", hop_seconds);
     v("victim_fraction", victim_fraction);
+    v("background_fraction", background_fraction);
     v("window_overlap", window_overlap);
     v("pauc_max_fpr", pauc_max_fpr);
     v("score_modes", score_modes);

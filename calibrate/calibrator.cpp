@@ -31,6 +31,8 @@ void CalibrateOptions::Validate() const {
   RequirePositive(hop_seconds, "calibrate.hop_seconds");
   if (!(victim_fraction > 0 && victim_fraction < 1))
     throw ConfigError("calibrate.victim_fraction: expected 0 < f < 1, got " + std::to_string(victim_fraction));
+  if (!(background_fraction > 0 && background_fraction < 1))
+    throw ConfigError("calibrate.background_fraction: expected 0 < f < 1, got " + std::to_string(background_fraction));
   if (!(window_overlap > 0 && window_overlap <= 1))
     throw ConfigError("calibrate.window_overlap: expected 0 < x <= 1, got " + std::to_string(window_overlap));
   if (!(pauc_max_fpr > 0 && pauc_max_fpr <= 1))
@@ -159,6 +161,8 @@ void WriteCalibrationPlot(const fs::path& png, const std::vector<ScoredAudio>& a
 
 }  // namespace
 
+constexpr const char* kCalibrationFormat = "skyear-calibration-2";
+
 CalibrationResult Calibrate(const CalibrateRequest& request) {
   const TrainedModelInfo model = ReadTrainedModelInfo(request.checkpoint);
   if (!request.scenario.empty() && request.scenario != model.scenario.name)
@@ -172,15 +176,13 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
   CheckModelMatchesConfig(model, h.config);
   if (request.manifest.empty()) throw ConfigError("--manifest: expected the corpus manifest CSV");
 
-  // Data: the scenario's recordings minus the model's training files; the calibration share
-  // of the victim recordings.
+  // Data: the calibration shares of the held-out background and of the victim recordings.
   const Corpus corpus = LoadManifest(request.manifest).ForScenario(model.scenario.name);
   const std::set<std::string> training = TrainingFiles(model);
-  const auto uav = Excluding(corpus.OfRole(Role::kUav), training);
-  const auto amb = Excluding(corpus.OfRole(Role::kAmbience), training);
-  if (uav.empty() || amb.empty())
-    throw InputError(request.manifest + ": every UAV or " + model.scenario.name +
-                     " ambience recording was used to train the model; calibration needs held-out ones");
+  const BackgroundShares shares = SplitHeldOutBackground(corpus, training, o.background_fraction, o.seed,
+                                                         model.corpus.split.group_regex, request.manifest);
+  const auto& uav = shares.calibration.uav;
+  const auto& amb = shares.calibration.ambience;
   const auto all_victims = corpus.OfRole(Role::kVictim);
   const auto victims = CalibrationVictims(all_victims, o.victim_fraction, o.seed, model.corpus.split.group_regex);
   if (victims.size() < 2)
@@ -188,8 +190,9 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
                      std::to_string(victims.size()) + " of " + std::to_string(all_victims.size()) +
                      " recordings; test audio needs clips from at least 2 (add victim recordings or raise calibrate.victim_fraction)");
   const int sr = model.frontend.stft.sample_rate;
-  spdlog::info("calibrate: {} UAV, {} ambience (training files excluded), {} victim recordings", uav.size(), amb.size(),
-               victims.size());
+  spdlog::info("calibrate: {} UAV, {} ambience recordings (the calibration share of the held-out background; {} UAV and {} "
+               "ambience left for evaluation), {} victim recordings",
+               uav.size(), amb.size(), shares.evaluation.uav.size(), shares.evaluation.ambience.size(), victims.size());
   const AudioPool uav_pool(uav, sr, model.corpus, request.threads), amb_pool(amb, sr, model.corpus, request.threads);
   const AudioPool victim_pool(victims, sr, model.corpus, request.threads);
   const TestAudioGenerator generator(uav_pool, amb_pool, victim_pool, model.scenario, model.full_scale_db_spl,
@@ -237,7 +240,7 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
   if (!out.parent_path().empty()) EnsureDirectory(out.parent_path());
 
   json j;
-  j["format"] = "skyear-calibration-1";
+  j["format"] = kCalibrationFormat;
   j["toolkit_version"] = SKYEAR_VERSION;
   j["checkpoint"] = fs::absolute(model.weights_dir).lexically_normal().string();
   j["config_hash"] = model.state.config_hash;
@@ -278,6 +281,7 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
               {"heights_m", spec.heights_m},     {"victims_per_height", spec.victims_per_height},
               {"victim_free", spec.victim_free}, {"hop_seconds", o.hop_seconds},
               {"window_overlap", o.window_overlap}, {"victim_fraction", o.victim_fraction},
+              {"background_fraction", o.background_fraction},
               {"clip_seconds", layout.ClipSeconds()}};
   json seeds = json::array();
   for (uint64_t s : AudioSetSeeds(spec)) seeds.push_back(s);
@@ -286,11 +290,17 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
                  {"training_manifest", model.manifest},
                  {"uav_recordings", uav.size()},
                  {"ambience_recordings", amb.size()},
+                 {"evaluation_uav_recordings", shares.evaluation.uav.size()},
+                 {"evaluation_ambience_recordings", shares.evaluation.ambience.size()},
                  {"victim_recordings", victims.size()},
                  {"training_files_excluded", training.size()}};
   json vfiles = json::array();
   for (const auto& f : CanonicalFiles(victims)) vfiles.push_back(f);
   j["calibration_victim_files"] = vfiles;
+  json bfiles = json::array();
+  for (const auto& f : CanonicalFiles(uav)) bfiles.push_back(f);
+  for (const auto& f : CanonicalFiles(amb)) bfiles.push_back(f);
+  j["calibration_background_files"] = bfiles;
   j["propagation"] = {{"law", model.scenario.propagation.law},
                       {"alpha", model.scenario.propagation.alpha},
                       {"reference_distance_m", model.scenario.propagation.reference_distance_m}};
@@ -348,8 +358,12 @@ CalibrationRecord ReadCalibration(const fs::path& file) {
   std::string key;
   try {
     key = "format";
-    if (j.at(key) != "skyear-calibration-1")
-      throw InputError(file.string() + ": format '" + j.at(key).dump() + "', expected skyear-calibration-1");
+    if (j.at(key) == "skyear-calibration-1")
+      throw InputError(file.string() + ": format skyear-calibration-1 predates the split of the held-out background "
+                       "between calibration and evaluation; recalibrate the model with `skyear calibrate`");
+    if (j.at(key) != kCalibrationFormat)
+      throw InputError(file.string() + ": format " + j.at(key).dump() + ", expected " + kCalibrationFormat);
+    key = "checkpoint", r.checkpoint = j.at(key).get<std::string>();
     key = "config_hash", r.config_hash = j.at(key);
     key = "scenario", r.scenario = j.at(key);
     key = "score_mode", r.score_mode = j.at(key);
@@ -373,6 +387,8 @@ CalibrationRecord ReadCalibration(const fs::path& file) {
     key = "corpus", r.manifest = j.at(key).at("manifest");
     key = "calibration_victim_files";
     for (const auto& f : j.at(key)) r.victim_files.insert(f.get<std::string>());
+    key = "calibration_background_files";
+    for (const auto& f : j.at(key)) r.background_files.insert(f.get<std::string>());
   } catch (const json::exception& e) {
     throw InputError(file.string() + ": key '" + key + "' missing or malformed (" + e.what() + ")");
   }

@@ -49,13 +49,15 @@ struct CalibrateRequest {
 // What evaluation needs from a calib.json.
 struct CalibrationRecord {
   std::filesystem::path file;
+  std::filesystem::path checkpoint;  // the weights folder it calibrated
   std::string config_hash, scenario, score_mode, score_space, policy;
   std::string manifest;  // the corpus the calibration audio was built from
   double mask_ratio = 0, threshold = 0;
   AudioSetSpec set;
   double hop_seconds = 0.5, window_overlap = 0.5, pauc_max_fpr = 0.1;
   ThresholdPolicyOptions threshold_options;
-  std::set<std::string> victim_files;  // canonical paths of the victim recordings calibration used
+  std::set<std::string> victim_files;      // canonical paths of the victim recordings calibration used
+  std::set<std::string> background_files;  // and of its UAV and ambience recordings
 };
 
 struct CalibrationResult {

@@ -90,25 +90,6 @@ Model LoadModel(TrainedModelInfo info, const fs::path& run, const fs::path& cali
   return m;
 }
 
-// Pools of held-out background for a scenario.
-struct Background {
-  std::vector<CorpusEntry> uav, ambience;
-};
-
-Background HeldOutBackground(const Corpus& corpus, const std::set<std::string>& training, const std::string& where) {
-  Background b{Excluding(corpus.OfRole(Role::kUav), training), Excluding(corpus.OfRole(Role::kAmbience), training)};
-  if (b.uav.empty() || b.ambience.empty())
-    throw InputError(where + ": no UAV or ambience recording is left once the models' training files are excluded");
-  return b;
-}
-
-std::vector<CorpusEntry> EntriesIn(const std::vector<CorpusEntry>& entries, const std::set<std::string>& keep) {
-  std::vector<CorpusEntry> out;
-  for (const auto& e : entries)
-    if (keep.count(CanonicalFile(e))) out.push_back(e);
-  return out;
-}
-
 void WriteRows(const fs::path& file, const std::vector<Row>& rows, bool baselines) {
   std::ostringstream csv;
   csv << (baselines ? "detector," : "") << "scenario," << (baselines ? "" : "mask_ratio,")
@@ -226,7 +207,7 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
     const FrontendOptions& frontend = first.info.frontend;
     const CorpusOptions& copts = first.info.corpus;
     const int sr = frontend.stft.sample_rate;
-    std::set<std::string> training, calib_victims;
+    std::set<std::string> training, calib_victims, calib_background;
     for (const auto& m : models) {
       if (OptionsToString(m.info.scenario) != OptionsToString(scenario))
         throw InputError(m.info.run_dir.string() + ": scenario " + scenario_name + " settings differ from " +
@@ -234,16 +215,17 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
       const auto t = TrainingFiles(m.info);
       training.insert(t.begin(), t.end());
       calib_victims.insert(m.calib.victim_files.begin(), m.calib.victim_files.end());
+      calib_background.insert(m.calib.background_files.begin(), m.calib.background_files.end());
     }
 
-    // Evaluation audio: held-out background, victims that calibration did not use.
+    // Evaluation audio: the held-out background and victims that calibration did not use.
     const Corpus corpus = LoadManifest(request.manifest).ForScenario(scenario_name);
-    const Background bg = HeldOutBackground(corpus, training, request.manifest);
-    const auto victims = Excluding(corpus.OfRole(Role::kVictim), calib_victims);
+    const UnseenPools bg = UnseenRecordings(corpus, training, calib_background, calib_victims, request.manifest);
+    const auto& victims = bg.victims;
     if (victims.size() < 2)
       throw InputError(request.manifest + ": " + std::to_string(victims.size()) +
                        " victim recordings are left once calibration's are excluded; evaluation needs at least 2");
-    spdlog::info("evaluate {}: {} UAV, {} ambience, {} victim recordings (training and calibration files excluded)", scenario_name,
+    spdlog::info("evaluate {}: {} UAV, {} ambience, {} victim recordings (training and calibration recordings excluded)", scenario_name,
                  bg.uav.size(), bg.ambience.size(), victims.size());
     const AudioPool uav(bg.uav, sr, copts, request.threads), amb(bg.ambience, sr, copts, request.threads);
     const AudioPool victim_pool(victims, sr, copts, request.threads);
@@ -291,9 +273,12 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
     if (!baseline_ptrs.empty()) {
       const std::string& calib_manifest = cref.manifest;
       const Corpus cc = LoadManifest(calib_manifest).ForScenario(scenario_name);
-      const Background cbg = HeldOutBackground(cc, TrainingFiles(first.info), calib_manifest);
+      const auto cuav = EntriesIn(cc.OfRole(Role::kUav), cref.background_files);
+      const auto camb = EntriesIn(cc.OfRole(Role::kAmbience), cref.background_files);
       const auto cvict = EntriesIn(cc.OfRole(Role::kVictim), cref.victim_files);
-      const AudioPool cu(cbg.uav, sr, copts, request.threads), ca(cbg.ambience, sr, copts, request.threads);
+      if (cuav.empty() || camb.empty() || cvict.size() < 2)
+        throw InputError(calib_manifest + ": the recordings " + cref.file.string() + " lists are no longer in the corpus");
+      const AudioPool cu(cuav, sr, copts, request.threads), ca(camb, sr, copts, request.threads);
       const AudioPool cv(cvict, sr, copts, request.threads);
       const TestAudioGenerator cgen(cu, ca, cv, scenario, first.info.full_scale_db_spl, h.config.data.test_audio);
       spdlog::info("evaluate {}: calibrating {} baseline(s) on {}'s calibration set", scenario_name, baseline_ptrs.size(),
@@ -341,7 +326,12 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
     sj["policy"] = cref.policy;
     sj["propagation"] = {{"law", scenario.propagation.law}, {"alpha", scenario.propagation.alpha}};
     sj["recordings"] = {{"uav", bg.uav.size()}, {"ambience", bg.ambience.size()}, {"victims", victims.size()},
-                        {"training_files_excluded", training.size()}, {"calibration_victims_excluded", calib_victims.size()}};
+                        {"training_files_excluded", training.size()}, {"calibration_victims_excluded", calib_victims.size()},
+                        {"calibration_background_excluded", calib_background.size()}};
+    json background_files = json::array();
+    for (const auto& f : CanonicalFiles(bg.uav)) background_files.push_back(f);
+    for (const auto& f : CanonicalFiles(bg.ambience)) background_files.push_back(f);
+    sj["background_files"] = background_files;  // canonical paths, to check isolation from calibration
     summary["scenarios"][scenario_name] = sj;
   }
 

@@ -27,7 +27,8 @@ corpus:
     frame_seconds: 0.05
     active_range_db: 30  # level = RMS over frames within 30 dB of the loudest
   split:
-    validation_fraction: 0.1
+    validation_fraction: 0.3   # held-out groups: validation loss, then split between calibration and
+                               # evaluation, which need tens of groups per role (docs/calibration.md)
     seed: 0
     group_regex: "^(.*)[-_][0-9]+_?$"   # numbered slices of one recording stay together
 mixer:
@@ -64,6 +65,7 @@ calibrate:
   victim_free: 100           # calibration audios without
   hop_seconds: 0.5           # sliding 0.96 s clips every 0.5 s
   victim_fraction: 0.5       # share of victim recording groups reserved for calibration
+  background_fraction: 0.5   # share of held-out UAV / ambience recording groups, likewise
   window_overlap: 0.5        # window-level positives: >= half the clip inside the victim span
   pauc_max_fpr: 0.1
   score_modes: [complementary, fixed]   # candidate scorings: every mode x space;

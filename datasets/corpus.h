@@ -55,7 +55,7 @@ void WriteManifest(const std::filesystem::path& manifest, const std::vector<Corp
 // (the dev corpus slices recordings into numbered 1 s files). A stem that does not match is
 // its own group.
 struct SplitOptions {
-  double validation_fraction = 0.1;
+  double validation_fraction = 0.3;
   int64_t seed = 0;
   std::string group_regex = "^(.*)[-_][0-9]+_?$";
 

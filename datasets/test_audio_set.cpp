@@ -96,6 +96,7 @@ MixSummary WriteTestAudioSet(const LoadedConfig& config, const Corpus& corpus, c
   j["full_scale_db_spl"] = config.array.full_scale_db_spl;
   j["sample_rate"] = sr;
   j["recordings"] = {{"uav", uav.size()}, {"ambience", amb.size()}, {"victim", victims.size()}};
+  if (!request.recordings_note.empty()) j["recordings_note"] = request.recordings_note;
   if (!request.victim_free) j["snr_db"] = {{"mean", summary.mean_snr_db}, {"min", summary.min_snr_db}, {"max", summary.max_snr_db}};
   WriteTextFileAtomic(request.out_dir / "mix.json", j.dump(2) + "\n");
   char line[512];
@@ -103,6 +104,7 @@ MixSummary WriteTestAudioSet(const LoadedConfig& config, const Corpus& corpus, c
                 scenario.name.c_str(), request.height_m, scenario.propagation.Describe().c_str(),
                 static_cast<unsigned long long>(request.seed), corpus.origin.c_str(), config.file.string().c_str());
   summary.describe = line;
+  if (!request.recordings_note.empty()) summary.describe += "; " + request.recordings_note;
   return summary;
 }
 

@@ -21,6 +21,7 @@ struct MixRequest {
   std::filesystem::path out_dir;
   bool write_components = false;  // also <name>.background.wav and <name>.victim.wav
   int threads = 0;
+  std::string recordings_note;    // provenance when the corpus was narrowed (e.g. --unseen-by)
 };
 
 struct MixSummary {

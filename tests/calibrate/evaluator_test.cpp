@@ -1,6 +1,6 @@
 // End-to-end tests for calibrate/calibrator and calibrate/evaluator through the `skyear`
 // program on a tiny model of the synthetic corpus: calibration and evaluation share no
-// seed and no victim recording; calib.json and results.csv carry what they promise; bad
+// seed, no victim and no background recording; calib.json and results.csv carry what they promise; bad
 // input (a checkpoint of another scenario, an empty victim set, a count of 0, a
 // calibration of another model) fails with a clear error.
 #include <gtest/gtest.h>
@@ -64,7 +64,7 @@ TEST_F(EvaluatorTest, CalibrationFileHasThresholdMetricsAndProvenance) {
   EXPECT_TRUE(fs::is_regular_file(Run("desert") / "calib_scores.h5"));
 }
 
-TEST_F(EvaluatorTest, CalibrationAndEvaluationShareNoSeedAndNoVictimRecording) {
+TEST_F(EvaluatorTest, CalibrationAndEvaluationShareNoSeedAndNoRecording) {
   const fs::path out = dir_->path() / "eval";
   const auto r = test::RunCommand(Skyear() + " evaluate --checkpoint " + Run("desert").string() + " --config " + Config() +
                                   " --manifest " + Corpus().string() + " --count 4 --out " + out.string() + kFastBaselines);
@@ -99,6 +99,17 @@ TEST_F(EvaluatorTest, CalibrationAndEvaluationShareNoSeedAndNoVictimRecording) {
   }
   EXPECT_EQ(audios, 4 * 4 + 4);
   EXPECT_EQ(victim_clips, 4 * 4 * 2);  // two clips per victim audio
+
+  // The held-out background is split too: evaluation's UAV and ambience recordings are not
+  // calibration's, and neither is empty.
+  std::set<std::string> calib_background;
+  for (const auto& f : calib["calibration_background_files"]) calib_background.insert(f.get<std::string>());
+  const json summary = json::parse(ReadTextFile(out / "summary.json"));
+  const json& eval_background = summary["scenarios"]["desert"]["background_files"];
+  ASSERT_GE(calib_background.size(), 2u);
+  ASSERT_GE(eval_background.size(), 2u);
+  for (const auto& f : eval_background)
+    EXPECT_EQ(calib_background.count(f.get<std::string>()), 0u) << "background recording used by calibration: " << f;
 
   const std::string results = ReadTextFile(out / "results.csv");
   EXPECT_EQ(results.substr(0, results.find('\n')),
