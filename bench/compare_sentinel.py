@@ -10,6 +10,11 @@ C++ log-Mel + the frozen TorchScript archive (Google Benchmark BM_SentinelClip),
 torchaudio MelSpectrogram + AmplitudeToDB followed by the eager PyTorch MAE of
 bench/train_peer.py over the same number of score passes (complementary: ceil(N / masked);
 fixed: 1) and the top-K mean. Runs alternate; medians are reported with the ratio.
+
+Memory allocation matters on this machine type: with glibc's defaults every multi-megabyte
+activation is mmap-ed, faulted in and unmapped again. `skyear` tunes glibc at start-up
+(core/allocator.h); the Python peer is measured both as a user runs it (glibc defaults) and
+with the same tuning through glibc's environment variables, each in its own process.
 """
 import argparse
 import json
@@ -92,6 +97,21 @@ def skyear_ms_per_clip(bench, model):
     return json.loads(out)["benchmarks"][0]["cpu_time"]
 
 
+# The glibc settings of skyear::TuneAllocatorForTensors, as environment variables.
+TUNED_MALLOC = {"MALLOC_MMAP_THRESHOLD_": str(32 * 1024 * 1024), "MALLOC_TRIM_THRESHOLD_": str(1024 * 1024 * 1024)}
+
+
+def python_ms_in_process(args, tuned):
+    """The peer in a fresh interpreter, so that glibc reads the environment it starts with."""
+    env = {k: v for k, v in os.environ.items() if k not in TUNED_MALLOC}
+    if tuned:
+        env.update(TUNED_MALLOC)
+    out = subprocess.run([sys.executable, os.path.abspath(__file__), "--model", args.model, "--preset", args.preset,
+                          "--peer-only"], check=True, capture_output=True, text=True, env=env).stdout
+    ms, passes = out.split()
+    return float(ms), int(passes)
+
+
 def main():
     here = os.path.dirname(os.path.abspath(__file__))
     a = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -99,23 +119,30 @@ def main():
     a.add_argument("--bench", default=os.path.join(here, "..", "build", "bin", "sentinel_bench"))
     a.add_argument("--preset", default=os.path.join(here, "..", "configs", "model", "small.yaml"))
     a.add_argument("--repeats", type=int, default=3)
+    a.add_argument("--peer-only", action="store_true", help=argparse.SUPPRESS)
     args = a.parse_args()
     torch.set_num_threads(1)
     files = {"skyear_meta.json": ""}
     torch.jit.load(args.model, _extra_files=files)
     meta = json.loads(files["skyear_meta.json"])
     preset = read_preset(args.preset)
-    ours, theirs = [], []
+    if args.peer_only:
+        ms, passes = python_ms_per_clip(meta, preset)
+        print(ms, passes)
+        return
+    ours, default, tuned = [], [], []
     for _ in range(args.repeats):
         ours.append(skyear_ms_per_clip(args.bench, args.model))
-        ms, passes = python_ms_per_clip(meta, preset)
-        theirs.append(ms)
-    o, t = statistics.median(ours), statistics.median(theirs)
+        ms, passes = python_ms_in_process(args, tuned=False)
+        default.append(ms)
+        tuned.append(python_ms_in_process(args, tuned=True)[0])
+    o, d, t = statistics.median(ours), statistics.median(default), statistics.median(tuned)
     print(f"sentinel per 0.96 s clip, 1 thread, frontend included; model {args.model} ({meta['scenario']}, "
           f"rho {meta['mask_ratio']}, {meta['score_mode']} x {passes} passes, {meta['score_space']} space, preset "
           f"{os.path.basename(args.preset)}); peer torch {torch.__version__} eager + torchaudio {torchaudio.__version__}; "
           f"median of {args.repeats} alternating runs")
-    print(f"skyear {o:.2f} ms/clip, python {t:.2f} ms/clip: {t / o:.2f}x")
+    print(f"skyear {o:.2f} ms/clip; python {d:.2f} ms/clip with glibc defaults: {d / o:.2f}x; "
+          f"python {t:.2f} ms/clip with skyear's glibc tuning: {t / o:.2f}x")
 
 
 if __name__ == "__main__":

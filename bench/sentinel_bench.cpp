@@ -6,6 +6,7 @@
 
 #include <cstdlib>
 
+#include "core/allocator.h"
 #include "core/rng.h"
 #include "runtime/exported_model.h"
 #include "runtime/sentinel.h"
@@ -64,4 +65,11 @@ BENCHMARK(BM_SentinelStream)->Unit(benchmark::kMillisecond);
 }  // namespace
 }  // namespace skyear
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  // As the `skyear` program (SKYEAR_DEFAULT_MALLOC=1 measures glibc's defaults).
+  if (!std::getenv("SKYEAR_DEFAULT_MALLOC")) skyear::TuneAllocatorForTensors();
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
