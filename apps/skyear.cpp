@@ -30,6 +30,7 @@ int main(int argc, char** argv) {
   skyear::RegisterPlotResultsCommand(app, global);
   skyear::RegisterExportCommand(app, global);
   skyear::RegisterRuntimeCommands(app, global);
+  skyear::RegisterFlightCommand(app, global);
   app.parse_complete_callback([&global] {
     skyear::SetupLogging(global.log_level, global.log_file);
     if (global.threads <= 0) global.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));

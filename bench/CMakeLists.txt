@@ -11,3 +11,6 @@ skyear_torch_sources(train_bench train_bench.cpp)
 add_executable(sentinel_bench sentinel_bench.cpp)
 target_link_libraries(sentinel_bench PRIVATE skyear_runtime benchmark::benchmark)
 skyear_torch_sources(sentinel_bench sentinel_bench.cpp)
+
+add_executable(responder_bench responder_bench.cpp)
+target_link_libraries(responder_bench PRIVATE skyear_runtime benchmark::benchmark)

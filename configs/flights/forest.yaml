@@ -1,0 +1,44 @@
+# The paper's flyover (Sec. V, Fig. "flyover"), forest: victim at (0, 0, 0) calling
+# repeatedly; the UAV starts at (-500, -4, h), flies along y to 5 m, then along x from -500
+# to 200 m at y = 5 m, h = 15 m. The paper observes at hover points but does not state their
+# spacing: every 10 m, 2 s each, recorded back to back (transit not recorded), 72 points,
+# 144 s. Paths are relative to this file. Keys: docs/flight.md.
+base_config: ../default.yaml          # corpus preparation and the test-audio protocol
+scenario: ../scenarios/forest.yaml    # levels (dB SPL) and propagation law
+array: ../arrays/circular7.yaml
+seed: 0
+victim:
+  position_m: [0, 0, 0]
+  first_call_s: 0                     # emission time of the first call
+  pause_s: [0.5, 1.5]                 # pause between calls, uniform
+  clips_per_call: 2                   # a call: 2 active 1 s clips of different recordings,
+  clip_seconds: 1                     # as in the 2 s victim segment of the test audio
+trajectory:
+  kind: hover-points                  # hover-points | continuous
+  waypoints_m:
+    - [-500, -4, 15]
+    - [-500, 5, 15]
+    - [200, 5, 15]
+  spacing_m: 10                       # a hover point every 10 m along each leg
+  hover_seconds: 2
+  transit_speed_mps: 0                # 0: hovers only; > 0: also record the transit
+  speed_mps: 5                        # continuous flight only
+  yaw: fixed                          # fixed | along-track
+  yaw_rad: 0
+  roll_rad: 0
+  pitch_rad: 0
+rotors:
+  positions_m:                        # body frame: x forward, y left, z up
+    - [0.2, 0.2, 0.05]
+    - [0.2, -0.2, 0.05]
+    - [-0.2, 0.2, 0.05]
+    - [-0.2, -0.2, 0.05]
+ambience:
+  plane_waves: 16                     # diffuse field: independent far plane waves
+render:
+  pose_rate_hz: 50
+  observation_seconds: 1              # continuous flight: truth per window
+  interpolation:
+    half_width: 16                    # 32-tap Kaiser-windowed sinc
+    kaiser_beta: 10
+    phases: 2048

@@ -1,0 +1,171 @@
+// Pose log loading and interpolation (see pose_log.h).
+#include "runtime/pose_log.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <functional>
+#include <sstream>
+
+#include "core/error.h"
+#include "runtime/doa.h"
+
+namespace skyear {
+
+namespace {
+
+constexpr const char* kColumns[7] = {"t", "x", "y", "z", "roll", "pitch", "yaw"};
+
+// Times this close outside the log count as its ends: timestamps written with a few
+// decimals must not fail a coverage check by a rounding error.
+constexpr double kSlackSeconds = 1e-6;
+
+std::string Seconds(double t) {
+  std::ostringstream s;
+  s.precision(10);
+  s << t;
+  return s.str();
+}
+
+std::string Trim(const std::string& s) {
+  const size_t b = s.find_first_not_of(" \t"), e = s.find_last_not_of(" \t");
+  return b == std::string::npos ? std::string() : s.substr(b, e - b + 1);
+}
+
+// The angle equal to `a` modulo 2 pi in (-pi, pi].
+double WrapAngle(double a) {
+  const double r = std::remainder(a, 2.0 * M_PI);
+  return r <= -M_PI ? r + 2.0 * M_PI : r;
+}
+
+// Checks what both constructors need; `row` names row i in messages.
+void CheckPoses(const std::vector<Pose>& poses, const std::string& source,
+                const std::function<std::string(size_t)>& row) {
+  for (size_t i = 0; i < poses.size(); ++i) {
+    const Pose& p = poses[i];
+    const double values[7] = {p.t, p.position.x(), p.position.y(), p.position.z(), p.roll, p.pitch, p.yaw};
+    for (int c = 0; c < 7; ++c)
+      if (!std::isfinite(values[c]))
+        throw InputError("pose log " + source + ": " + row(i) + ", column " + std::to_string(c + 1) + " (" +
+                         kColumns[c] + "): expected a finite number, got " + Seconds(values[c]));
+    if (i > 0 && !(p.t > poses[i - 1].t))
+      throw InputError("pose log " + source + ": " + row(i) + ": t = " + Seconds(p.t) +
+                       " s does not come after the previous row's t = " + Seconds(poses[i - 1].t) +
+                       " s (t must increase strictly)");
+  }
+  if (poses.size() < 2)
+    throw InputError("pose log " + source + ": expected at least 2 poses to interpolate between, got " +
+                     std::to_string(poses.size()));
+}
+
+}  // namespace
+
+Eigen::Matrix3d Pose::BodyToWorld() const { return skyear::BodyToWorld(roll, pitch, yaw); }
+
+PoseLog::PoseLog(std::vector<Pose> poses, std::string source) : poses_(std::move(poses)), source_(std::move(source)) {
+  unwrapped_angles_.resize(poses_.size());
+  for (size_t i = 0; i < poses_.size(); ++i) {
+    const Eigen::Vector3d raw(poses_[i].roll, poses_[i].pitch, poses_[i].yaw);
+    if (i == 0) {
+      unwrapped_angles_[i] = raw;
+      continue;
+    }
+    for (int a = 0; a < 3; ++a)
+      unwrapped_angles_[i](a) =
+          unwrapped_angles_[i - 1](a) + std::remainder(raw(a) - unwrapped_angles_[i - 1](a), 2.0 * M_PI);
+  }
+}
+
+PoseLog PoseLog::FromPoses(std::vector<Pose> poses, const std::string& source) {
+  CheckPoses(poses, source, [](size_t i) { return "poses[" + std::to_string(i) + "]"; });
+  return PoseLog(std::move(poses), source);
+}
+
+PoseLog PoseLog::Load(const std::filesystem::path& path) {
+  const std::string source = path.string();
+  std::ifstream in(path);
+  if (!in) throw InputError("pose log " + source + ": cannot open the file");
+  std::vector<Pose> poses;
+  std::vector<int> lines;  // file line of each pose, for messages
+  std::string line;
+  int number = 0;
+  bool header_seen = false;
+  while (std::getline(in, line)) {
+    ++number;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (number == 1 && line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);  // UTF-8 byte order mark
+    if (Trim(line).empty()) continue;
+    const std::string where = "line " + std::to_string(number);
+    if (!header_seen) {
+      if (line != kHeader)
+        throw InputError("pose log " + source + ": " + where + ": expected the header '" + kHeader + "', got '" +
+                         line + "'");
+      header_seen = true;
+      continue;
+    }
+    std::vector<std::string> cells;
+    std::stringstream split(line);
+    for (std::string cell; std::getline(split, cell, ',');) cells.push_back(cell);
+    if (!line.empty() && line.back() == ',') cells.push_back("");
+    if (cells.size() != 7)
+      throw InputError("pose log " + source + ": " + where + ": expected 7 values (" + kHeader + "), got " +
+                       std::to_string(cells.size()));
+    double values[7];
+    for (int c = 0; c < 7; ++c) {
+      const std::string text = Trim(cells[c]);
+      const std::string column = "column " + std::to_string(c + 1) + " (" + kColumns[c] + ")";
+      char* end = nullptr;
+      values[c] = text.empty() ? 0.0 : std::strtod(text.c_str(), &end);
+      if (text.empty() || end != text.c_str() + text.size())
+        throw InputError("pose log " + source + ": " + where + ", " + column + ": expected a number, got '" + text + "'");
+      if (!std::isfinite(values[c]))
+        throw InputError("pose log " + source + ": " + where + ", " + column + ": expected a finite number, got '" +
+                         text + "'");
+    }
+    Pose p;
+    p.t = values[0];
+    p.position = {values[1], values[2], values[3]};
+    p.roll = values[4];
+    p.pitch = values[5];
+    p.yaw = values[6];
+    poses.push_back(p);
+    lines.push_back(number);
+  }
+  if (in.bad()) throw InputError("pose log " + source + ": read error");
+  if (!header_seen) throw InputError("pose log " + source + ": the file is empty; expected the header '" + std::string(kHeader) + "'");
+  CheckPoses(poses, source, [&lines](size_t i) { return "line " + std::to_string(lines[i]); });
+  return PoseLog(std::move(poses), source);
+}
+
+Pose PoseLog::At(double t) const {
+  if (!(t >= t_first() - kSlackSeconds && t <= t_last() + kSlackSeconds))
+    throw InputError("pose log " + source_ + ": no pose at t = " + Seconds(t) + " s: the log covers [" +
+                     Seconds(t_first()) + ", " + Seconds(t_last()) + "] s");
+  t = std::clamp(t, t_first(), t_last());
+  // i0 and i1 bracket t; t = t_last falls in the last interval, at its end.
+  const auto after = std::upper_bound(poses_.begin(), poses_.end(), t, [](double v, const Pose& p) { return v < p.t; });
+  const size_t i1 = std::min<size_t>(std::max<ptrdiff_t>(after - poses_.begin(), 1), poses_.size() - 1), i0 = i1 - 1;
+  const double f = (t - poses_[i0].t) / (poses_[i1].t - poses_[i0].t);
+  Pose p;
+  p.t = t;
+  p.position = poses_[i0].position + f * (poses_[i1].position - poses_[i0].position);
+  const Eigen::Vector3d angles = unwrapped_angles_[i0] + f * (unwrapped_angles_[i1] - unwrapped_angles_[i0]);
+  p.roll = WrapAngle(angles(0));
+  p.pitch = WrapAngle(angles(1));
+  p.yaw = WrapAngle(angles(2));
+  return p;
+}
+
+void PoseLog::CoversAudio(double duration_s) const {
+  if (!std::isfinite(duration_s) || duration_s < 0)
+    throw InputError("pose log " + source_ + ": the audio duration must be a finite number >= 0 s, got " +
+                     Seconds(duration_s));
+  if (t_first() > kSlackSeconds)
+    throw InputError("pose log " + source_ + " starts at " + Seconds(t_first()) + " s but the audio starts at 0 s");
+  if (t_last() < duration_s - kSlackSeconds)
+    throw InputError("pose log " + source_ + " ends at " + Seconds(t_last()) + " s but the audio lasts " +
+                     Seconds(duration_s) + " s");
+}
+
+}  // namespace skyear
