@@ -31,6 +31,7 @@ int main(int argc, char** argv) {
   skyear::RegisterExportCommand(app, global);
   skyear::RegisterRuntimeCommands(app, global);
   skyear::RegisterFlightCommand(app, global);
+  skyear::RegisterLocalizeCommands(app, global);
   app.parse_complete_callback([&global] {
     skyear::SetupLogging(global.log_level, global.log_file);
     if (global.threads <= 0) global.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));

@@ -92,3 +92,38 @@ evaluate:
     batch_size: 512
     learning_rate: 1.0e-3
     seed: 0
+# Read by `skyear run` (docs/localization.md): the onboard chain on a multi-channel recording.
+search:
+  sentinel:
+    hop_seconds: 0.5           # as calibration's hop
+    refractory_seconds: 2
+    confirm_k: 1
+    confirm_n: 1
+    threshold: 0               # 0: the model's calibrated D_th
+  responder:
+    retro_seconds: 0.3         # tau_retro: window starts this long before t_trig
+    post_seconds: 0.2          # tau_post: and ends this long after it
+    gcc:
+      max_lag_margin_samples: 2
+      f_lo: 300                # Hz; below, rotor tones and little voice (runtime/responder.h)
+      f_hi: 4000               # Hz; above, little voice and more air absorption
+      beta: 1                  # PHAT exponent
+      upsample: 4
+      parabolic: true
+    weighting: noise-aware     # phat | noise-aware (subtracts the pre-onset noise cross-spectrum)
+    noise_seconds: 1
+    noise_gap_seconds: 0.7
+    snr_weight: none           # none | wiener | ml
+    noise_smoothing_hz: 40
+    weight_mics_by_peak: true
+    min_quality: 0.1
+  localizer:
+    huber_delta: 2             # m
+    irls_iterations: 20
+    convergence_tol: 1.0e-6
+    max_condition: 1.0e5
+    use_ground_prior: false
+    ground_z: 0
+    ground_sigma: 1
+  ring_seconds: 4              # tau_b
+  always_on_responder: false

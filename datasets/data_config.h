@@ -57,7 +57,7 @@ struct LoadedConfig {
 };
 
 inline const std::vector<std::string>& StageSections() {
-  static const std::vector<std::string> kSections = {"model", "train", "calibrate", "evaluate"};
+  static const std::vector<std::string> kSections = {"model", "train", "calibrate", "evaluate", "search"};
   return kSections;
 }
 

@@ -37,6 +37,23 @@ run $skyear export --checkpoint "$out/train/desert_tiny_rho0.1" --out "$out/mode
 mkdir -p "$out/detect"
 run $skyear detect --model "$out/models/desert_tiny.pt" --input "$out/mix/desert_h5/desert_h5_victim_00000.wav" \
   --plot "$out/detect/desert_h5_victim_00000.png" | tee "$out/detect/desert_h5_victim_00000.jsonl"
+# A short flyover of the synthetic corpus (three 2 s hovers past the victim), the onboard chain
+# over its 7 channels, and its evaluation against the simulator's truth.
+mkdir -p "$out/flight"
+cat > "$out/flight/flight.yaml" <<EOF_FLIGHT
+base_config: $(cd "$(dirname "$cfg")" && pwd)/$(basename "$cfg")
+scenario: $(cd "$(dirname "$cfg")" && pwd)/scenarios/desert.yaml
+array: $(cd "$(dirname "$cfg")" && pwd)/arrays/circular7.yaml
+seed: $seed
+trajectory:
+  waypoints_m: [[-10, 5, 5], [10, 5, 5]]
+  spacing_m: 10
+  hover_seconds: 2
+EOF_FLIGHT
+run $skyear simulate-flight --config "$out/flight/flight.yaml" --manifest "$out/corpus/manifest.csv" --out "$out/flight/sim"
+run $skyear run --model "$out/models/desert_tiny.pt" --array configs/arrays/circular7.yaml --config $cfg \
+  --input "$out/flight/sim/array.wav" --poses "$out/flight/sim/poses.csv" --out "$out/flight/events.jsonl"
+run $skyear evaluate-flight --events "$out/flight/events.jsonl" --truth "$out/flight/sim/truth.json" --out "$out/flight/eval"
 echo
 echo "demo: made under $out/"
 echo "  corpus/            synthetic corpus (WAV + manifest.csv), corpus_report.json"
@@ -47,4 +64,6 @@ echo "                     calib.json (D_th and its metrics), calib_scores.h5, c
 echo "  eval/*/            results.csv, baselines.csv, summary.json, accuracy_vs_rho.png, auc_vs_rho.png"
 echo "  models/*.pt        frozen TorchScript archive with skyear_meta.json (torch.jit.load in Python)"
 echo "  detect/*           the Sentinel on one mixed file: triggers and summary (JSON lines), score timeline"
+echo "  flight/            a simulated 3-hover flyover (sim/: array.wav, poses.csv, truth.json), skyear run's"
+echo "                     events.jsonl, and eval/: observations.csv, summary.json, flyover.png"
 head -3 "$out/mix/desert_h5/labels.csv"

@@ -67,6 +67,39 @@ std::string PythonWith(const std::vector<std::string>& modules) {
   return it->second ? "/usr/bin/python3" : "";
 }
 
+TinyFlight MakeTinyFlight(const std::filesystem::path& dir) {
+  TinyFlight t;
+  const std::string skyear = SkyearBinary().string() + " --threads 1 --log-level warn ";
+  const std::filesystem::path configs = SourceDir() / "configs";
+  const std::string cfg = (configs / "default.yaml").string();
+  t.manifest = dir / "corpus" / "manifest.csv";
+  t.model = dir / "tiny.pt";
+  t.flight_dir = dir / "flight";
+  t.array_config = configs / "arrays" / "circular7.yaml";
+  const std::filesystem::path run = dir / "run", flight_yaml = dir / "flight.yaml";
+  {
+    std::ofstream f(flight_yaml);
+    // Three 2 s hovers 5 m above a victim 5 m off the track, as the desert flyover passes it.
+    f << "base_config: " << cfg << "\nscenario: " << (configs / "scenarios" / "desert.yaml").string()
+      << "\narray: " << t.array_config.string()
+      << "\ntrajectory:\n  waypoints_m: [[-10, 5, 5], [10, 5, 5]]\n  spacing_m: 10\n  hover_seconds: 2\n";
+  }
+  for (const std::string& cmd :
+       {skyear + "synth-corpus --seconds 24 --out " + (dir / "corpus").string(),
+        skyear + "train --config " + cfg + " --manifest " + t.manifest.string() +
+            " --scenario desert --model tiny --epochs 1 --seed 4 --set train.samples_per_epoch=64"
+            " --set train.batch_size=32 --set train.validation_samples=32 --set train.warmup_epochs=1 --out " + run.string(),
+        skyear + "calibrate --checkpoint " + run.string() + " --config " + cfg + " --manifest " + t.manifest.string() +
+            " --set calibrate.victims_per_height=2 --set calibrate.victim_free=4",
+        skyear + "export --checkpoint " + run.string() + " --out " + t.model.string(),
+        skyear + "simulate-flight --config " + flight_yaml.string() + " --manifest " + t.manifest.string() + " --seed 5 --out " +
+            t.flight_dir.string()}) {
+    const CommandResult r = RunCommand(cmd);
+    if (r.exit_code != 0) throw std::runtime_error(cmd + "\n" + r.output);
+  }
+  return t;
+}
+
 void WriteBytes(const fs::path& path, const std::string& bytes) {
   std::ofstream out(path, std::ios::binary);
   out << bytes;

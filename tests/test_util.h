@@ -36,6 +36,15 @@ CommandResult RunCommand(const std::string& command);
 // "/usr/bin/python3" when Debian's python3 can import every listed module, else empty.
 std::string PythonWith(const std::vector<std::string>& modules);
 
+// A tiny desert model trained 1 epoch on the synthetic corpus, calibrated on a small set and
+// exported, plus a short simulated flight over a victim from that corpus, all in `dir`
+// through the `skyear` program (~30 s). Paths of what it made; throws std::runtime_error
+// with the failing command's output.
+struct TinyFlight {
+  std::filesystem::path manifest, model, flight_dir, array_config;
+};
+TinyFlight MakeTinyFlight(const std::filesystem::path& dir);
+
 void WriteBytes(const std::filesystem::path& path, const std::string& bytes);
 std::vector<float> ReadFloat32File(const std::filesystem::path& path);
 void WriteFloat32File(const std::filesystem::path& path, const std::vector<float>& values);

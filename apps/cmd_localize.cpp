@@ -1,0 +1,191 @@
+// The localisation subcommands: `run` (Sentinel -> Responder -> localiser over a
+// multi-channel recording and its pose log) and `evaluate-flight` (events against a
+// simulated flight's truth). Thin layers over runtime/search_pipeline and
+// calibrate/flight_evaluation.
+#include <spdlog/spdlog.h>
+#include <sys/resource.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "apps/commands.h"
+#include "audio/audio_file.h"
+#include "calibrate/flight_evaluation.h"
+#include "core/error.h"
+#include "core/files.h"
+#include "core/logging.h"
+#include "core/options.h"
+#include "datasets/data_config.h"
+#include "runtime/exported_model.h"
+#include "runtime/pose_log.h"
+#include "runtime/search_pipeline.h"
+
+namespace skyear {
+namespace {
+namespace fs = std::filesystem;
+
+struct RunArgs {
+  std::string model, array, input, poses, out, config;
+  double chunk = 0.1;
+  bool no_always_on = false;
+};
+
+double PeakRssMib() {
+  struct rusage u {};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_maxrss / 1024.0;
+}
+
+void RunSearch(const RunArgs& a, const GlobalOptions& g) {
+  SearchOptions options;
+  if (!a.config.empty()) {
+    const LoadedConfig config = LoadConfig(a.config, g.overrides);
+    ReadOptions(config.root["search"], a.config, options, "search");
+  } else if (!g.overrides.empty()) {
+    throw ConfigError("--set needs --config (the overrides apply to its search: section)");
+  }
+  options.always_on_responder = !a.no_always_on;
+  options.Validate();
+  const ArrayConfig array = LoadOptionsFile<ArrayConfig>(a.array);
+  array.Validate();
+  ExportedModel model = ExportedModel::Load(a.model);
+  const PoseLog poses = PoseLog::Load(a.poses);
+
+  AudioReader reader(a.input);
+  const AudioInfo& info = reader.info();
+  if (info.channels != array.num_mics())
+    throw InputError(a.input + ": " + std::to_string(info.channels) + " channel(s), but the array " + a.array + " has " +
+                     std::to_string(array.num_mics()) + " microphones");
+  if (info.sample_rate != array.sample_rate)
+    throw InputError(a.input + ": sample rate " + std::to_string(info.sample_rate) + " Hz, but the array " + a.array +
+                     " runs at " + std::to_string(array.sample_rate) + " Hz");
+  const double duration = static_cast<double>(info.frames) / info.sample_rate;
+  poses.CoversAudio(duration);
+
+  SearchPipeline pipeline(model, array, poses, options);
+  // Events go to a temporary file renamed at the end: a failed run leaves no half file.
+  if (!fs::path(a.out).parent_path().empty()) EnsureDirectory(fs::path(a.out).parent_path());
+  AtomicFile file(a.out);
+  std::ofstream out(file.temp_path());
+  if (!out) throw OutputError(a.out + ": cannot write " + file.temp_path().string());
+  int triggers = 0, doas = 0, usable = 0, fixes = 0;
+  std::string last_position;
+  auto drain = [&] {
+    for (const auto& e : pipeline.TakeEvents()) {
+      const std::string line = SearchEventJson(e);
+      out << line << "\n";
+      switch (e.type) {
+        case SearchEvent::Type::kTrigger: ++triggers; break;
+        case SearchEvent::Type::kDoa: ++doas, usable += e.observation.usable ? 1 : 0; break;
+        case SearchEvent::Type::kPosition: ++fixes, last_position = line; break;
+        default: break;
+      }
+      if (e.type != SearchEvent::Type::kWindow) spdlog::debug("run: {}", line);
+    }
+  };
+  const int64_t chunk = std::max<int64_t>(1, std::llround(a.chunk * info.sample_rate));
+  std::vector<float> interleaved;
+  Progress progress("run", info.frames);
+  int64_t done = 0;
+  while (const int64_t got = reader.Read(chunk, &interleaved)) {
+    pipeline.AcceptWaveform(interleaved.data(), got);
+    drain();
+    done += got;
+    progress.Update(done);
+  }
+  pipeline.InputFinished();
+  drain();
+  progress.Finish();
+
+  const SearchCompute& c = pipeline.compute();
+  const double sentinel_per_s = c.sentinel_cpu_s / duration;
+  const double gated_per_s = (c.sentinel_cpu_s + c.responder_cpu_s + c.localizer_cpu_s) / duration;
+  const double always_on_per_s = c.always_on_responder_cpu_s / duration;
+  nlohmann::json s = {{"type", "summary"},
+                      {"input", a.input},
+                      {"poses", a.poses},
+                      {"array", a.array},
+                      {"model", a.model},
+                      {"scenario", model.metadata().scenario},
+                      {"d_th", pipeline.threshold()},
+                      {"config", a.config.empty() ? "built-in defaults" : a.config},
+                      {"options", OptionsToString(options)},
+                      {"audio_seconds", duration},
+                      {"triggers", triggers},
+                      {"doas", doas},
+                      {"usable_doas", usable},
+                      {"positions", fixes},
+                      {"cpu_s_per_flight_s",
+                       {{"sentinel", sentinel_per_s},
+                        {"responder_on_triggers", c.responder_cpu_s / duration},
+                        {"localizer", c.localizer_cpu_s / duration},
+                        {"gated_total", gated_per_s},
+                        {"always_on_responder", always_on_per_s},
+                        {"always_on_observations", c.always_on_observations}}},
+                      {"peak_rss_mib", PeakRssMib()}};
+  if (!last_position.empty()) s["final_position"] = nlohmann::json::parse(last_position);
+  out << s.dump() << "\n";
+  out.close();
+  if (!out) throw OutputError(a.out + ": write failed");
+  file.Commit();
+  std::printf("run: %s (%.1f s, %d mics at %d Hz, model %s, scenario %s, D_th %.4f, %s): %d triggers, %d DoAs (%d usable), "
+              "%d position fixes -> %s\n",
+              a.input.c_str(), duration, array.num_mics(), array.sample_rate, a.model.c_str(),
+              model.metadata().scenario.c_str(), pipeline.threshold(), a.config.empty() ? "default options" : a.config.c_str(),
+              triggers, doas, usable, fixes, a.out.c_str());
+  if (!last_position.empty()) {
+    const auto p = nlohmann::json::parse(last_position);
+    std::printf("run: final position (%.2f, %.2f, %.2f) m from %d rays, 95%% ellipsoid semi-axes %.2f / %.2f / %.2f m\n",
+                p["x"].get<double>(), p["y"].get<double>(), p["z"].get<double>(), p["rays_used"].get<int>(),
+                p["ellipsoid95_semi_axes_m"][0].get<double>(), p["ellipsoid95_semi_axes_m"][1].get<double>(),
+                p["ellipsoid95_semi_axes_m"][2].get<double>());
+  }
+  std::printf("run: CPU seconds per flight second (1 thread): Sentinel only %.4f; with Responder and localiser on triggers "
+              "%.4f; an always-on full-array Responder (every %.2f s hop, %d observations) %.4f\n",
+              sentinel_per_s, gated_per_s, options.sentinel.hop_seconds, c.always_on_observations, always_on_per_s);
+}
+
+struct EvaluateFlightArgs {
+  std::string events, truth, out;
+};
+
+}  // namespace
+
+void RegisterLocalizeCommands(CLI::App& app, GlobalOptions& global) {
+  static RunArgs r;
+  auto* run = app.add_subcommand(
+      "run",
+      "the onboard chain over a multi-channel recording: the Sentinel on mic 0, the Responder's DoA on each trigger, "
+      "the continuous localisation over all rays; one JSON object per line (window, trigger, doa, position, no_fix, "
+      "summary) to --out");
+  run->add_option("--model", r.model, "exported model (skyear export)")->required()->check(CLI::ExistingFile);
+  run->add_option("--array", r.array, "array config (configs/arrays/*.yaml): mic positions, rate")->required()->check(CLI::ExistingFile);
+  run->add_option("--input", r.input, "M-channel recording at the array's rate (e.g. simulate-flight's array.wav)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  run->add_option("--poses", r.poses, "pose log CSV t,x,y,z,roll,pitch,yaw covering the recording")->required()->check(CLI::ExistingFile);
+  run->add_option("--out", r.out, "events file (JSON lines)")->required();
+  run->add_option("--config", r.config, "config whose search: section sets Sentinel, Responder and localiser options")
+      ->check(CLI::ExistingFile);
+  run->add_option("--set", global.overrides, "override a config value: search.responder.weighting=phat (repeatable)");
+  run->add_option("--chunk", r.chunk, "seconds of audio per AcceptWaveform call")->capture_default_str()->check(CLI::PositiveNumber);
+  run->add_flag("--no-always-on", r.no_always_on, "skip measuring an always-on Responder (the compute comparison)");
+  run->callback([&global] { RunSearch(r, global); });
+
+  static EvaluateFlightArgs e;
+  auto* ev = app.add_subcommand("evaluate-flight",
+                                "score a run's events against a simulated flight's truth: per-observation CSV, summary.json "
+                                "and the flyover figure (route, triggers and rays; SNR and D_re along x; error along x)");
+  ev->add_option("--events", e.events, "events of skyear run")->required()->check(CLI::ExistingFile);
+  ev->add_option("--truth", e.truth, "truth.json of skyear simulate-flight")->required()->check(CLI::ExistingFile);
+  ev->add_option("--out", e.out, "output folder")->required();
+  ev->callback([] {
+    const FlightEvaluation result = EvaluateFlight(e.events, e.truth, e.out);
+    std::cout << result.summary;
+  });
+}
+
+}  // namespace skyear

@@ -1,0 +1,316 @@
+// Flight evaluation (see flight_evaluation.h).
+#include "calibrate/flight_evaluation.h"
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <sstream>
+#include <vector>
+
+#include "core/error.h"
+#include "core/files.h"
+#include "core/plot.h"
+#include "skyear/version.h"
+
+namespace skyear {
+namespace {
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
+
+struct WindowEvent {
+  double start_s, end_s, d_re;
+};
+struct TriggerEvent {
+  double t_trig, d_re, d_th, clip_start_s, clip_end_s;
+};
+struct DoaEvent {
+  double t_trig, centre_s, quality;
+  Eigen::Vector3d origin, direction;
+  bool usable;
+};
+struct PositionEvent {
+  double t;
+  Eigen::Vector3d position;
+  int rays_used;
+};
+
+struct Events {
+  std::vector<WindowEvent> windows;
+  std::vector<TriggerEvent> triggers;
+  std::vector<DoaEvent> doas;
+  std::vector<PositionEvent> positions;
+  json summary = json::object();  // the run's summary line, if any
+};
+
+Eigen::Vector3d Vec(const json& j) { return {j.at(0).get<double>(), j.at(1).get<double>(), j.at(2).get<double>()}; }
+
+Events ReadEvents(const fs::path& file) {
+  std::istringstream in(ReadTextFile(file));
+  Events ev;
+  std::string line;
+  int n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    if (line.empty()) continue;
+    const std::string where = file.string() + ":" + std::to_string(n);
+    json j;
+    try {
+      j = json::parse(line);
+    } catch (const json::exception& e) {
+      throw InputError(where + ": not a JSON object (" + e.what() + ")");
+    }
+    std::string key = "type";
+    try {
+      const std::string type = j.at(key);
+      if (type == "window") {
+        key = "clip_start_s";
+        ev.windows.push_back({j.at("clip_start_s"), j.at("clip_end_s"), j.at("d_re")});
+      } else if (type == "trigger") {
+        key = "t_trig";
+        ev.triggers.push_back({j.at("t_trig"), j.at("d_re"), j.at("d_th"), j.at("clip_start_s"), j.at("clip_end_s")});
+      } else if (type == "doa") {
+        key = "world_direction";
+        const double start = j.at("window_start_s"), end = j.at("window_end_s");
+        ev.doas.push_back({j.at("t_trig"), 0.5 * (start + end), j.at("quality"), Vec(j.at("origin")),
+                           Vec(j.at("world_direction")).normalized(), j.at("usable")});
+      } else if (type == "position") {
+        key = "x";
+        ev.positions.push_back({j.at("t"), Eigen::Vector3d(j.at("x").get<double>(), j.at("y").get<double>(), j.at("z").get<double>()),
+                                j.at("rays_used")});
+      } else if (type == "summary") {
+        ev.summary = j;
+      } else if (type != "no_fix") {
+        throw InputError(where + ": unknown event type '" + type + "'");
+      }
+    } catch (const json::exception& e) {
+      throw InputError(where + ": key '" + key + "' missing or malformed (" + e.what() + ")");
+    }
+  }
+  if (ev.windows.empty())
+    throw InputError(file.string() + ": no window events; expected the events file of `skyear run`");
+  return ev;
+}
+
+struct TruthObservation {
+  int index;
+  double start_s, end_s, distance_m, snr_db;  // snr NaN when the victim was silent
+  Eigen::Vector3d uav;
+};
+struct Truth {
+  Eigen::Vector3d victim;
+  std::vector<TruthObservation> observations;
+  std::vector<std::pair<double, double>> arrivals;  // victim call arrival spans at the array
+  std::string scenario, law;
+  double alpha = 0;
+  uint64_t seed = 0;
+  std::string flight_config;
+};
+
+Truth ReadTruth(const fs::path& file) {
+  json j;
+  try {
+    j = json::parse(ReadTextFile(file));
+  } catch (const json::exception& e) {
+    throw InputError(file.string() + ": not JSON (" + e.what() + ")");
+  }
+  Truth t;
+  std::string key;
+  try {
+    key = "victim.position_m", t.victim = Vec(j.at("victim").at("position_m"));
+    key = "victim.calls";
+    for (const auto& c : j.at("victim").at("calls"))
+      if (c.value("heard", false)) t.arrivals.emplace_back(c.at("arrival_start_s"), c.at("arrival_end_s"));
+    key = "observations";
+    for (const auto& o : j.at("observations")) {
+      const json& snr = o.at("snr_db_mic0");
+      t.observations.push_back({o.at("index"), o.at("start_s"), o.at("end_s"), o.at("distance_m"),
+                                snr.is_null() ? kNan : snr.get<double>(), Vec(o.at("uav_position_m"))});
+    }
+    key = "scenario.name", t.scenario = j.at("scenario").at("name");
+    key = "propagation", t.law = j.at("propagation").at("law"), t.alpha = j.at("propagation").at("alpha");
+    key = "seed", t.seed = j.at("seed");
+    key = "flight_config", t.flight_config = j.at("flight_config");
+  } catch (const json::exception& e) {
+    throw InputError(file.string() + ": key '" + key + "' missing or malformed (" + e.what() + ")");
+  }
+  if (t.observations.empty()) throw InputError(file.string() + ": observations: expected at least one");
+  return t;
+}
+
+double DoaErrorDeg(const DoaEvent& d, const Eigen::Vector3d& victim) {
+  const Eigen::Vector3d truth = (victim - d.origin).normalized();
+  return std::acos(std::clamp(d.direction.dot(truth), -1.0, 1.0)) * 180.0 / M_PI;
+}
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return kNan;
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+json NumOrNull(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
+std::string Cell(double v, const char* fmt = "%.4f") {
+  if (!std::isfinite(v)) return "";
+  char b[64];
+  std::snprintf(b, sizeof b, fmt, v);
+  return b;
+}
+
+void WriteFlyoverPlot(const fs::path& png, const Truth& truth, const Events& ev, const std::vector<double>& obs_max_dre,
+                      const std::vector<double>& obs_error, double threshold, const std::string& title) {
+  // Route, triggers and rays (top view) around where the Responder observed.
+  double lo = truth.victim.x() - 50, hi = truth.victim.x() + 50;
+  for (const auto& d : ev.doas) lo = std::min(lo, d.origin.x() - 10), hi = std::max(hi, d.origin.x() + 10);
+  PlotSeries route{"UAV route", {}, {}, "lines lw 2"}, rays{"rays (DoA)", {}, {}, "lines lc rgb '#888888'"};
+  PlotSeries trig{"trigger", {}, {}, "points pt 7 ps 1.2"}, victim{"victim", {truth.victim.x()}, {truth.victim.y()}, "points pt 3 ps 2.5"};
+  for (const auto& o : truth.observations)
+    if (o.uav.x() >= lo && o.uav.x() <= hi) route.x.push_back(o.uav.x()), route.y.push_back(o.uav.y());
+  for (const auto& d : ev.doas) {
+    trig.x.push_back(d.origin.x()), trig.y.push_back(d.origin.y());  // every trigger the Responder observed
+    if (!d.usable) continue;
+    // From the observer to its closest approach to the true victim, projected on the ground.
+    const double reach = std::max(1.0, (truth.victim - d.origin).dot(d.direction));
+    const Eigen::Vector3d end = d.origin + 1.2 * reach * d.direction;
+    for (double v : {d.origin.x(), end.x(), kNan}) rays.x.push_back(v);
+    for (double v : {d.origin.y(), end.y(), kNan}) rays.y.push_back(v);
+  }
+  std::vector<PlotSeries> top = {route, rays, trig, victim};
+  if (!ev.positions.empty()) {
+    const auto& p = ev.positions.back().position;
+    top.push_back({"final estimate", {p.x()}, {p.y()}, "points pt 2 ps 2.5"});
+  }
+  PlotPanel map("Route, triggers and usable rays (top view)", "x (m)", "y (m)", false, top);
+
+  PlotSeries snr{"victim SNR at mic 0 (dB)", {}, {}, "linespoints pt 7 ps 0.5"};
+  PlotSeries dre{"max D_{re}", {}, {}, "linespoints pt 7 ps 0.5"};
+  PlotSeries err{"localisation error (m)", {}, {}, "linespoints pt 7 ps 0.6"};
+  double x_min = 1e300, x_max = -1e300;
+  for (size_t i = 0; i < truth.observations.size(); ++i) {
+    const double x = truth.observations[i].uav.x();
+    x_min = std::min(x_min, x), x_max = std::max(x_max, x);
+    if (std::isfinite(truth.observations[i].snr_db)) snr.x.push_back(x), snr.y.push_back(truth.observations[i].snr_db);
+    if (std::isfinite(obs_max_dre[i])) dre.x.push_back(x), dre.y.push_back(obs_max_dre[i]);
+    if (std::isfinite(obs_error[i])) err.x.push_back(x), err.y.push_back(std::max(obs_error[i], 1e-2));
+  }
+  PlotPanel snr_panel("Received SNR along the route", "UAV x (m)", "SNR (dB)", false, {snr});
+  PlotPanel dre_panel("Sentinel score along the route", "UAV x (m)", "D_{re}", false,
+                      {dre, {"D_{th}", {x_min, x_max}, {threshold, threshold}, "lines dashtype 2"}});
+  const bool any_fix = !err.x.empty();
+  if (!any_fix) err = {"no position fix", {x_min, x_max}, {-1, -1}, "lines"};  // keeps gnuplot's ranges defined
+  PlotPanel err_panel("Localisation error along the route", "UAV x (m)", "error (m)", any_fix, {err});
+  if (!any_fix) err_panel.y_min = 0, err_panel.y_max = 1;
+  WritePlotPng(png, Figure{title, 1000, 1300, 1, {map, snr_panel, dre_panel, err_panel}});
+}
+
+}  // namespace
+
+FlightEvaluation EvaluateFlight(const fs::path& events_file, const fs::path& truth_file, const fs::path& out_dir) {
+  const Events ev = ReadEvents(events_file);
+  const Truth truth = ReadTruth(truth_file);
+  const double threshold = ev.triggers.empty() ? ev.summary.value("d_th", kNan) : ev.triggers.front().d_th;
+
+  // A trigger is true when its clip overlaps the arrival of a victim call at the array.
+  int true_triggers = 0;
+  for (const auto& t : ev.triggers) {
+    bool hit = false;
+    for (const auto& [a, b] : truth.arrivals) hit = hit || (t.clip_start_s < b && t.clip_end_s > a);
+    true_triggers += hit ? 1 : 0;
+  }
+  std::vector<double> doa_errors, usable_errors;
+  for (const auto& d : ev.doas) {
+    doa_errors.push_back(DoaErrorDeg(d, truth.victim));
+    if (d.usable) usable_errors.push_back(doa_errors.back());
+  }
+
+  // Per observation: events whose clip or window centre falls inside it.
+  std::ostringstream csv;
+  csv << "observation,start_s,end_s,uav_x,uav_y,uav_z,distance_m,snr_db,max_d_re,triggered,doas,doa_error_deg,"
+         "position_error_m\n";
+  std::vector<double> obs_max_dre, obs_error;
+  for (const auto& o : truth.observations) {
+    auto inside = [&](double t) { return t >= o.start_s && t < o.end_s; };
+    double max_dre = kNan;
+    for (const auto& w : ev.windows)
+      if (inside(0.5 * (w.start_s + w.end_s))) max_dre = std::isfinite(max_dre) ? std::max(max_dre, w.d_re) : w.d_re;
+    bool triggered = false;
+    for (const auto& t : ev.triggers) triggered = triggered || inside(0.5 * (t.clip_start_s + t.clip_end_s));
+    std::vector<double> errs;
+    for (size_t k = 0; k < ev.doas.size(); ++k)
+      if (inside(ev.doas[k].centre_s)) errs.push_back(doa_errors[k]);
+    double position_error = kNan;
+    for (const auto& p : ev.positions)
+      if (p.t <= o.end_s) position_error = (p.position - truth.victim).norm();
+    obs_max_dre.push_back(max_dre);
+    obs_error.push_back(position_error);
+    csv << o.index << "," << Cell(o.start_s) << "," << Cell(o.end_s) << "," << Cell(o.uav.x(), "%.3f") << ","
+        << Cell(o.uav.y(), "%.3f") << "," << Cell(o.uav.z(), "%.3f") << "," << Cell(o.distance_m, "%.3f") << ","
+        << Cell(o.snr_db, "%.2f") << "," << Cell(max_dre) << "," << (triggered ? 1 : 0) << "," << errs.size() << ","
+        << Cell(Median(errs), "%.3f") << "," << Cell(position_error, "%.3f") << "\n";
+  }
+
+  const double final_error = ev.positions.empty() ? kNan : (ev.positions.back().position - truth.victim).norm();
+  json s;
+  s["toolkit_version"] = SKYEAR_VERSION;
+  s["events"] = fs::absolute(events_file).lexically_normal().string();
+  s["truth"] = fs::absolute(truth_file).lexically_normal().string();
+  s["flight_config"] = truth.flight_config;
+  s["scenario"] = truth.scenario;
+  s["propagation"] = {{"law", truth.law}, {"alpha", truth.alpha}};
+  s["seed"] = truth.seed;
+  s["model"] = ev.summary.value("model", "");
+  s["d_th"] = NumOrNull(threshold);
+  s["observations"] = truth.observations.size();
+  s["victim_calls_heard"] = truth.arrivals.size();
+  s["windows"] = ev.windows.size();
+  s["triggers"] = ev.triggers.size();
+  s["true_triggers"] = true_triggers;
+  s["false_triggers"] = static_cast<int>(ev.triggers.size()) - true_triggers;
+  s["doas"] = ev.doas.size();
+  s["usable_doas"] = usable_errors.size();
+  s["median_doa_error_deg"] = NumOrNull(Median(doa_errors));
+  s["median_usable_doa_error_deg"] = NumOrNull(Median(usable_errors));
+  s["positions"] = ev.positions.size();
+  s["final_error_m"] = NumOrNull(final_error);
+  if (!ev.positions.empty()) {
+    const auto& p = ev.positions.back();
+    s["final_position"] = {{"x", p.position.x()}, {"y", p.position.y()}, {"z", p.position.z()}, {"rays_used", p.rays_used}};
+  }
+  s["victim_position"] = {truth.victim.x(), truth.victim.y(), truth.victim.z()};
+  if (ev.summary.contains("cpu_s_per_flight_s")) s["cpu_s_per_flight_s"] = ev.summary["cpu_s_per_flight_s"];
+
+  EnsureDirectory(out_dir);
+  WriteTextFileAtomic(out_dir / "observations.csv", csv.str());
+  WriteTextFileAtomic(out_dir / "summary.json", s.dump(2) + "\n");
+  std::ostringstream title;
+  title << truth.scenario << " flyover (" << truth.law << " law, alpha " << truth.alpha << ", seed " << truth.seed
+        << "): final error " << (std::isfinite(final_error) ? Cell(final_error, "%.2f") + " m" : std::string("no fix"));
+  try {
+    WriteFlyoverPlot(out_dir / "flyover.png", truth, ev, obs_max_dre, obs_error, threshold, title.str());
+  } catch (const OutputError& e) {
+    // The numbers stand without the picture.
+    std::fprintf(stderr, "evaluate-flight: no plot (%s)\n", e.what());
+  }
+
+  FlightEvaluation r;
+  r.out = out_dir;
+  std::ostringstream t;
+  t << "evaluate-flight: " << events_file.string() << " against " << truth_file.string() << " (" << truth.scenario << ", "
+    << truth.law << " law, alpha " << truth.alpha << ", seed " << truth.seed << ")\n"
+    << "  " << truth.observations.size() << " observations, " << truth.arrivals.size() << " victim calls heard; "
+    << ev.triggers.size() << " triggers (" << true_triggers << " during a call), " << ev.doas.size() << " DoAs ("
+    << usable_errors.size() << " usable), median DoA error " << Cell(Median(doa_errors), "%.2f") << " deg (usable "
+    << Cell(Median(usable_errors), "%.2f") << "), " << ev.positions.size() << " position fixes\n"
+    << "  final localisation error "
+    << (std::isfinite(final_error) ? Cell(final_error, "%.2f") + " m" : std::string("none (no fix)")) << " -> "
+    << out_dir.string() << "/{observations.csv,summary.json,flyover.png}\n";
+  r.summary = t.str();
+  return r;
+}
+
+}  // namespace skyear

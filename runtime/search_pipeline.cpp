@@ -1,0 +1,249 @@
+// Sentinel -> Responder -> localiser on one stream (see search_pipeline.h).
+#include "runtime/search_pipeline.h"
+
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+#include <ctime>
+#include <nlohmann/json.hpp>
+
+#include "core/error.h"
+#include "core/options.h"
+
+namespace skyear {
+namespace {
+
+// CPU seconds of the whole process: the components run one after the other on one thread,
+// and LibTorch's own threads (if any) count towards the Sentinel that uses them.
+double ProcessCpuSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+class CpuClock {
+ public:
+  explicit CpuClock(double* total) : total_(total), start_(ProcessCpuSeconds()) {}
+  ~CpuClock() { *total_ += ProcessCpuSeconds() - start_; }
+
+ private:
+  double* total_;
+  double start_;
+};
+
+nlohmann::json Vec(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+
+}  // namespace
+
+void SearchOptions::Validate() const {
+  sentinel.Validate();
+  responder.Validate();
+  localizer.Validate();
+  RequirePositive(ring_seconds, "search.ring_seconds");
+}
+
+std::string SearchEventJson(const SearchEvent& e) {
+  nlohmann::json j;
+  switch (e.type) {
+    case SearchEvent::Type::kWindow:
+      j = {{"type", "window"}, {"t", e.t}, {"clip_start_s", e.window.start_s}, {"clip_end_s", e.window.end_s},
+           {"d_re", e.window.d_re}};
+      break;
+    case SearchEvent::Type::kTrigger:
+      j = {{"type", "trigger"}, {"t_trig", e.trigger.t_trig}, {"d_re", e.trigger.d_re}, {"d_th", e.trigger.d_th},
+           {"clip_start_s", e.trigger.clip_start_s}, {"clip_end_s", e.trigger.clip_end_s}};
+      break;
+    case SearchEvent::Type::kDoa: {
+      const Observation& o = e.observation;
+      constexpr double kDeg = 180.0 / M_PI;
+      j = {{"type", "doa"},
+           {"t", e.t},
+           {"t_trig", o.t_trigger_s},
+           {"window_start_s", o.t_window_start_s},
+           {"window_end_s", o.t_window_end_s},
+           {"azimuth_deg", o.azimuth * kDeg},
+           {"elevation_deg", o.elevation * kDeg},
+           {"body_direction", Vec(o.body_direction)},
+           {"world_direction", Vec(o.world_direction)},
+           {"world_azimuth_deg", o.world_azimuth * kDeg},
+           {"world_elevation_deg", o.world_elevation * kDeg},
+           {"origin", Vec(o.origin)},
+           {"pose", {{"t", o.pose.t}, {"roll", o.pose.roll}, {"pitch", o.pose.pitch}, {"yaw", o.pose.yaw}}},
+           {"quality", o.quality},
+           {"fit_quality", o.fit_quality},
+           {"sharpness", o.sharpness},
+           {"residual_m", o.residual},
+           {"usable", o.usable},
+           {"weighting", o.weighting}};
+      if (!o.note.empty()) j["note"] = o.note;
+      break;
+    }
+    case SearchEvent::Type::kPosition: {
+      const LocalizationResult& p = e.position;
+      nlohmann::json cov = nlohmann::json::array();
+      for (int r = 0; r < 3; ++r) cov.push_back({p.covariance(r, 0), p.covariance(r, 1), p.covariance(r, 2)});
+      nlohmann::json axes = nlohmann::json::array();
+      for (int c = 0; c < 3; ++c) axes.push_back(Vec(p.ellipsoid_axes.col(c)));
+      j = {{"type", "position"},
+           {"t", e.t},
+           {"x", p.position.x()},
+           {"y", p.position.y()},
+           {"z", p.position.z()},
+           {"covariance", cov},
+           {"ellipsoid95_semi_axes_m", Vec(p.ellipsoid_semi_axes)},
+           {"ellipsoid95_axes", axes},
+           {"rays_used", p.rays_used},
+           {"rays_total", e.rays_total},
+           {"downweighted", p.downweighted},
+           {"rms_distance_m", p.rms_distance},
+           {"condition", p.condition}};
+      break;
+    }
+    case SearchEvent::Type::kNoFix:
+      j = {{"type", "no_fix"}, {"t", e.t}, {"reason", e.position.reason}, {"rays_used", e.position.rays_used},
+           {"rays_total", e.rays_total}};
+      break;
+  }
+  return j.dump();
+}
+
+SearchPipeline::SearchPipeline(ExportedModel& model, const ArrayConfig& array, const PoseLog& poses,
+                               const SearchOptions& options)
+    : array_(array),
+      poses_(poses),
+      options_(options),
+      sentinel_(model, options.sentinel),
+      responder_(array, options.responder),
+      ring_(array.num_mics(), static_cast<int64_t>(std::llround(options.ring_seconds * array.sample_rate))) {
+  options_.Validate();
+  // Between a trigger's post window being written and Observe() reading it lie at most the
+  // Sentinel's latency (its clip, a hop, and the chunk that completed them).
+  const double sentinel_latency_s =
+      static_cast<double>(sentinel_.clip_samples() + sentinel_.hop_samples()) / model.metadata().frontend.stft.sample_rate;
+  const double needed_s = static_cast<double>(responder_.history_samples()) / array.sample_rate + sentinel_latency_s;
+  if (options_.ring_seconds < needed_s)
+    throw ConfigError("search.ring_seconds: " + std::to_string(options_.ring_seconds) + " s is too short; the Responder's history (" +
+                      std::to_string(static_cast<double>(responder_.history_samples()) / array.sample_rate) +
+                      " s) and the Sentinel's latency (" + std::to_string(sentinel_latency_s) + " s) need " +
+                      std::to_string(needed_s) + " s");
+  if (options_.always_on_responder) always_on_ = std::make_unique<Responder>(array, options.responder);
+}
+
+void SearchPipeline::AcceptWaveform(const float* interleaved, int64_t frames) {
+  const int m = array_.num_mics();
+  // The ring buffer first: a trigger raised by this chunk may need its samples right away.
+  // Chunks bigger than the ring buffer would overwrite windows before they are read.
+  const int64_t step = std::max<int64_t>(1, ring_.capacity() / 4);
+  for (int64_t done = 0; done < frames; done += step) {
+    const int64_t n = std::min(step, frames - done);
+    const float* p = interleaved + done * m;
+    ring_.WriteInterleaved(p, n);
+    channel0_.resize(static_cast<size_t>(n));
+    for (int64_t i = 0; i < n; ++i) channel0_[static_cast<size_t>(i)] = p[i * m];
+    {
+      CpuClock clock(&compute_.sentinel_cpu_s);
+      sentinel_.AcceptWaveform(array_.sample_rate, channel0_.data(), n);
+    }
+    RunSentinel();
+    RunResponder();
+    if (always_on_) AlwaysOnResponder();
+  }
+}
+
+void SearchPipeline::InputFinished() {
+  {
+    CpuClock clock(&compute_.sentinel_cpu_s);
+    sentinel_.InputFinished();
+  }
+  RunSentinel();
+  RunResponder();
+  for (const auto& t : pending_)
+    spdlog::warn("run: trigger at {:.2f} s dropped: the stream ended before its post window ({} s)", t.t_trig,
+                 options_.responder.post_seconds);
+  pending_.clear();
+}
+
+std::vector<SearchEvent> SearchPipeline::TakeEvents() {
+  std::vector<SearchEvent> out;
+  out.swap(events_);
+  return out;
+}
+
+void SearchPipeline::RunSentinel() {
+  while (sentinel_.IsReady()) {
+    const size_t before = sentinel_.windows().size();
+    std::vector<SentinelTrigger> triggers;
+    {
+      CpuClock clock(&compute_.sentinel_cpu_s);
+      triggers = sentinel_.Decode();
+    }
+    for (size_t w = before; w < sentinel_.windows().size(); ++w) {
+      SearchEvent e;
+      e.type = SearchEvent::Type::kWindow;
+      e.window = sentinel_.windows()[w];
+      e.t = e.window.end_s;
+      events_.push_back(std::move(e));
+    }
+    for (auto& t : triggers) {
+      SearchEvent e;
+      e.type = SearchEvent::Type::kTrigger;
+      e.t = t.t_trig;
+      e.trigger = t;
+      e.trigger.logmel.clear();  // events carry numbers, not spectrograms
+      events_.push_back(std::move(e));
+      t.logmel.clear();
+      pending_.push_back(std::move(t));
+    }
+  }
+}
+
+void SearchPipeline::RunResponder() {
+  while (!pending_.empty()) {
+    const int64_t trigger_sample = responder_.TriggerSample(pending_.front().t_trig);
+    if (!responder_.Ready(ring_, trigger_sample)) return;
+    pending_.pop_front();
+    Observation o;
+    {
+      CpuClock clock(&compute_.responder_cpu_s);
+      o = responder_.Observe(ring_, trigger_sample, poses_);
+    }
+    SearchEvent doa;
+    doa.type = SearchEvent::Type::kDoa;
+    doa.t = o.t_window_end_s;  // when it can be known, whatever the chunking
+    doa.observation = o;
+    events_.push_back(doa);
+    observations_.push_back(o);
+    rays_.push_back(ToRay(o));
+    if (!o.usable) continue;
+    SearchEvent fix;
+    fix.t = doa.t;
+    fix.rays_total = static_cast<int>(rays_.size());
+    {
+      CpuClock clock(&compute_.localizer_cpu_s);
+      fix.position = IntersectRays(rays_, options_.localizer);
+    }
+    fix.type = fix.position.ok ? SearchEvent::Type::kPosition : SearchEvent::Type::kNoFix;
+    events_.push_back(std::move(fix));
+  }
+}
+
+void SearchPipeline::AlwaysOnResponder() {
+  // One observation per Sentinel hop, ending at the newest sample, as a system without the
+  // Sentinel would have to run; the rays are thrown away.
+  const int64_t hop = std::llround(options_.sentinel.hop_seconds * array_.sample_rate);
+  if (next_always_on_end_ == 0) next_always_on_end_ = always_on_->history_samples();
+  while (ring_.end_sample() >= next_always_on_end_) {
+    const int64_t trigger_sample = next_always_on_end_ - always_on_->WindowEnd(0);
+    if (trigger_sample >= 0 && ring_.begin_sample() <= next_always_on_end_ - always_on_->history_samples()) {
+      const double t = static_cast<double>(always_on_->Window(trigger_sample).centre_s);
+      if (t >= poses_.t_first() && t <= poses_.t_last()) {
+        CpuClock clock(&compute_.always_on_responder_cpu_s);
+        always_on_->Observe(ring_, trigger_sample, poses_);
+        ++compute_.always_on_observations;
+      }
+    }
+    next_always_on_end_ += hop;
+  }
+}
+
+}  // namespace skyear

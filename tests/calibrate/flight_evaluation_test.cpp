@@ -1,0 +1,118 @@
+// Tests for calibrate/flight_evaluation through `skyear evaluate-flight`: on events of
+// `skyear run` over a short simulated flight, observations.csv has a row per truth
+// observation, summary.json the promised keys with DoA errors recomputed from the events,
+// and events of a known ray geometry give the expected DoA and localisation errors; a
+// malformed events file fails naming file and line, writing nothing.
+#include "calibrate/flight_evaluation.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "core/error.h"
+#include "core/files.h"
+#include "tests/test_util.h"
+
+namespace skyear {
+namespace {
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+class FlightEvaluationTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new test::TempDir();
+    flight_ = new test::TinyFlight(test::MakeTinyFlight(dir_->path()));
+  }
+  static void TearDownTestSuite() {
+    delete flight_;
+    delete dir_;
+  }
+  static fs::path Truth() { return flight_->flight_dir / "truth.json"; }
+  static test::TempDir* dir_;
+  static test::TinyFlight* flight_;
+};
+test::TempDir* FlightEvaluationTest::dir_ = nullptr;
+test::TinyFlight* FlightEvaluationTest::flight_ = nullptr;
+
+TEST_F(FlightEvaluationTest, RunThenEvaluateGivesARowPerObservationAndTheSummary) {
+  const fs::path events = dir_->path() / "events.jsonl", out = dir_->path() / "eval";
+  const std::string cfg = (test::SourceDir() / "configs" / "default.yaml").string();
+  auto r = test::RunCommand(test::SkyearBinary().string() + " --threads 1 --log-level warn run --model " +
+                            flight_->model.string() + " --array " + flight_->array_config.string() + " --input " +
+                            (flight_->flight_dir / "array.wav").string() + " --poses " +
+                            (flight_->flight_dir / "poses.csv").string() + " --config " + cfg +
+                            " --set search.sentinel.threshold=1e-9 --out " + events.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = test::RunCommand(test::SkyearBinary().string() + " evaluate-flight --events " + events.string() + " --truth " +
+                       Truth().string() + " --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("final localisation error"), std::string::npos) << r.output;
+
+  const json truth = json::parse(ReadTextFile(Truth()));
+  const json s = json::parse(ReadTextFile(out / "summary.json"));
+  for (const char* key : {"final_error_m", "median_doa_error_deg", "observations", "triggers", "doas", "positions",
+                          "true_triggers", "false_triggers", "propagation", "seed", "cpu_s_per_flight_s"})
+    EXPECT_TRUE(s.contains(key)) << key;
+  EXPECT_EQ(s["observations"], truth["observations"].size());
+  EXPECT_EQ(s["seed"], 5);
+  EXPECT_GE(s["triggers"].get<int>(), 2);
+  EXPECT_EQ(s["doas"], s["triggers"]);
+  const double median = s["median_doa_error_deg"];
+  EXPECT_GE(median, 0.0);
+  EXPECT_LE(median, 180.0);
+
+  const std::string csv = ReadTextFile(out / "observations.csv");
+  EXPECT_EQ(csv.substr(0, csv.find('\n')),
+            "observation,start_s,end_s,uav_x,uav_y,uav_z,distance_m,snr_db,max_d_re,triggered,doas,doa_error_deg,"
+            "position_error_m");
+  EXPECT_EQ(static_cast<size_t>(std::count(csv.begin(), csv.end(), '\n')), 1 + truth["observations"].size());
+}
+
+// Hand-written events: two rays at known angles from the truth, and a position 3-4-0 m off.
+TEST_F(FlightEvaluationTest, ErrorsOfKnownRaysAndPosition) {
+  const json truth = json::parse(ReadTextFile(Truth()));
+  const json& o = truth["observations"][0];
+  const double t0 = o["start_s"], t1 = o["end_s"];
+  const std::vector<double> p = o["uav_position_m"].get<std::vector<double>>();
+  const std::vector<double> v = truth["victim"]["position_m"].get<std::vector<double>>();
+  // The true direction, and the same turned by 10 degrees about the vertical axis.
+  const double dx = v[0] - p[0], dy = v[1] - p[1], dz = v[2] - p[2], n = std::sqrt(dx * dx + dy * dy + dz * dz);
+  const double a = 10 * M_PI / 180;
+  const std::vector<double> exact = {dx / n, dy / n, dz / n};
+  const std::vector<double> turned = {(dx * std::cos(a) - dy * std::sin(a)) / n, (dx * std::sin(a) + dy * std::cos(a)) / n, dz / n};
+  const double horizontal = std::sqrt(dx * dx + dy * dy) / n;
+  const double expected_turned = std::acos(std::cos(a) * horizontal * horizontal + (dz / n) * (dz / n)) * 180 / M_PI;
+  std::ostringstream ev;
+  const double mid = 0.5 * (t0 + t1);
+  ev << json{{"type", "window"}, {"t", mid}, {"clip_start_s", mid - 0.48}, {"clip_end_s", mid + 0.48}, {"d_re", 2.0}}.dump() << "\n";
+  for (const auto& dir : {exact, turned})
+    ev << json{{"type", "doa"}, {"t", mid}, {"t_trig", mid}, {"window_start_s", mid - 0.25}, {"window_end_s", mid + 0.25},
+               {"origin", p}, {"world_direction", dir}, {"quality", 1.0}, {"usable", true}}
+              .dump()
+       << "\n";
+  ev << json{{"type", "position"}, {"t", mid}, {"x", v[0] + 3}, {"y", v[1] + 4}, {"z", v[2]}, {"rays_used", 2}}.dump() << "\n";
+  const fs::path events = dir_->path() / "known.jsonl", out = dir_->path() / "known_eval";
+  WriteTextFileAtomic(events, ev.str());
+  EvaluateFlight(events, Truth(), out);
+  const json s = json::parse(ReadTextFile(out / "summary.json"));
+  EXPECT_NEAR(s["final_error_m"].get<double>(), 5.0, 1e-9);
+  EXPECT_NEAR(s["median_doa_error_deg"].get<double>(), expected_turned / 2, 1e-6);  // median of 0 and the turned ray
+}
+
+TEST_F(FlightEvaluationTest, MalformedEventsNameFileAndLineAndWriteNothing) {
+  const fs::path events = dir_->path() / "bad.jsonl", out = dir_->path() / "bad_eval";
+  WriteTextFileAtomic(events, "{\"type\":\"window\",\"clip_start_s\":0,\"clip_end_s\":0.96,\"d_re\":1}\n{\"type\":\"doa\"}\n");
+  try {
+    EvaluateFlight(events, Truth(), out);
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.jsonl:2"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(fs::exists(out));
+}
+
+}  // namespace
+}  // namespace skyear

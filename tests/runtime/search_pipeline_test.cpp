@@ -1,0 +1,176 @@
+// Tests for runtime/search_pipeline and the `skyear run` command on a short simulated flight
+// with a tiny exported model: streaming equals offline (random-size chunks give the same
+// events as one chunk), every trigger gets a DoA and rays give a position, and bad input
+// (a pose log shorter than the audio, unsorted or NaN poses, a channel count other than the
+// array's) fails naming the culprit, with no events file written.
+#include "runtime/search_pipeline.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <fstream>
+#include <sstream>
+
+#include "audio/audio_file.h"
+#include "core/files.h"
+#include "core/options.h"
+#include "core/rng.h"
+#include "tests/test_util.h"
+
+namespace skyear {
+namespace {
+namespace fs = std::filesystem;
+
+class SearchPipelineTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new test::TempDir();
+    flight_ = new test::TinyFlight(test::MakeTinyFlight(dir_->path()));
+    model_ = new ExportedModel(ExportedModel::Load(flight_->model));
+  }
+  static void TearDownTestSuite() {
+    delete model_;
+    delete flight_;
+    delete dir_;
+  }
+
+  // Every window triggers (subject to the refractory period), so the Responder and the
+  // localiser run whatever the tiny model scores.
+  static SearchOptions AlwaysTrigger() {
+    SearchOptions o;
+    o.sentinel.threshold = 1e-9;
+    return o;
+  }
+
+  // All events of the flight's array.wav fed in chunks (chunk_seed 0: one chunk), as JSON lines.
+  static std::vector<std::string> Events(const SearchOptions& options, uint64_t chunk_seed) {
+    const ArrayConfig array = LoadOptionsFile<ArrayConfig>(flight_->array_config);
+    const PoseLog poses = PoseLog::Load(flight_->flight_dir / "poses.csv");
+    const AudioBuffer audio = ReadAudio(flight_->flight_dir / "array.wav");
+    SearchPipeline pipeline(*model_, array, poses, options);
+    std::vector<std::string> lines;
+    auto drain = [&] {
+      for (const auto& e : pipeline.TakeEvents()) lines.push_back(SearchEventJson(e));
+    };
+    Rng rng(chunk_seed);
+    const int64_t frames = audio.frames();
+    for (int64_t i = 0; i < frames;) {
+      const int64_t n = chunk_seed == 0 ? frames : std::min<int64_t>(frames - i, 1 + static_cast<int64_t>(rng.Below(30000)));
+      pipeline.AcceptWaveform(audio.samples.data() + i * audio.channels, n);
+      if (rng.Below(2)) drain();
+      i += n;
+    }
+    pipeline.InputFinished();
+    drain();
+    return lines;
+  }
+
+  static std::string Run(const std::string& args) {
+    return test::SkyearBinary().string() + " --threads 1 --log-level warn run --model " + flight_->model.string() + " " + args;
+  }
+
+  static test::TempDir* dir_;
+  static test::TinyFlight* flight_;
+  static ExportedModel* model_;
+};
+test::TempDir* SearchPipelineTest::dir_ = nullptr;
+test::TinyFlight* SearchPipelineTest::flight_ = nullptr;
+ExportedModel* SearchPipelineTest::model_ = nullptr;
+
+int Count(const std::vector<std::string>& lines, const std::string& type) {
+  int n = 0;
+  for (const auto& l : lines) n += l.find("\"type\":\"" + type + "\"") != std::string::npos ? 1 : 0;
+  return n;
+}
+
+TEST_F(SearchPipelineTest, RandomChunksGiveTheEventsOfOneChunk) {
+  const auto offline = Events(AlwaysTrigger(), 0);
+  // 6 s of flight, a hop every 0.5 s; triggers at most every 2 s (refractory), each a DoA.
+  EXPECT_GE(Count(offline, "window"), 9);
+  EXPECT_GE(Count(offline, "trigger"), 2);
+  EXPECT_EQ(Count(offline, "doa"), Count(offline, "trigger"));
+  // The same events with the same values; where a DoA falls among the window events depends
+  // on when the post window arrived, so they are compared as sets.
+  auto sorted = [](std::vector<std::string> v) {
+    std::sort(v.begin(), v.end());
+    return v;
+  };
+  for (uint64_t seed : {1, 2, 3}) EXPECT_EQ(sorted(Events(AlwaysTrigger(), seed)), sorted(offline)) << "chunk seed " << seed;
+}
+
+TEST_F(SearchPipelineTest, ThresholdAboveEveryScoreRaisesNothing) {
+  SearchOptions o;
+  o.sentinel.threshold = 1e9;
+  const auto lines = Events(o, 0);
+  EXPECT_GT(Count(lines, "window"), 0);
+  EXPECT_EQ(Count(lines, "trigger"), 0);
+  EXPECT_EQ(Count(lines, "doa"), 0);
+}
+
+TEST_F(SearchPipelineTest, RingBufferTooShortForTheResponderIsAConfigError) {
+  SearchOptions o = AlwaysTrigger();
+  o.ring_seconds = 0.5;
+  const ArrayConfig array = LoadOptionsFile<ArrayConfig>(flight_->array_config);
+  const PoseLog poses = PoseLog::Load(flight_->flight_dir / "poses.csv");
+  EXPECT_THROW(SearchPipeline(*model_, array, poses, o), ConfigError);
+}
+
+TEST_F(SearchPipelineTest, RunWritesEventsAndTheComputeComparison) {
+  const fs::path out = dir_->path() / "events.jsonl";
+  const std::string cfg = (test::SourceDir() / "configs" / "default.yaml").string();
+  const auto r = test::RunCommand(Run("--array " + flight_->array_config.string() + " --input " +
+                                      (flight_->flight_dir / "array.wav").string() + " --poses " +
+                                      (flight_->flight_dir / "poses.csv").string() + " --config " + cfg +
+                                      " --set search.sentinel.threshold=1e-9 --out " + out.string()));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("CPU seconds per flight second"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("always-on full-array Responder"), std::string::npos) << r.output;
+  const std::string events = ReadTextFile(out);
+  EXPECT_NE(events.find("\"type\":\"doa\""), std::string::npos);
+  EXPECT_NE(events.find("\"type\":\"summary\""), std::string::npos);
+  EXPECT_NE(events.find("\"always_on_responder\""), std::string::npos);
+}
+
+// Each bad input: exit 1, the message names what is wrong, no events file.
+TEST_F(SearchPipelineTest, BadInputFailsNamingTheCulpritWithNoOutput) {
+  const fs::path wav = flight_->flight_dir / "array.wav";
+  const std::string poses_text = ReadTextFile(flight_->flight_dir / "poses.csv");
+  std::vector<std::string> rows;
+  std::istringstream in(poses_text);
+  for (std::string l; std::getline(in, l);) rows.push_back(l);
+  auto write_poses = [&](const std::string& name, const std::vector<std::string>& r) {
+    std::string s;
+    for (const auto& l : r) s += l + "\n";
+    const fs::path p = dir_->path() / name;
+    WriteTextFileAtomic(p, s);
+    return p;
+  };
+  const fs::path short_log = write_poses("short.csv", std::vector<std::string>(rows.begin(), rows.begin() + rows.size() / 2));
+  std::vector<std::string> swapped = rows;
+  std::swap(swapped[5], swapped[6]);
+  const fs::path unsorted = write_poses("unsorted.csv", swapped);
+  std::vector<std::string> nan = rows;
+  nan[7] = nan[7].substr(0, nan[7].find(',')) + ",nan,5,5,0,0,0";
+  const fs::path with_nan = write_poses("nan.csv", nan);
+  const fs::path four_mics = dir_->path() / "four.yaml";
+  WriteTextFileAtomic(four_mics, "name: four\nsample_rate: 48000\nmics: [[0, 0, 0], [0.1, 0, 0], [0, 0.1, 0], [-0.1, 0, 0]]\n");
+
+  struct Case {
+    std::string what, array, poses, expect;
+  };
+  const std::string array = flight_->array_config.string(), poses = (flight_->flight_dir / "poses.csv").string();
+  for (const Case& c : {Case{"pose log shorter than the audio", array, short_log.string(), "but the audio lasts"},
+                        Case{"unsorted poses", array, unsorted.string(), "unsorted.csv"},
+                        Case{"NaN pose", array, with_nan.string(), "nan.csv"},
+                        Case{"channel count", four_mics.string(), poses, "7 channel(s), but the array"}}) {
+    const fs::path out = dir_->path() / ("bad_" + std::to_string(c.what.size()) + ".jsonl");
+    const auto r = test::RunCommand(Run("--array " + c.array + " --input " + wav.string() + " --poses " + c.poses +
+                                        " --out " + out.string()));
+    EXPECT_EQ(r.exit_code, 1) << c.what << ": " << r.output;
+    EXPECT_NE(r.output.find(c.expect), std::string::npos) << c.what << ": " << r.output;
+    EXPECT_FALSE(fs::exists(out)) << c.what;
+  }
+}
+
+}  // namespace
+}  // namespace skyear
