@@ -2,8 +2,11 @@
 // the `skyear` binary or the Python reference peer.
 #pragma once
 
+#include <gtest/gtest.h>
+
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -44,6 +47,21 @@ struct TinyFlight {
   std::filesystem::path manifest, model, flight_dir, array_config;
 };
 TinyFlight MakeTinyFlight(const std::filesystem::path& dir);
+
+// Expects f() to throw an E whose message contains every one of `texts`.
+template <class E>
+void ExpectThrowNaming(const std::function<void()>& f, const std::vector<std::string>& texts) {
+  try {
+    f();
+    ADD_FAILURE() << "expected an exception naming '" << texts.front() << "'";
+  } catch (const E& e) {
+    for (const auto& text : texts) EXPECT_NE(std::string(e.what()).find(text), std::string::npos) << e.what();
+  }
+}
+template <class E>
+void ExpectThrowNaming(const std::function<void()>& f, const char* text) {
+  ExpectThrowNaming<E>(f, std::vector<std::string>{text});
+}
 
 void WriteBytes(const std::filesystem::path& path, const std::string& bytes);
 std::vector<float> ReadFloat32File(const std::filesystem::path& path);

@@ -22,17 +22,9 @@
 namespace skyear {
 namespace {
 
-constexpr int kWindow = 24000;  // 0.5 s at 48 kHz
+using test::ExpectThrowNaming;
 
-template <class E>
-void ExpectThrowNaming(const std::function<void()>& f, const std::string& text) {
-  try {
-    f();
-    ADD_FAILURE() << "expected an exception naming '" << text << "'";
-  } catch (const E& e) {
-    EXPECT_NE(std::string(e.what()).find(text), std::string::npos) << e.what();
-  }
-}
+constexpr int kWindow = 24000;  // 0.5 s at 48 kHz
 
 double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   return std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0)) * 180.0 / M_PI;

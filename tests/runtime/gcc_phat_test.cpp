@@ -17,6 +17,7 @@
 #include "core/options.h"
 #include "core/rng.h"
 #include "tests/runtime/plane_wave.h"
+#include "tests/test_util.h"
 
 // Counts every allocation of the test binary, to check the hot path makes none.
 std::atomic<long> g_allocations{0};
@@ -32,18 +33,10 @@ void* operator new(size_t size) {
 namespace skyear {
 namespace {
 
+using test::ExpectThrowNaming;
+
 constexpr double kNoiseless = std::numeric_limits<double>::infinity();
 constexpr int kWindow = 24000;  // 0.5 s at 48 kHz
-
-template <class E>
-void ExpectThrowNaming(const std::function<void()>& f, const std::string& text) {
-  try {
-    f();
-    ADD_FAILURE() << "expected an exception naming '" << text << "'";
-  } catch (const E& e) {
-    EXPECT_NE(std::string(e.what()).find(text), std::string::npos) << e.what();
-  }
-}
 
 // Random per-mic delays within 80% of each pair's geometric limit.
 std::vector<double> RandomDelays(const ArrayConfig& array, Rng& rng) {

@@ -15,19 +15,12 @@
 
 #include "core/options.h"
 #include "core/rng.h"
+#include "tests/test_util.h"
 
 namespace skyear {
 namespace {
 
-template <class E>
-void ExpectThrowNaming(const std::function<void()>& f, const std::string& text) {
-  try {
-    f();
-    ADD_FAILURE() << "expected an exception naming '" << text << "'";
-  } catch (const E& e) {
-    EXPECT_NE(std::string(e.what()).find(text), std::string::npos) << e.what();
-  }
-}
+using test::ExpectThrowNaming;
 
 Eigen::Vector3d RandomUnit(Rng& rng) {
   Eigen::Vector3d v(rng.Normal(), rng.Normal(), rng.Normal());

@@ -17,15 +17,7 @@
 namespace skyear {
 namespace {
 
-template <class E>
-void ExpectThrowNaming(const std::function<void()>& f, const std::vector<std::string>& texts) {
-  try {
-    f();
-    ADD_FAILURE() << "expected an exception naming '" << texts.front() << "'";
-  } catch (const E& e) {
-    for (const auto& text : texts) EXPECT_NE(std::string(e.what()).find(text), std::string::npos) << e.what();
-  }
-}
+using test::ExpectThrowNaming;
 
 std::filesystem::path WriteLog(const test::TempDir& dir, const std::string& body, const std::string& name = "poses.csv") {
   const auto path = dir / name;

@@ -30,6 +30,8 @@
 namespace skyear {
 namespace {
 
+using test::ExpectThrowNaming;
+
 // Every simulated scene allocates ~20 MB of signals in blocks of up to a few MB, which
 // glibc would map, fault in and unmap afresh each time: tuned, the test runs ~1.5x faster.
 const bool kAllocatorTuned = TuneAllocatorForTensors();
@@ -40,16 +42,6 @@ constexpr int kRate = 48000;
 constexpr int kPeriod = 1 << 17;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 const double kDeg = M_PI / 180.0;
-
-template <class E>
-void ExpectThrowNaming(const std::function<void()>& f, const std::vector<std::string>& texts) {
-  try {
-    f();
-    ADD_FAILURE() << "expected an exception naming '" << texts.front() << "'";
-  } catch (const E& e) {
-    for (const auto& text : texts) EXPECT_NE(std::string(e.what()).find(text), std::string::npos) << e.what();
-  }
-}
 
 double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   return std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0)) / kDeg;
