@@ -102,7 +102,7 @@ void RunSearch(const RunArgs& a, const GlobalOptions& g) {
 
   const SearchCompute& c = pipeline.compute();
   const double sentinel_per_s = c.sentinel_cpu_s / duration;
-  const double gated_per_s = (c.sentinel_cpu_s + c.responder_cpu_s + c.localizer_cpu_s) / duration;
+  const double gated_per_s = (c.sentinel_cpu_s + c.responder_cpu_s + c.background_cpu_s + c.localizer_cpu_s) / duration;
   const double always_on_per_s = c.always_on_responder_cpu_s / duration;
   nlohmann::json s = {{"type", "summary"},
                       {"input", a.input},
@@ -120,7 +120,8 @@ void RunSearch(const RunArgs& a, const GlobalOptions& g) {
                       {"positions", fixes},
                       {"cpu_s_per_flight_s",
                        {{"sentinel", sentinel_per_s},
-                        {"responder_on_triggers", c.responder_cpu_s / duration},
+                        {"responder_observations", c.responder_cpu_s / duration},
+                        {"responder_background_noise", c.background_cpu_s / duration},
                         {"localizer", c.localizer_cpu_s / duration},
                         {"gated_total", gated_per_s},
                         {"always_on_responder", always_on_per_s},
@@ -143,7 +144,8 @@ void RunSearch(const RunArgs& a, const GlobalOptions& g) {
                 p["ellipsoid95_semi_axes_m"][0].get<double>(), p["ellipsoid95_semi_axes_m"][1].get<double>(),
                 p["ellipsoid95_semi_axes_m"][2].get<double>());
   }
-  std::printf("run: CPU seconds per flight second (1 thread): Sentinel only %.4f; with Responder and localiser on triggers "
+  std::printf("run: CPU seconds per flight second (1 thread): Sentinel only %.4f; with the Responder (observations and "
+              "background noise estimate) and the localiser "
               "%.4f; an always-on full-array Responder (every %.2f s hop, %d observations) %.4f\n",
               sentinel_per_s, gated_per_s, options.sentinel.hop_seconds, c.always_on_observations, always_on_per_s);
 }

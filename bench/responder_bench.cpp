@@ -2,7 +2,8 @@
 // circular7 over a 0.5 s window at 48 kHz, then the least-squares DoA. Also the two parts
 // alone, the interpolation settings, the ray intersection of 80 observations, and one whole
 // Responder::Observe from a RingBuffer (window read, noise estimate, GCC, DoA, world frame)
-// for each weighting (goal: <= 2 ms).
+// for each weighting over the 0.5 s window (goal: <= 2 ms) and over the default 1 s
+// window (the triggering clip), and the background noise estimate's cost per block.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -87,14 +88,8 @@ void BM_IntersectRays(benchmark::State& state) {
 }
 
 // 3 s of a source ahead and below (integer-sample delays) over white noise at 0 dB per
-// mic, in a ring buffer; the trigger at 2.4 s leaves room for the noise stretch.
-void BM_ResponderObserve(benchmark::State& state, const char* weighting, const char* snr_weight) {
-  const skyear::ArrayConfig array = Circular7();
-  skyear::ResponderOptions options;
-  options.weighting = weighting;
-  options.snr_weight = snr_weight;
-  skyear::Responder responder(array, options);
-  const int64_t total = 3 * 48000, trigger = responder.TriggerSample(2.4);
+// mic, in a ring buffer.
+void WriteSourceInNoise(const skyear::ArrayConfig& array, int64_t total, skyear::RingBuffer& ring) {
   skyear::Rng rng(3);
   std::vector<float> source(total + 64);
   for (auto& v : source) v = static_cast<float>(rng.Normal());
@@ -105,8 +100,26 @@ void BM_ResponderObserve(benchmark::State& state, const char* weighting, const c
     for (int64_t i = 0; i < total; ++i)
       frames[i * array.mics.size() + m] = source[32 + i - shift] + static_cast<float>(rng.Normal());
   }
-  skyear::RingBuffer ring(array.num_mics(), total);
   ring.WriteInterleaved(frames.data(), total);
+}
+
+// One Observe of a window of window_s seconds ending at 2.4 s. Noise-aware weighting takes
+// its noise estimate from background noted before the loop (the default source), or from
+// the stretch before the window ("before-window", transformed on every call).
+void BM_ResponderObserve(benchmark::State& state, const char* weighting, const char* snr_weight, double window_s,
+                         const char* noise_source) {
+  const skyear::ArrayConfig array = Circular7();
+  skyear::ResponderOptions options;
+  options.weighting = weighting;
+  options.snr_weight = snr_weight;
+  options.retro_seconds = window_s;
+  options.post_seconds = 0.0;
+  options.noise_source = noise_source;
+  skyear::Responder responder(array, options);
+  const int64_t total = 3 * 48000, trigger = responder.TriggerSample(2.4);
+  skyear::RingBuffer ring(array.num_mics(), total);
+  WriteSourceInNoise(array, total, ring);
+  responder.NoteBackground(ring, 0, trigger - responder.window_samples());
   skyear::Pose pose;
   pose.position = {10, 20, 15};
   pose.yaw = 0.5;
@@ -117,15 +130,38 @@ void BM_ResponderObserve(benchmark::State& state, const char* weighting, const c
   state.counters["window_s"] = responder.window_samples() / 48000.0;
 }
 
+// NoteBackground of one new block (the default 1 s window): the noise estimate's running
+// cost, about once per second of cleared audio.
+void BM_NoteBackgroundBlock(benchmark::State& state) {
+  const skyear::ArrayConfig array = Circular7();
+  skyear::Responder responder(array);
+  const int64_t total = 3 * 48000, block = responder.window_samples();
+  skyear::RingBuffer ring(array.num_mics(), total);
+  WriteSourceInNoise(array, total, ring);
+  for (auto _ : state) {
+    state.PauseTiming();
+    responder.ResetBackground();
+    state.ResumeTiming();
+    responder.NoteBackground(ring, total - block, total);
+  }
+}
+
 BENCHMARK_CAPTURE(BM_Observation, gcc_phat_7mics_0p5s_upsample4, 4)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Observation, gcc_phat_7mics_0p5s_upsample1, 1)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Observation, gcc_phat_7mics_0p5s_upsample16, 16)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_DoaOnly)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_IntersectRays)->Arg(80)->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_ResponderObserve, phat, "phat", "none")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_ResponderObserve, noise_aware, "noise-aware", "none")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_ResponderObserve, noise_aware_wiener, "noise-aware", "wiener")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_ResponderObserve, noise_aware_ml, "noise-aware", "ml")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_ResponderObserve, phat_0p5s, "phat", "none", 0.5, "background")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_ResponderObserve, noise_aware_0p5s, "noise-aware", "none", 0.5, "background")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_ResponderObserve, noise_aware_before_window_0p5s, "noise-aware", "none", 0.5, "before-window")
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_ResponderObserve, noise_aware_wiener_0p5s, "noise-aware", "wiener", 0.5, "background")
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_ResponderObserve, noise_aware_ml_0p5s, "noise-aware", "ml", 0.5, "background")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_ResponderObserve, phat_1s_default_window, "phat", "none", 1.0, "background")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_ResponderObserve, noise_aware_1s_default, "noise-aware", "none", 1.0, "background")
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_NoteBackgroundBlock)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

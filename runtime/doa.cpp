@@ -22,6 +22,48 @@ Eigen::Vector3d Offset(const ArrayConfig& array, int m) {
   return {r[0] - r0[0], r[1] - r0[1], r[2] - r0[2]};
 }
 
+// argmin over unit u of |W^(1/2) (G u + V)|^2 = u^T A u + 2 b^T u + const, with A = G^T W G
+// (eigenvalues lambda ascending, eigenvectors e) and b = G^T W V (gtv). Normalising the
+// free solution instead is not the same: on a nearly planar array (circular7's centre mic
+// 2 cm above a 10 cm ring) the free solution's normal part comes from the short baselines
+// alone, and noise there tilts the direction by degrees, where |u| = 1 pins it from the
+// well-measured in-plane part. The constrained minimum solves (A + mu I) u = -b with
+// mu > -lambda_0 and |u| = 1 (the trust-region subproblem): in the eigenbasis
+// u_i = -beta_i / (lambda_i + mu), and sum_i beta_i^2 / (lambda_i + mu)^2 = 1 has one root
+// there, found by bisection on s = lambda_0 + mu (log scale).
+Eigen::Vector3d UnitLeastSquares(const Eigen::Vector3d& lambda, const Eigen::Matrix3d& e, const Eigen::Vector3d& b) {
+  const Eigen::Vector3d beta = e.transpose() * b;
+  const double scale = beta.norm();
+  auto squared_norm = [&](double s) {
+    double n = 0.0;
+    for (int i = 0; i < 3; ++i) {
+      const double d = lambda(i) - lambda(0) + s;
+      n += beta(i) * beta(i) / (d * d);
+    }
+    return n;
+  };
+  auto at = [&](double s) {
+    Eigen::Vector3d u = Eigen::Vector3d::Zero();
+    for (int i = 0; i < 3; ++i) u -= beta(i) / (lambda(i) - lambda(0) + s) * e.col(i);
+    return u;
+  };
+  // |u(s)| <= scale / s, so s = scale is past the root; s = 1e-12 scale is before it unless
+  // beta_0 is (numerically) 0: the "hard case", where u's part along e_0 is free.
+  double lo = 1e-12 * scale, hi = scale;
+  if (squared_norm(lo) < 1.0) {
+    Eigen::Vector3d u = Eigen::Vector3d::Zero();
+    for (int i = 1; i < 3; ++i) u -= beta(i) / (lambda(i) - lambda(0)) * e.col(i);
+    Eigen::Vector3d normal = e.col(0);
+    if (normal.z() > 0) normal = -normal;  // as the planar rule: the ground side
+    return u + std::sqrt(std::max(0.0, 1.0 - u.squaredNorm())) * normal;
+  }
+  for (int iteration = 0; iteration < 100 && hi > lo * (1 + 1e-15); ++iteration) {
+    const double mid = std::sqrt(lo * hi);
+    (squared_norm(mid) > 1.0 ? lo : hi) = mid;
+  }
+  return at(hi);
+}
+
 }  // namespace
 
 DoaEstimate EstimateDoa(const ArrayConfig& array, const std::vector<double>& tdoas) {
@@ -89,7 +131,7 @@ DoaEstimate EstimateDoa(const ArrayConfig& array, const std::vector<double>& tdo
     else
       est.u = solution / est.solution_norm;
   } else if (est.solution_norm > 0) {
-    est.u = solution / est.solution_norm;
+    est.u = UnitLeastSquares(lambda, eig.eigenvectors(), gtv);
   }
   est.u.normalize();
 

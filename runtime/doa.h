@@ -1,7 +1,10 @@
 // Direction of arrival from the TDoAs of one observation (Theorem 1 of the paper, with
 // the sign DESIGN.md fixes): with TDoA_m = t_m - t_0 and u the unit vector from the array
 // towards the source, a plane wave gives c TDoA_m = -(r_m - r_0)^T u, so
-// u = -(G^T G)^-1 G^T V, G_m = (r_m - r_0)^T, V_m = c TDoA_m, then normalised.
+// u minimises |G u + V| over unit vectors (weighted), G_m = (r_m - r_0)^T, V_m = c TDoA_m:
+// for a consistent plane wave the free least-squares solution -(G^T G)^-1 G^T V, which
+// has unit length; with noisy TDoAs the constrained minimum, which for a nearly planar
+// array is far better than normalising the free solution (doa.cpp says why).
 // A planar array cannot tell the two sides of its plane apart (G^T G has rank 2): the
 // in-plane part is solved by least squares and the normal part follows from |u| = 1, on
 // the side towards the ground (body -z on a UAV). Also the attitude rotation that turns
@@ -29,7 +32,7 @@ struct DoaEstimate {
   // exp(-(residual / (c / sample_rate))^2 / 2): 1 when the TDoAs fit one plane wave to
   // well below one sample, 0.61 at a misfit of one sample of path, 0.01 at three.
   double quality = 0.0;
-  // |least-squares solution| before normalisation (the in-plane part for a planar array);
+  // |free least-squares solution| (the in-plane part for a planar array);
   // 1 for a consistent plane wave. Above 1 on a planar array the in-plane part alone is
   // too long, and u is put in the array plane.
   double solution_norm = 0.0;

@@ -20,6 +20,11 @@ void LocalizerOptions::Validate() const {
   RequirePositive(convergence_tol, "localizer.convergence_tol");
   if (!(max_condition > 1) || !std::isfinite(max_condition))
     throw ConfigError("localizer.max_condition: expected a finite number > 1, got " + std::to_string(max_condition));
+  if (!(max_relative_uncertainty >= 0) || !std::isfinite(max_relative_uncertainty))
+    throw ConfigError("localizer.max_relative_uncertainty: expected a finite number >= 0 (0: no test), got " +
+                      std::to_string(max_relative_uncertainty));
+  if (!(doa_sigma_deg > 0 && doa_sigma_deg < 90))
+    throw ConfigError("localizer.doa_sigma_deg: expected 0 < degrees < 90, got " + std::to_string(doa_sigma_deg));
   if (!std::isfinite(ground_z)) throw ConfigError("localizer.ground_z: expected a finite number");
   RequirePositive(ground_sigma, "localizer.ground_sigma");
 }
@@ -134,6 +139,30 @@ LocalizationResult IntersectRays(const std::vector<Ray>& rays, const LocalizerOp
   for (size_t k = 0; k < rays.size(); ++k)
     if (rays[k].weight <= 0) result.huber_weights[k] = 0.0;
   result.position = position;
+  double range = std::numeric_limits<double>::infinity();
+  for (size_t k = 0; k < rays.size(); ++k)
+    if (rays[k].weight > 0) range = std::min(range, (position - rays[k].origin).norm());
+  result.range = range;
+  const double sigma = options.doa_sigma_deg * M_PI / 180.0;
+  Eigen::Matrix3d angular_information = Eigen::Matrix3d::Zero();
+  for (size_t k = 0; k < rays.size(); ++k) {
+    if (rays[k].weight <= 0) continue;
+    const double r = std::max(1e-3, (position - rays[k].origin).norm());
+    angular_information += (Eigen::Matrix3d::Identity() - directions[k] * directions[k].transpose()) / (r * r * sigma * sigma);
+  }
+  const double smallest_information = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(angular_information).eigenvalues()(0);
+  result.angular_semi_axis = smallest_information > 0 ? std::sqrt(kChiSquare3Dof95 / smallest_information)
+                                                      : std::numeric_limits<double>::infinity();
+  const double semi_axis = std::max(result.ellipsoid_semi_axes(0), result.angular_semi_axis);
+  if (options.max_relative_uncertainty > 0 && !(semi_axis <= options.max_relative_uncertainty * range)) {
+    std::ostringstream why;
+    why << "the range is not determined: the longest 95% semi-axis (" << semi_axis << " m; from the misses "
+        << result.ellipsoid_semi_axes(0) << " m, from " << options.doa_sigma_deg << " deg per ray " << result.angular_semi_axis
+        << " m) exceeds max_relative_uncertainty " << options.max_relative_uncertainty
+        << " x the distance to the nearest observation (" << range << " m)";
+    result.reason = why.str();
+    return result;
+  }
   result.ok = true;
   return result;
 }

@@ -29,6 +29,15 @@ struct LocalizerOptions {
   // Largest condition number of sum w_k P_k accepted; near-parallel rays meet far away
   // and badly. Two rays at angle theta give about 4 / theta^2 (1e5: about 0.36 degrees).
   double max_condition = 1e5;
+  // Largest accepted ratio of the longest 95% semi-axis to the fix's distance from the
+  // nearest ray origin. Rays that are not parallel but nearly so, or all from about one
+  // place, pass the condition test and still leave the range unknown: a fix less sure than
+  // its own range says nothing, and is refused with the reason. 0: no such test. The
+  // semi-axis tested is the larger of the residual ellipsoid's (below) and that of rays each
+  // off by doa_sigma_deg, because with few rays the residual misses can be small by chance
+  // (two rays always nearly meet somewhere).
+  double max_relative_uncertainty = 1.0;
+  double doa_sigma_deg = 2.0;  // a ray's a-priori angular error, for the test above only
   // Known ground height: adds the pseudo-observation z = ground_z with standard deviation
   // ground_sigma (m), i.e. (1 / ground_sigma^2) e_z e_z^T to the normal matrix. It does
   // not rescue a degenerate ray geometry: the rays alone must pass the condition test.
@@ -42,6 +51,8 @@ struct LocalizerOptions {
     v("irls_iterations", irls_iterations);
     v("convergence_tol", convergence_tol);
     v("max_condition", max_condition);
+    v("max_relative_uncertainty", max_relative_uncertainty);
+    v("doa_sigma_deg", doa_sigma_deg);
     v("use_ground_prior", use_ground_prior);
     v("ground_z", ground_z);
     v("ground_sigma", ground_sigma);
@@ -66,6 +77,9 @@ struct LocalizationResult {
   // Final Huber weight of each ray, in input order (1: full weight; 0 for unused rays).
   std::vector<double> huber_weights;
   int downweighted = 0;  // rays whose final Huber weight is below 1 (likely outliers)
+  double range = 0.0;    // distance from the position to the nearest ray origin (m)
+  // Longest 95% semi-axis (m) if every ray were off by doa_sigma_deg: (sum P_k / (r_k sigma)^2)^-1.
+  double angular_semi_axis = 0.0;
   int rays_behind = 0;   // rays whose origin sees the position behind it (d_k . (s - p_k) < 0)
   double rms_distance = 0.0;  // RMS perpendicular miss distance over the rays used, metres
   double condition = 0.0;     // condition number of the final sum w'_k P_k

@@ -21,6 +21,10 @@ void ResponderOptions::Validate() const {
     throw ConfigError("responder.retro_seconds + responder.post_seconds: expected a window longer than 0 s");
   gcc.Validate();
   RequireOneOf(weighting, {"phat", "noise-aware"}, "responder.weighting");
+  RequireOneOf(noise_source, {"background", "before-window"}, "responder.noise_source");
+  if (!(noise_memory_seconds > 0) || !std::isfinite(noise_memory_seconds))
+    throw ConfigError("responder.noise_memory_seconds: expected a finite number of seconds > 0, got " +
+                      std::to_string(noise_memory_seconds));
   if (!(noise_seconds > 0) || !std::isfinite(noise_seconds))
     throw ConfigError("responder.noise_seconds: expected a finite number of seconds > 0, got " +
                       std::to_string(noise_seconds));
@@ -77,6 +81,7 @@ Responder::Responder(const ArrayConfig& array, const ResponderOptions& options)
       gap_samples_(Samples(options.noise_gap_seconds, array.sample_rate)),
       gcc_(array, static_cast<int>(retro_samples_ + post_samples_), options.gcc),
       noise_aware_(options.weighting == "noise-aware"),
+      from_background_(noise_aware_ && options.noise_source == "background"),
       snr_weight_(!noise_aware_                    ? SnrWeight::kNone
                   : options.snr_weight == "wiener" ? SnrWeight::kWiener
                   : options.snr_weight == "ml"     ? SnrWeight::kMl
@@ -88,6 +93,10 @@ Responder::Responder(const ArrayConfig& array, const ResponderOptions& options)
     cross_sum_.assign(num_mics, std::vector<std::complex<double>>(bins, 0.0));
     noise_cross_.assign(num_mics, std::vector<std::complex<float>>(bins, 0.0f));
   }
+  if (from_background_) {
+    background_cross_.assign(num_mics, std::vector<std::complex<double>>(bins, 0.0));
+    if (snr_weight_ != SnrWeight::kNone) background_power_.assign(num_mics, std::vector<double>(bins, 0.0));
+  }
   if (snr_weight_ != SnrWeight::kNone) {
     noise_power_.assign(num_mics, std::vector<double>(bins, 0.0));
     window_power_.assign(num_mics, std::vector<double>(bins, 0.0));
@@ -98,7 +107,73 @@ Responder::Responder(const ArrayConfig& array, const ResponderOptions& options)
 }
 
 int64_t Responder::history_samples() const {
-  return window_samples() + (noise_aware_ ? gap_samples_ + noise_samples_ : 0);
+  return window_samples() + (noise_aware_ && !from_background_ ? gap_samples_ + noise_samples_ : 0);
+}
+
+void Responder::ResetBackground() {
+  for (auto& c : background_cross_) std::fill(c.begin(), c.end(), 0.0);
+  for (auto& p : background_power_) std::fill(p.begin(), p.end(), 0.0);
+  background_weight_ = 0.0;
+  background_blocks_ = 0;
+  cleared_begin_ = cleared_end_ = -1;
+  background_until_ = 0;
+}
+
+void Responder::NoteBackground(const RingBuffer& ring, int64_t begin_sample, int64_t end_sample) {
+  if (!from_background_ || end_sample <= begin_sample) return;
+  if (ring.channels() != array_.num_mics())
+    throw InputError("responder: the ring buffer holds " + std::to_string(ring.channels()) + " channels but array '" +
+                     array_.name + "' has " + std::to_string(array_.num_mics()) + " mics");
+  // Sentinel clips overlap (hop < clip) and are shorter than a 1 s window, so blocks are cut
+  // from the union of consecutive cleared clips, never from across an anomalous one.
+  if (cleared_end_ < 0 || begin_sample > cleared_end_) cleared_begin_ = begin_sample;
+  cleared_end_ = std::max(cleared_end_, end_sample);
+  const int64_t block = window_samples();
+  for (int64_t start = std::max(cleared_begin_, background_until_); start + block <= cleared_end_; start += block) {
+    background_until_ = start + block;
+    std::vector<std::vector<float>> samples;
+    try {
+      samples = ring.ReadWindow(start + block, static_cast<int>(block));
+    } catch (const WindowUnavailable&) {
+      continue;  // overwritten already: the estimate just has one block fewer
+    }
+    for (int m = 0; m < array_.num_mics(); ++m) pointers_[m] = samples[m].data();
+    gcc_.Transform(pointers_);
+    AccumulateBackgroundBlock();
+  }
+}
+
+void Responder::AccumulateBackgroundBlock() {
+  const int num_mics = array_.num_mics(), lo = gcc_.first_bin(), hi = gcc_.last_bin();
+  const double decay = std::exp(-static_cast<double>(window_samples()) / array_.sample_rate / options_.noise_memory_seconds);
+  const auto& x0 = gcc_.spectrum(0);
+  for (int m = 1; m < num_mics; ++m) {
+    const auto& x = gcc_.spectrum(m);
+    auto& c = background_cross_[m];
+    for (int k = lo; k <= hi; ++k)
+      c[k] = decay * c[k] + std::complex<double>(x[k]) * std::conj(std::complex<double>(x0[k]));
+  }
+  if (snr_weight_ != SnrWeight::kNone)
+    for (int m = 0; m < num_mics; ++m) {
+      const auto& x = gcc_.spectrum(m);
+      auto& p = background_power_[m];
+      for (int k = lo; k <= hi; ++k) p[k] = decay * p[k] + std::norm(x[k]);
+    }
+  background_weight_ = decay * background_weight_ + 1.0;
+  ++background_blocks_;
+}
+
+void Responder::BackgroundEstimate() {
+  // Blocks have the window's length, so the mean is on the window's scale already.
+  const int num_mics = array_.num_mics(), lo = gcc_.first_bin(), hi = gcc_.last_bin();
+  const double inv = 1.0 / background_weight_;
+  for (int m = 1; m < num_mics; ++m)
+    for (int k = lo; k <= hi; ++k) noise_cross_[m][k] = std::complex<float>(background_cross_[m][k] * inv);
+  if (snr_weight_ != SnrWeight::kNone)
+    for (int m = 0; m < num_mics; ++m) {
+      for (int k = lo; k <= hi; ++k) noise_power_[m][k] = background_power_[m][k] * inv;
+      SmoothInBand(noise_power_[m]);
+    }
 }
 
 int64_t Responder::TriggerSample(double t_trig_s) const {
@@ -233,7 +308,15 @@ Observation Responder::Observe(const RingBuffer& ring, int64_t trigger_sample, c
   }
 
   bool noise_estimated = false;
-  if (noise_aware_) {
+  if (from_background_) {
+    if (background_weight_ > 0) {
+      BackgroundEstimate();
+      noise_estimated = true;
+      obs.weighting = "noise-aware";
+    } else {
+      obs.note = "no background cleared by the Sentinel yet: plain PHAT";
+    }
+  } else if (noise_aware_) {
     const int64_t noise_end = window.begin_sample - gap_samples_, noise_begin = noise_end - noise_samples_;
     if (noise_begin < 0) {
       obs.note = "the noise stretch [" + Seconds(noise_begin / rate) + ", " + Seconds(noise_end / rate) +

@@ -22,14 +22,22 @@
 //   frame, so it is directional and, between throttle changes, stationary: coherent
 //   across the mics, it puts a second delay into every bin it dominates, which PHAT
 //   (phase only) gives full weight to. The Responder estimates the noise cross-spectrum
-//   E[X_m conj(X_0)] from a stretch of the same ring buffer before the victim began, as
-//   the mean over blocks of the window's length, and subtracts it from the window's
-//   cross-spectrum before the PHAT weighting: the rotor's delay leaves the correlation,
-//   what remains of it is estimation noise without a preferred delay. The stretch is
-//   [start - gap - noise_seconds, start - gap) for a window starting at `start`; the
-//   default gap puts its end 1.0 s before t_trig, before the whole 0.96 s clip on which
-//   the Sentinel fired (the victim may have begun anywhere in it). A stream too young to
-//   hold the stretch falls back to PHAT, and says so (Observation::note).
+//   E[X_m conj(X_0)] from audio without the victim, as a mean over blocks of the window's
+//   length, and subtracts it from the window's cross-spectrum before the PHAT weighting:
+//   the rotor's delay leaves the correlation, what remains of it is estimation noise
+//   without a preferred delay. Where that audio comes from (`noise_source`):
+//   - "background" (default): the stretches the Sentinel cleared (D_re <= D_th), which the
+//     pipeline passes to NoteBackground(); the Responder averages their blocks with an
+//     exponential memory of noise_memory_seconds, so throttle changes are followed while
+//     many seconds of ego-noise go into the estimate. Why not the audio just before the
+//     window: a victim calls for seconds, and the Sentinel fires only once it has heard
+//     enough of the call, so the seconds before the trigger often hold the victim too, and
+//     subtracting them removes the victim's own delay (seen on the simulated desert
+//     flyover: the call began 1.8 s before the trigger).
+//   - "before-window": the stretch [start - gap - noise_seconds, start - gap) for a window
+//     starting at `start`.
+//   Without an estimate yet (no cleared block; or a stretch before the stream's start) the
+//   Responder falls back to PHAT and says so (Observation::note).
 //   `snr_weight` adds a per-bin SNR weight on top, from the noise and window power spectra
 //   (s = P / N - 1, smoothed over noise_smoothing_hz): "wiener", sqrt(G_m G_0) with
 //   G = s / (1 + s), or "ml", the Hannan-Thomson weight for uncorrelated noise written with
@@ -88,16 +96,19 @@ inline GccPhatOptions ResponderGccDefaults() {
 
 struct ResponderOptions {
   // tau_retro: the window starts this long before t_trig. The Sentinel fires at the end of
-  // the clip in which it heard the victim, so the victim has been sounding for a while.
-  double retro_seconds = 0.3;
+  // the clip in which it heard the victim (0.96 s by default), so the default window is that
+  // clip: the audio the Sentinel found anomalous. What comes after it may be a pause.
+  double retro_seconds = 1.0;
   // tau_post: and ends this long after it; the Responder waits until it is recorded.
-  double post_seconds = 0.2;
+  double post_seconds = 0.0;
   GccPhatOptions gcc = ResponderGccDefaults();
   std::string weighting = "noise-aware";  // "phat" | "noise-aware"
-  // Noise-aware only: the length of the noise stretch (2 blocks of a 0.5 s window) and
-  // its distance before the window.
+  std::string noise_source = "background";  // "background" | "before-window" (see above)
+  // "background" only: the time constant of the exponential forgetting.
+  double noise_memory_seconds = 10.0;
+  // "before-window" only: the length of the noise stretch and its distance before the window.
   double noise_seconds = 1.0;
-  double noise_gap_seconds = 0.7;
+  double noise_gap_seconds = 0.0;
   // Noise-aware only: "none" | "wiener" | "ml", and the frequency smoothing of the power
   // spectra it uses. 40 Hz is well below the spacing of rotor harmonics (the blade-passing
   // frequency, >= ~100 Hz), so the gaps between them are kept, and gives each smoothed bin
@@ -117,6 +128,8 @@ struct ResponderOptions {
     v("post_seconds", post_seconds);
     v("gcc", gcc);
     v("weighting", weighting);
+    v("noise_source", noise_source);
+    v("noise_memory_seconds", noise_memory_seconds);
     v("noise_seconds", noise_seconds);
     v("noise_gap_seconds", noise_gap_seconds);
     v("snr_weight", snr_weight);
@@ -186,9 +199,21 @@ class Responder {
   const ResponderOptions& options() const { return options_; }
   int window_samples() const { return static_cast<int>(retro_samples_ + post_samples_); }
   // Samples the ring buffer must still hold, behind WindowEnd(), for Observe: the window,
-  // and for noise-aware weighting also the gap and the noise stretch. Size the ring buffer
-  // to this plus the longest delay between WindowEnd() and the call.
+  // and for noise-aware weighting from "before-window" also the gap and the noise stretch.
+  // Size the ring buffer to this plus the longest delay between WindowEnd() and the call
+  // (and, for "background", between the end of a cleared stretch and NoteBackground()).
   int64_t history_samples() const;
+
+  // "background" noise source: the Sentinel found [begin_sample, end_sample) free of the
+  // victim. Overlapping or adjacent stretches join; every new whole block of the window's
+  // length in them goes into the noise estimate (a block no longer in the ring buffer is
+  // skipped). Ignored for other weightings and sources. Throws InputError for a ring buffer
+  // whose channels differ from the array's mics.
+  void NoteBackground(const RingBuffer& ring, int64_t begin_sample, int64_t end_sample);
+  // Seconds of cleared audio in the noise estimate so far (before forgetting).
+  double background_seconds() const { return static_cast<double>(background_blocks_) * window_samples() / array_.sample_rate; }
+  // Forgets the noise estimate (a new flight, a change of airframe).
+  void ResetBackground();
 
   // The sample of a Sentinel trigger time given in seconds of the stream.
   int64_t TriggerSample(double t_trig_s) const;
@@ -211,6 +236,10 @@ class Responder {
   enum class SnrWeight { kNone, kWiener, kMl };
   // noise_cross_ (and noise_power_ for an SNR weight) from the noise stretch.
   void EstimateNoise(const std::vector<std::vector<float>>& noise);
+  // Adds the block in gcc_'s spectra to the forgetting average of the background.
+  void AccumulateBackgroundBlock();
+  // noise_cross_ (and noise_power_) from that average.
+  void BackgroundEstimate();
   void SmoothInBand(std::vector<double>& power);
   // bin_weights_ from noise_power_ and the window's spectra, which gcc_ must hold; a pair
   // left without an SNR weight is added to `note`.
@@ -221,7 +250,16 @@ class Responder {
   int64_t retro_samples_, post_samples_, noise_samples_, gap_samples_;
   GccPhat gcc_;
   bool noise_aware_;
+  bool from_background_;  // noise_source == "background"
   SnrWeight snr_weight_;
+  // The background average: per mic, per bin, sums decayed by exp(-block / memory) per
+  // block, and the decayed count of blocks they hold.
+  std::vector<std::vector<std::complex<double>>> background_cross_;
+  std::vector<std::vector<double>> background_power_;
+  double background_weight_ = 0.0;
+  int64_t background_blocks_ = 0;
+  int64_t cleared_begin_ = -1, cleared_end_ = -1;  // the cleared stretch being collected
+  int64_t background_until_ = 0;                    // samples before this are in the average
   int smoothing_half_width_;  // bins either side in the frequency smoothing
   std::vector<std::vector<std::complex<double>>> cross_sum_;   // per mic, per bin
   std::vector<std::vector<std::complex<float>>> noise_cross_;  // per mic (0 unused): N_m0 on the window's scale

@@ -3,6 +3,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cmath>
 #include <ctime>
 #include <nlohmann/json.hpp>
@@ -40,6 +41,10 @@ void SearchOptions::Validate() const {
   responder.Validate();
   localizer.Validate();
   RequirePositive(ring_seconds, "search.ring_seconds");
+  RequireOneOf(observe, {"anomalous-windows", "triggers"}, "search.observe");
+  if (!(awake_seconds >= 0) || !std::isfinite(awake_seconds))
+    throw ConfigError("search.awake_seconds: expected a finite number of seconds >= 0 (0: off), got " +
+                      std::to_string(awake_seconds));
 }
 
 std::string SearchEventJson(const SearchEvent& e) {
@@ -74,6 +79,7 @@ std::string SearchEventJson(const SearchEvent& e) {
            {"sharpness", o.sharpness},
            {"residual_m", o.residual},
            {"usable", o.usable},
+           {"from", e.from},
            {"weighting", o.weighting}};
       if (!o.note.empty()) j["note"] = o.note;
       break;
@@ -116,6 +122,7 @@ SearchPipeline::SearchPipeline(ExportedModel& model, const ArrayConfig& array, c
       responder_(array, options.responder),
       ring_(array.num_mics(), static_cast<int64_t>(std::llround(options.ring_seconds * array.sample_rate))) {
   options_.Validate();
+  observe_anomalous_ = options_.observe == "anomalous-windows";
   // Between a trigger's post window being written and Observe() reading it lie at most the
   // Sentinel's latency (its clip, a hop, and the chunk that completed them).
   const double sentinel_latency_s =
@@ -127,15 +134,25 @@ SearchPipeline::SearchPipeline(ExportedModel& model, const ArrayConfig& array, c
                       " s) and the Sentinel's latency (" + std::to_string(sentinel_latency_s) + " s) need " +
                       std::to_string(needed_s) + " s");
   if (options_.always_on_responder) always_on_ = std::make_unique<Responder>(array, options.responder);
+  // How far back a trigger can reach. When a window is decided, the ring buffer's newest
+  // sample lies up to one step of AcceptWaveform and the Sentinel's latency past the window's
+  // end. A retroactive window needs its Responder window behind that; background held back
+  // by the same reach needs, when released, the block it completes: up to a clip and a
+  // window before the released clip's end. The second is the longer.
+  step_samples_ = std::max<int64_t>(1, ring_.capacity() / 4);
+  const double rate = array.sample_rate;
+  const double clip_s = static_cast<double>(sentinel_.clip_samples()) / model.metadata().frontend.stft.sample_rate;
+  const double behind_s = static_cast<double>(step_samples_) / rate + sentinel_latency_s + clip_s +
+                          static_cast<double>(responder_.window_samples()) / rate;
+  retro_s_ = std::clamp(options_.ring_seconds - behind_s, 0.0, options_.awake_seconds);
 }
 
 void SearchPipeline::AcceptWaveform(const float* interleaved, int64_t frames) {
   const int m = array_.num_mics();
   // The ring buffer first: a trigger raised by this chunk may need its samples right away.
   // Chunks bigger than the ring buffer would overwrite windows before they are read.
-  const int64_t step = std::max<int64_t>(1, ring_.capacity() / 4);
-  for (int64_t done = 0; done < frames; done += step) {
-    const int64_t n = std::min(step, frames - done);
+  for (int64_t done = 0; done < frames; done += step_samples_) {
+    const int64_t n = std::min(step_samples_, frames - done);
     const float* p = interleaved + done * m;
     ring_.WriteInterleaved(p, n);
     channel0_.resize(static_cast<size_t>(n));
@@ -157,8 +174,16 @@ void SearchPipeline::InputFinished() {
   }
   RunSentinel();
   RunResponder();
+  // No trigger can reach back any more: the held background goes into the noise estimate
+  // (for a stream that goes on after a pause, e.g. a Reset-free reconnect).
+  while (!held_background_.empty()) {
+    const HeldBackground h = held_background_.front();
+    held_background_.pop_front();
+    CpuClock clock(&compute_.background_cpu_s);
+    responder_.NoteBackground(ring_, h.begin, h.end);
+  }
   for (const auto& t : pending_)
-    spdlog::warn("run: trigger at {:.2f} s dropped: the stream ended before its post window ({} s)", t.t_trig,
+    spdlog::warn("run: window ({}) at {:.2f} s not observed: the stream ended before its post window ({} s)", t.from, t.t,
                  options_.responder.post_seconds);
   pending_.clear();
 }
@@ -182,6 +207,25 @@ void SearchPipeline::RunSentinel() {
       e.type = SearchEvent::Type::kWindow;
       e.window = sentinel_.windows()[w];
       e.t = e.window.end_s;
+      const bool anomalous = e.window.d_re > sentinel_.threshold();  // the Sentinel's own rule
+      const bool awake = e.window.end_s <= awake_until_s_ + 1e-9;
+      bool triggering = false;
+      for (const auto& t : triggers) triggering = triggering || t.t_trig == e.window.end_s;
+      if (triggering) {
+        // Wake up: the windows before it that the ring buffer still holds, then this one.
+        const auto& all = sentinel_.windows();
+        std::vector<double> retro;
+        for (size_t k = w; k-- > 0 && all[k].end_s >= e.window.end_s - retro_s_ - 1e-9;)
+          if (all[k].end_s > last_queued_s_ + 1e-9) retro.push_back(all[k].end_s);
+        for (size_t k = retro.size(); k-- > 0;) Queue(retro[k], "retro");
+        Queue(e.window.end_s, "trigger");
+        awake_until_s_ = e.window.end_s + options_.awake_seconds;
+      } else if (anomalous && observe_anomalous_) {
+        Queue(e.window.end_s, "window");
+      } else if (awake) {
+        Queue(e.window.end_s, "awake");
+      }
+      NoteWindow(e.window, !(anomalous || awake || triggering), triggering);
       events_.push_back(std::move(e));
     }
     for (auto& t : triggers) {
@@ -191,17 +235,58 @@ void SearchPipeline::RunSentinel() {
       e.trigger = t;
       e.trigger.logmel.clear();  // events carry numbers, not spectrograms
       events_.push_back(std::move(e));
-      t.logmel.clear();
-      pending_.push_back(std::move(t));
     }
+  }
+}
+
+void SearchPipeline::Queue(double t, const char* from) {
+  if (t <= last_queued_s_ + 1e-9) return;
+  pending_.push_back({t, from});
+  last_queued_s_ = t;
+}
+
+void SearchPipeline::NoteWindow(const SentinelWindow& window, bool background, bool triggering) {
+  // Background is audio that only cleared windows cover, outside the Responder's awake
+  // periods. Clips overlap, so a cleared clip is held until no later window can overlap it
+  // (the newest one starts after its end) and no later trigger could reach it
+  // retroactively, trimmed meanwhile to end where a window that is not background begins
+  // (a trigger trims back by its retroactive reach) and to start after the last one ended.
+  const int64_t begin = responder_.TriggerSample(window.start_s), end = responder_.TriggerSample(window.end_s);
+  const int64_t reach = responder_.TriggerSample(retro_s_);
+  if (!background) {
+    const int64_t cut = triggering ? begin - reach : begin;
+    for (auto& h : held_background_) h.end = std::min(h.end, cut);
+    anomalous_end_ = std::max(anomalous_end_, end);
+  } else {
+    held_background_.push_back({std::max(begin, anomalous_end_), end, end});
+  }
+  while (!held_background_.empty() && held_background_.front().clip_end <= begin - reach) {
+    const HeldBackground h = held_background_.front();
+    held_background_.pop_front();
+    CpuClock clock(&compute_.background_cpu_s);
+    responder_.NoteBackground(ring_, h.begin, h.end);
   }
 }
 
 void SearchPipeline::RunResponder() {
   while (!pending_.empty()) {
-    const int64_t trigger_sample = responder_.TriggerSample(pending_.front().t_trig);
+    const int64_t trigger_sample = responder_.TriggerSample(pending_.front().t);
     if (!responder_.Ready(ring_, trigger_sample)) return;
+    const std::string from = pending_.front().from;
+    const double t = pending_.front().t;
     pending_.pop_front();
+    const ResponderWindow window = responder_.Window(trigger_sample);
+    if (window.begin_sample < 0) {
+      // The first clips end before a whole window has been recorded.
+      spdlog::info("run: window ({}) at {:.2f} s not observed: its Responder window would start {:.2f} s before the stream",
+                   from, t, -window.start_s);
+      continue;
+    }
+    if (window.begin_sample < ring_.begin_sample()) {
+      // Cannot happen with retro_seconds() as computed; a guard, not a crash, if it did.
+      spdlog::warn("run: window ({}) at {:.2f} s not observed: no longer in the ring buffer", from, t);
+      continue;
+    }
     Observation o;
     {
       CpuClock clock(&compute_.responder_cpu_s);
@@ -211,6 +296,7 @@ void SearchPipeline::RunResponder() {
     doa.type = SearchEvent::Type::kDoa;
     doa.t = o.t_window_end_s;  // when it can be known, whatever the chunking
     doa.observation = o;
+    doa.from = from;
     events_.push_back(doa);
     observations_.push_back(o);
     rays_.push_back(ToRay(o));

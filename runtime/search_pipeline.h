@@ -6,6 +6,19 @@
 // how the stream is chunked. Streaming API as the Sentinel's:
 // AcceptWaveform() any chunk of interleaved frames, InputFinished(), TakeEvents().
 //
+// Which windows the Responder observes (`observe`): "anomalous-windows" (default) every
+// Sentinel window scored above D_th, the triggering ones and those the refractory period
+// keeps from raising a new trigger alike: each is another ray from where the UAV was then,
+// and the localiser needs rays from many places; "triggers" only the triggers. And, once a
+// trigger has woken it, every window from `awake_seconds` before the trigger (as far back as
+// the ring buffer still holds: the paper's retroactive ring buffer, since the victim was
+// calling before the Sentinel was sure) to `awake_seconds` after it, scored above D_th or
+// not: near a victim the Sentinel's score hovers around the threshold, and the Responder's
+// own quality figure, not D_re, decides whether a DoA is usable. The windows scored at or
+// below D_th outside those periods are background: the Responder's noise estimate learns
+// the ego-noise from them (ResponderOptions::noise_source "background"). Background is held
+// back as long as a later trigger could still reach it retroactively.
+//
 // Compute accounting: the Sentinel and the Responder keep their own CPU clocks, and
 // `always_on_responder` runs the Responder on every Sentinel hop as well (a full-array
 // system without the Sentinel), so a run reports what gating by the Sentinel saves.
@@ -34,8 +47,12 @@ struct SearchOptions {
   ResponderOptions responder;
   LocalizerOptions localizer;
   // tau_b: the ring buffer's length. It must hold the Responder's history (window, gap and
-  // noise stretch) plus the Sentinel's latency (one clip and one hop).
-  double ring_seconds = 4.0;
+  // noise stretch) plus the Sentinel's latency (one clip and one hop); what it holds beyond
+  // that, a quarter of itself (the most written between two Sentinel decisions) and a clip is
+  // how far back a trigger can reach (retro_seconds(): 2.6 s of the default 8 s).
+  double ring_seconds = 8.0;
+  std::string observe = "anomalous-windows";  // "anomalous-windows" | "triggers" (see above)
+  double awake_seconds = 10.0;  // see above; 0: only the windows `observe` names
   // Also run the Responder on every Sentinel hop (results discarded), to measure the cost of
   // an always-on full-array system against the gated one.
   bool always_on_responder = false;
@@ -46,6 +63,8 @@ struct SearchOptions {
     v("responder", responder);
     v("localizer", localizer);
     v("ring_seconds", ring_seconds);
+    v("observe", observe);
+    v("awake_seconds", awake_seconds);
     v("always_on_responder", always_on_responder);
   }
   void Validate() const;
@@ -59,6 +78,9 @@ struct SearchEvent {
   SentinelWindow window;           // kWindow
   SentinelTrigger trigger;         // kTrigger
   Observation observation;         // kDoa
+  // kDoa: why the window was observed: "trigger", "window" (anomalous), "awake" (after a
+  // trigger) or "retro" (before it, from the ring buffer).
+  std::string from;
   LocalizationResult position;     // kPosition, kNoFix (reason)
   int rays_total = 0;              // kPosition, kNoFix: observations so far (usable or not)
 };
@@ -69,6 +91,7 @@ std::string SearchEventJson(const SearchEvent& event);
 
 struct SearchCompute {
   double sentinel_cpu_s = 0, responder_cpu_s = 0, localizer_cpu_s = 0;
+  double background_cpu_s = 0;  // the Responder's noise estimate from cleared windows
   double always_on_responder_cpu_s = 0;  // with always_on_responder
   int always_on_observations = 0;
 };
@@ -90,11 +113,18 @@ class SearchPipeline {
   const SearchCompute& compute() const { return compute_; }
   double seconds_accepted() const { return static_cast<double>(ring_.end_sample()) / array_.sample_rate; }
   double threshold() const { return sentinel_.threshold(); }
+  // How far before a trigger its retroactive observations reach (seconds of window end).
+  double retro_seconds() const { return retro_s_; }
   const std::vector<Observation>& observations() const { return observations_; }
+  // Seconds of Sentinel-cleared audio in the Responder's noise estimate so far.
+  double background_seconds() const { return responder_.background_seconds(); }
 
  private:
   void RunSentinel();
   void RunResponder();
+  // A window the Sentinel scored: background for the Responder's noise estimate or not (a
+  // triggering one also takes back the background its retroactive reach covers).
+  void NoteWindow(const SentinelWindow& window, bool background, bool triggering);
   void AlwaysOnResponder();
 
   const ArrayConfig& array_;
@@ -105,7 +135,24 @@ class SearchPipeline {
   std::unique_ptr<Responder> always_on_;
   RingBuffer ring_;
   std::vector<float> channel0_;
-  std::deque<SentinelTrigger> pending_;
+  struct Pending {
+    double t = 0;  // the window's end: the trigger time it is observed at
+    std::string from;
+  };
+  std::deque<Pending> pending_;
+  bool observe_anomalous_ = true;
+  struct HeldBackground {
+    int64_t begin = 0, end = 0;  // samples; end trimmed by later anomalous windows
+    int64_t clip_end = 0;        // the clip's own end
+  };
+  std::deque<HeldBackground> held_background_;
+  int64_t anomalous_end_ = 0;  // end of the latest window that is not background
+  double retro_s_ = 0;         // retro_seconds()
+  int64_t step_samples_ = 1;   // the most AcceptWaveform writes between two Sentinel decisions
+  double awake_until_s_ = -1;  // windows ending up to here are observed (awake)
+  double last_queued_s_ = -1;  // end of the latest window queued for the Responder
+  // Queues the window ending at t for the Responder unless it is already.
+  void Queue(double t, const char* from);
   std::vector<Observation> observations_;
   std::vector<Ray> rays_;
   std::vector<SearchEvent> events_;

@@ -1,8 +1,10 @@
 # The paper's flyover (Sec. V, Fig. "flyover"), desert: victim at (0, 0, 0) calling
 # repeatedly; the UAV starts at (-500, -4, h), flies along y to 5 m, then along x from -500
 # to 200 m at y = 5 m, h = 5 m. The paper observes at hover points but does not state their
-# spacing: every 10 m, 2 s each, recorded back to back (transit not recorded), 72 points,
-# 144 s. Paths are relative to this file. Keys: docs/flight.md.
+# spacing: every 10 m, 2 s each (72 points), and the 5 m/s transit between them recorded too,
+# as the onboard ring buffer would (284 s): a Responder window then never joins audio from
+# two places. scripts/flyover_sweep.sh measures other spacings. Paths are relative to this
+# file. Keys: docs/flight.md.
 base_config: ../default.yaml          # corpus preparation and the test-audio protocol
 scenario: ../scenarios/desert.yaml    # levels (dB SPL) and propagation law
 array: ../arrays/circular7.yaml
@@ -21,7 +23,7 @@ trajectory:
     - [200, 5, 5]
   spacing_m: 10                       # a hover point every 10 m along each leg
   hover_seconds: 2
-  transit_speed_mps: 0                # 0: hovers only; > 0: also record the transit
+  transit_speed_mps: 5                # 0: hovers only, back to back; > 0: also record the transit
   speed_mps: 5                        # continuous flight only
   yaw: fixed                          # fixed | along-track
   yaw_rad: 0

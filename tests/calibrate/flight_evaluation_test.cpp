@@ -59,7 +59,9 @@ TEST_F(FlightEvaluationTest, RunThenEvaluateGivesARowPerObservationAndTheSummary
   EXPECT_EQ(s["observations"], truth["observations"].size());
   EXPECT_EQ(s["seed"], 5);
   EXPECT_GE(s["triggers"].get<int>(), 2);
-  EXPECT_EQ(s["doas"], s["triggers"]);
+  // Every window is anomalous at this threshold, and each gets a DoA but the first (its
+  // clip ends at 0.96 s, before a whole 1 s Responder window has been recorded).
+  EXPECT_EQ(s["doas"].get<int>(), s["windows"].get<int>() - 1);
   const double median = s["median_doa_error_deg"];
   EXPECT_GE(median, 0.0);
   EXPECT_LE(median, 180.0);

@@ -1,6 +1,7 @@
 // Tests for runtime/doa: plane waves at 0 dB SNR through GCC-PHAT give DoAs within 2
 // degrees (median) for a planar and a non-planar array, the signs follow DESIGN.md, exact
-// TDoAs give exact directions, the planar rule picks the ground side, and the attitude
+// TDoAs give exact directions, the unit-length constraint beats normalising the free
+// solution on the nearly planar circular7, the planar rule picks the ground side, and the attitude
 // rotation and angle conventions are as documented.
 #include "runtime/doa.h"
 
@@ -155,6 +156,36 @@ TEST(DoaTest, ExactTdoasGiveExactDirections) {
   auto t = ExactTdoas(array, u);
   for (auto& v : t) v += 0.123;
   EXPECT_LT((EstimateDoa(array, t).u - u).norm(), 1e-9);
+}
+
+TEST(DoaTest, UnitConstraintBeatsNormalisingOnANearlyPlanarArray) {
+  // configs/arrays/circular7.yaml has its centre mic 2 cm above the 10 cm ring: the free
+  // least-squares solution's vertical part rests on 2 cm baselines. Every mic's arrival
+  // time off by 0.5 samples rms, independently (what rotor noise leaves after GCC); mic 0's
+  // error is common to all TDoAs and moves only that vertical part. 200 directions below.
+  const auto array = LoadOptionsFile<ArrayConfig>(test::SourceDir() / "configs/arrays/circular7.yaml");
+  Eigen::Matrix<double, 6, 3> g;
+  for (int m = 1; m < 7; ++m)
+    for (int k = 0; k < 3; ++k) g(m - 1, k) = array.mics[m][k] - array.mics[0][k];
+  Rng rng(12);
+  std::vector<double> constrained, normalised;
+  for (int trial = 0; trial < 200; ++trial) {
+    const Eigen::Vector3d u = RandomLowerDirection(rng);
+    auto t = ExactTdoas(array, u);
+    const double e0 = 0.5 * rng.Normal();
+    for (int m = 1; m < 7; ++m) t[m] += (0.5 * rng.Normal() - e0) / array.sample_rate;
+    constrained.push_back(AngleDeg(EstimateDoa(array, t).u, u));
+    Eigen::Matrix<double, 6, 1> v;
+    for (int m = 1; m < 7; ++m) v(m - 1) = array.speed_of_sound * t[m];
+    const Eigen::Vector3d free = -(g.transpose() * g).ldlt().solve(g.transpose() * v);
+    normalised.push_back(AngleDeg(free, u));
+  }
+  std::printf("circular7, arrival-time error 0.5 samples rms per mic: median DoA error %.2f deg (|u| = 1 constraint), %.2f deg "
+              "(free solution normalised); p90 %.2f vs %.2f\n",
+              Quantile(constrained, 0.5), Quantile(normalised, 0.5), Quantile(constrained, 0.9), Quantile(normalised, 0.9));
+  EXPECT_LT(Quantile(constrained, 0.5), 0.6 * Quantile(normalised, 0.5));
+  EXPECT_LT(Quantile(constrained, 0.9), 0.6 * Quantile(normalised, 0.9));
+  EXPECT_LT(Quantile(constrained, 0.5), 3.0);
 }
 
 TEST(DoaTest, PlanarArrayPutsTheSourceOnTheGroundSide) {

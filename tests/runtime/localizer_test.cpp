@@ -192,12 +192,51 @@ TEST(LocalizerTest, TooFewOrNearParallelRaysAreRefusedWithAReason) {
     line.push_back(r);
   }
   EXPECT_FALSE(IntersectRays(line).ok);
-  // The limit is configurable: 1 degree apart passes the default, not a stricter limit.
+  // The limit is configurable: 1 degree apart passes the default, not a stricter limit
+  // (the range test, below, off here: these two skew rays leave the range unknown).
   b.direction = Eigen::AngleAxisd(1.0 * kDeg, Eigen::Vector3d::UnitZ()) * a.direction;
-  EXPECT_TRUE(IntersectRays({a, b}).ok);
-  LocalizerOptions strict;
+  LocalizerOptions no_range_test;
+  no_range_test.max_relative_uncertainty = 0;
+  EXPECT_TRUE(IntersectRays({a, b}, no_range_test).ok);
+  LocalizerOptions strict = no_range_test;
   strict.max_condition = 1e3;
   EXPECT_FALSE(IntersectRays({a, b}, strict).ok);
+}
+
+TEST(LocalizerTest, FixLessCertainThanItsRangeIsRefused) {
+  // As on a simulated flyover: two observations 0.9 degrees apart from about one place
+  // (the UAV moved 0.5 m), both pointing 45 degrees down at a victim 7 m away, missing
+  // each other by 5 cm. The condition number (~1.6e4) passes; the rays "meet" hundreds of
+  // metres away with an ellipsoid longer than that range.
+  Ray a, b;
+  a.origin = {0, 5, 5};
+  a.direction = Eigen::Vector3d(0, -1, -1).normalized();
+  b.origin = {0.5, 5, 5.05};
+  b.direction = Eigen::AngleAxisd(0.9 * kDeg, Eigen::Vector3d::UnitZ()) * a.direction;
+  LocalizerOptions off;
+  off.max_relative_uncertainty = 0;
+  const LocalizationResult accepted = IntersectRays({a, b}, off);
+  ASSERT_TRUE(accepted.ok) << accepted.reason;
+  EXPECT_LT(accepted.condition, 1e5);
+  EXPECT_LT(accepted.ellipsoid_semi_axes(0), accepted.range) << "the misses alone look fine";
+  EXPECT_GT(accepted.angular_semi_axis, accepted.range) << "2 degrees per ray do not";
+  const LocalizationResult refused = IntersectRays({a, b});
+  EXPECT_FALSE(refused.ok);
+  EXPECT_NE(refused.reason.find("range is not determined"), std::string::npos) << refused.reason;
+  EXPECT_NEAR(refused.range, accepted.range, 1e-9);
+  // Rays from places 10 m apart, each within a degree of the victim: a good fix, kept.
+  const Eigen::Vector3d victim(0, 0, 0);
+  std::vector<Ray> spread;
+  for (int k = 0; k < 3; ++k) {
+    Ray r;
+    r.origin = {-5.0 + 5.0 * k, 5, 5};
+    r.direction = Eigen::AngleAxisd((k - 1) * 0.8 * kDeg, Eigen::Vector3d::UnitZ()) * (victim - r.origin).normalized();
+    spread.push_back(r);
+  }
+  const LocalizationResult good = IntersectRays(spread);
+  ASSERT_TRUE(good.ok) << good.reason;
+  EXPECT_LT(std::max(good.ellipsoid_semi_axes(0), good.angular_semi_axis), good.range);
+  EXPECT_LT((good.position - victim).norm(), 0.5);
 }
 
 TEST(LocalizerTest, GroundPriorPullsHeightToTheGround) {
@@ -253,6 +292,12 @@ TEST(LocalizerTest, BadInputIsRefusedNamingTheField) {
   o = {};
   o.max_condition = 0.5;
   ExpectThrowNaming<ConfigError>([&] { IntersectRays({a, b}, o); }, "localizer.max_condition");
+  o = {};
+  o.max_relative_uncertainty = -1;
+  ExpectThrowNaming<ConfigError>([&] { IntersectRays({a, b}, o); }, "localizer.max_relative_uncertainty");
+  o = {};
+  o.doa_sigma_deg = 0;
+  ExpectThrowNaming<ConfigError>([&] { IntersectRays({a, b}, o); }, "localizer.doa_sigma_deg");
   o = {};
   o.ground_sigma = -1;
   ExpectThrowNaming<ConfigError>([&] { IntersectRays({a, b}, o); }, "localizer.ground_sigma");

@@ -180,6 +180,20 @@ void Record(const ArrayConfig& array, const Scene& scene, RingBuffer& ring) {
 // victim throughout and the noise stretch [0.4, 1.4) s precedes it by 0.4 s.
 constexpr int64_t kTrigger = 2 * kRate + 2 * kRate / 5;
 
+// The scenes are 2.73 s long: their Responder looks at a 0.5 s window, [t_trig - 0.3,
+// t_trig + 0.2) s, and takes the noise from the 1 s stretch ending 0.7 s before it
+// (before-window), where the defaults look at the 1 s clip before t_trig and learn the
+// noise from background the Sentinel cleared (DefaultWindowIsTheTriggeringClip...).
+ResponderOptions SceneOptions() {
+  ResponderOptions o;
+  o.retro_seconds = 0.3;
+  o.post_seconds = 0.2;
+  o.noise_source = "before-window";
+  o.noise_seconds = 1.0;
+  o.noise_gap_seconds = 0.7;
+  return o;
+}
+
 Eigen::Vector3d RandomVictimDirection(Rng& rng) {
   // Below the UAV, 20 to 80 degrees under the array plane.
   return DirectionFromAngles(rng.Uniform(-M_PI, M_PI), -rng.Uniform(20, 80) * kDeg);
@@ -189,7 +203,7 @@ TEST(ResponderTest, PlaneWaveAtZeroDbSnrGivesTheDoaWithinTwoDegrees) {
   for (double height : {0.02, 0.0}) {  // circular7 (non-planar), and the flat ring (planar)
     const ArrayConfig array = test::Circular7(height);
     for (const char* weighting : {"phat", "noise-aware"}) {
-      ResponderOptions options;
+      ResponderOptions options = SceneOptions();
       options.weighting = weighting;
       Responder responder(array, options);
       Rng rng(DeriveSeed(10, {static_cast<uint64_t>(height * 100)}));
@@ -217,7 +231,7 @@ TEST(ResponderTest, PlaneWaveAtZeroDbSnrGivesTheDoaWithinTwoDegrees) {
 
 TEST(ResponderTest, ObservationDescribesItsWindowAndPeaks) {
   const ArrayConfig array = test::Circular7(0.02);
-  Responder responder(array);
+  Responder responder(array, SceneOptions());
   EXPECT_EQ(responder.window_samples(), 24000);
   EXPECT_EQ(responder.TriggerSample(2.4), kTrigger);
   const ResponderWindow w = responder.Window(kTrigger);
@@ -252,7 +266,7 @@ TEST(ResponderTest, YawNinetyDegreesTurnsTheBodyDoaToTheWorldFrame) {
   // A victim ahead and below in the body frame; the UAV's nose points along world +y
   // (yaw +90 degrees), so the victim is along +y and below in the world.
   const ArrayConfig array = test::Circular7(0.02);
-  Responder responder(array);
+  Responder responder(array, SceneOptions());
   Scene scene;
   scene.victim = DirectionFromAngles(0.0, -50 * kDeg);
   scene.white_snr_db = 10;
@@ -289,7 +303,7 @@ PoseLog FlightLog(const test::TempDir& dir) {
 
 TEST(ResponderTest, VictimBelowAndAheadOfAMovingUavGivesTheWorldDirection) {
   const ArrayConfig array = test::Circular7(0.02);
-  Responder responder(array);
+  Responder responder(array, SceneOptions());
   test::TempDir dir;
   const PoseLog log = FlightLog(dir);
   const Eigen::Vector3d victim(0.0, 0.0, 0.0);
@@ -320,7 +334,7 @@ TEST(ResponderTest, RaysOfSeveralObservationsMeetAtTheVictim) {
   // Five observations from 0.5 s to 2.5 s of the flight, each simulated (as its own
   // recording) with the direction the victim has from the UAV then.
   const ArrayConfig array = test::Circular7(0.02);
-  Responder responder(array);
+  Responder responder(array, SceneOptions());
   test::TempDir dir;
   const PoseLog log = FlightLog(dir);
   const Eigen::Vector3d victim(-10.0, -6.0, 0.0);
@@ -358,7 +372,7 @@ constexpr Weighting kWeightings[4] = {{"phat", "phat", "none"},
 std::vector<std::vector<double>> WeightingErrors(const ArrayConfig& array, double white_snr_db, int trials, uint64_t seed) {
   std::vector<std::unique_ptr<Responder>> responders;
   for (const auto& w : kWeightings) {
-    ResponderOptions options;
+    ResponderOptions options = SceneOptions();
     options.weighting = w.weighting;
     options.snr_weight = w.snr_weight;
     responders.push_back(std::make_unique<Responder>(array, options));
@@ -434,9 +448,9 @@ TEST(ResponderTest, WindowWithoutAVictimIsUnusable) {
   // cannot tell it from a victim; with its cross-spectrum subtracted nothing consistent
   // is left, and the observation is marked unusable.
   const ArrayConfig array = test::Circular7(0.02);
-  ResponderOptions phat_options;
+  ResponderOptions phat_options = SceneOptions();
   phat_options.weighting = "phat";
-  Responder phat(array, phat_options), noise_aware(array);
+  Responder phat(array, phat_options), noise_aware(array, SceneOptions());
   int phat_usable = 0, noise_aware_usable = 0;
   double phat_quality = 0, noise_aware_quality = 0;
   for (int trial = 0; trial < 6; ++trial) {
@@ -462,14 +476,14 @@ TEST(ResponderTest, WindowWithoutAVictimIsUnusable) {
 
 TEST(ResponderTest, RingBufferWithOtherChannelCountIsRefusedNamingBoth) {
   const ArrayConfig array = test::Circular7(0.02);
-  Responder responder(array);
+  Responder responder(array, SceneOptions());
   RingBuffer ring(6, 3 * kRate);
   ExpectThrowNaming<InputError>([&] { responder.Observe(ring, kTrigger, Pose{}); }, {"6 channels", "7 mics", "circular7"});
 }
 
 TEST(ResponderTest, WindowNotYetRecordedOrOverwrittenIsUnavailable) {
   const ArrayConfig array = test::Circular7(0.02);
-  Responder responder(array);
+  Responder responder(array, SceneOptions());
   RingBuffer ring(7, 3 * kRate);
   std::vector<float> frames(7 * (kTrigger + 9599), 0.01f);
   ring.WriteInterleaved(frames.data(), kTrigger + 9599);  // one sample short of the window's end
@@ -493,7 +507,7 @@ TEST(ResponderTest, WindowNotYetRecordedOrOverwrittenIsUnavailable) {
 
 TEST(ResponderTest, TriggerTooEarlyForANoiseStretchFallsBackToPhat) {
   const ArrayConfig array = test::Circular7(0.02);
-  Responder responder(array);
+  Responder responder(array, SceneOptions());
   Scene scene;
   scene.white_snr_db = 10;
   scene.onset_s = 0.0;
@@ -503,6 +517,104 @@ TEST(ResponderTest, TriggerTooEarlyForANoiseStretchFallsBackToPhat) {
   EXPECT_EQ(obs.weighting, "phat");
   EXPECT_NE(obs.note.find("before the stream"), std::string::npos) << obs.note;
   EXPECT_LT(AngleDeg(obs.body_direction, scene.victim), 1.5);
+}
+
+TEST(ResponderTest, DefaultWindowIsTheTriggeringClipAndNoiseComesFromBackground) {
+  const ArrayConfig array = test::Circular7(0.02);
+  Responder responder(array);
+  EXPECT_EQ(responder.window_samples(), kRate);
+  const ResponderWindow w = responder.Window(kTrigger);
+  EXPECT_EQ(w.begin_sample, kTrigger - kRate);
+  EXPECT_EQ(w.end_sample, kTrigger) << "no post window: the Responder runs at the trigger";
+  EXPECT_EQ(responder.history_samples(), kRate) << "the background needs no stretch before the window";
+  // No background noted yet: plain PHAT, and it says why.
+  Scene scene;
+  scene.white_snr_db = 10;
+  RingBuffer ring(7, 3 * kRate);
+  Record(array, scene, ring);
+  const Observation obs = responder.Observe(ring, kTrigger, Pose{});
+  EXPECT_EQ(obs.weighting, "phat");
+  EXPECT_NE(obs.note.find("no background"), std::string::npos) << obs.note;
+  EXPECT_LT(AngleDeg(obs.body_direction, scene.victim), 1.5);
+}
+
+TEST(ResponderTest, NoteBackgroundJoinsClearedStretchesIntoWholeBlocks) {
+  const ArrayConfig array = test::Circular7(0.02);
+  ResponderOptions options = SceneOptions();
+  options.noise_source = "background";
+  Responder responder(array, options);  // blocks of the 0.5 s window
+  RingBuffer ring(7, 3 * kRate);
+  Scene scene;
+  scene.onset_s = 10.0;
+  scene.rotor = true;
+  Record(array, scene, ring);
+  const int64_t k = kRate / 100;  // 10 ms
+  responder.NoteBackground(ring, 0, 30 * k);
+  EXPECT_EQ(responder.background_seconds(), 0.0) << "0.3 s is less than a block";
+  responder.NoteBackground(ring, 25 * k, 60 * k);
+  EXPECT_EQ(responder.background_seconds(), 0.5) << "joined: [0, 0.6) s holds one block";
+  responder.NoteBackground(ring, 60 * k, 110 * k);
+  EXPECT_EQ(responder.background_seconds(), 1.0) << "adjacent: [0.5, 1.0) s is the next block";
+  responder.NoteBackground(ring, 150 * k, 190 * k);
+  EXPECT_EQ(responder.background_seconds(), 1.0) << "a new stretch after a gap, shorter than a block";
+  responder.NoteBackground(ring, 190 * k, 200 * k);
+  EXPECT_EQ(responder.background_seconds(), 1.5) << "never a block across the gap [1.1, 1.5) s";
+  responder.ResetBackground();
+  EXPECT_EQ(responder.background_seconds(), 0.0);
+  const Observation obs = responder.Observe(ring, kTrigger, Pose{});
+  EXPECT_EQ(obs.weighting, "phat") << "forgotten";
+  RingBuffer six(6, kRate);
+  ExpectThrowNaming<InputError>([&] { responder.NoteBackground(six, 0, kRate / 2); }, {"6 channels", "7 mics"});
+  // Other sources and weightings ignore background.
+  Responder before(array, SceneOptions());
+  before.NoteBackground(ring, 0, kRate);
+  EXPECT_EQ(before.background_seconds(), 0.0);
+}
+
+TEST(ResponderTest, BackgroundNoiseBeatsTheStretchBeforeAVictimWhoCalledEarly) {
+  // The flyover's case: the victim has been calling for 2.1 s when the Sentinel fires, so
+  // the stretch before the window holds the victim too, and subtracting it removes the
+  // victim's own delay. The background learnt from 2.7 s the Sentinel cleared earlier (the
+  // same rotor +6 dB over the victim, white noise at 0 dB) does not.
+  const ArrayConfig array = test::Circular7(0.02);
+  ResponderOptions background_options = SceneOptions();
+  background_options.noise_source = "background";
+  ResponderOptions phat_options = SceneOptions();
+  phat_options.weighting = "phat";
+  Responder background(array, background_options), before(array, SceneOptions()), phat(array, phat_options);
+  Rng rng(40);
+  std::vector<double> errors[3];
+  for (int trial = 0; trial < 12; ++trial) {
+    Scene scene;
+    scene.victim = RandomVictimDirection(rng);
+    scene.rotor = true;
+    scene.rotor_direction = DirectionFromAngles(rng.Uniform(-M_PI, M_PI), rng.Uniform(0, 15) * kDeg);
+    scene.seed = DeriveSeed(41, {static_cast<uint64_t>(trial)});
+    // One period of rotor and white noise alone, then the same sources (periodic, so the
+    // noise goes on seamlessly) with the victim from 0.3 s into the second period.
+    RingBuffer ring(7, 2 * kPeriod);
+    Scene quiet = scene;
+    quiet.onset_s = 10.0;
+    Record(array, quiet, ring);
+    scene.onset_s = 0.3;
+    Record(array, scene, ring);
+    background.ResetBackground();
+    background.NoteBackground(ring, 0, kPeriod);
+    ASSERT_EQ(background.background_seconds(), 2.5);
+    const int64_t trigger = kPeriod + kTrigger;  // the noise stretch before the window: [0.4, 1.4) s of the second period
+    const Observation a = background.Observe(ring, trigger, Pose{}), b = before.Observe(ring, trigger, Pose{}),
+                      c = phat.Observe(ring, trigger, Pose{});
+    EXPECT_EQ(a.weighting, "noise-aware");
+    errors[0].push_back(AngleDeg(a.body_direction, scene.victim));
+    errors[1].push_back(AngleDeg(b.body_direction, scene.victim));
+    errors[2].push_back(AngleDeg(c.body_direction, scene.victim));
+  }
+  std::printf("victim calling 2.1 s before the trigger, rotor +6 dB, white noise 0 dB: median DoA error %.2f deg "
+              "(background), %.2f (stretch before the window), %.2f (phat)\n",
+              Median(errors[0]), Median(errors[1]), Median(errors[2]));
+  EXPECT_LE(Median(errors[0]), 2.0);
+  EXPECT_LT(Median(errors[0]), 0.5 * Median(errors[1]));
+  EXPECT_LT(Median(errors[0]), Median(errors[2]));
 }
 
 TEST(ResponderTest, GccPhatBinWeightsAndCrossOffsetsRemoveAnInterferer) {
@@ -572,6 +684,12 @@ TEST(ResponderTest, OptionsAreValidatedAndRoundTripThroughYaml) {
   o = {};
   o.noise_seconds = 0;
   ExpectThrowNaming<ConfigError>([&] { o.Validate(); }, {"responder.noise_seconds"});
+  o = {};
+  o.noise_source = "future";
+  ExpectThrowNaming<ConfigError>([&] { o.Validate(); }, {"responder.noise_source", "background|before-window", "future"});
+  o = {};
+  o.noise_memory_seconds = -1;
+  ExpectThrowNaming<ConfigError>([&] { o.Validate(); }, {"responder.noise_memory_seconds"});
   o = {};
   o.noise_smoothing_hz = std::nan("");
   ExpectThrowNaming<ConfigError>([&] { o.Validate(); }, {"responder.noise_smoothing_hz"});

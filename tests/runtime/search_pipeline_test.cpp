@@ -1,6 +1,7 @@
 // Tests for runtime/search_pipeline and the `skyear run` command on a short simulated flight
 // with a tiny exported model: streaming equals offline (random-size chunks give the same
-// events as one chunk), every trigger gets a DoA and rays give a position, and bad input
+// events as one chunk), every anomalous window (or, if asked, every trigger) gets a DoA,
+// cleared windows feed the Responder's noise estimate, rays give a position, and bad input
 // (a pose log shorter than the audio, unsorted or NaN poses, a channel count other than the
 // array's) fails naming the culprit, with no events file written.
 #include "runtime/search_pipeline.h"
@@ -9,6 +10,8 @@
 
 #include <algorithm>
 #include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "audio/audio_file.h"
@@ -83,12 +86,30 @@ int Count(const std::vector<std::string>& lines, const std::string& type) {
   return n;
 }
 
+// Events of `type` whose window ends late enough for a whole Responder window before it
+// (the first clip ends at 0.96 s, before the default 1 s window could begin).
+int Observable(const std::vector<std::string>& lines, const std::string& type, const SearchOptions& o) {
+  int n = 0;
+  for (const auto& l : lines) {
+    const auto j = nlohmann::json::parse(l);
+    if (j["type"] != type) continue;
+    const double end = type == "trigger" ? j["t_trig"].get<double>() : j["clip_end_s"].get<double>();
+    n += end >= o.responder.retro_seconds - 1e-9 ? 1 : 0;
+  }
+  return n;
+}
+
 TEST_F(SearchPipelineTest, RandomChunksGiveTheEventsOfOneChunk) {
-  const auto offline = Events(AlwaysTrigger(), 0);
-  // 6 s of flight, a hop every 0.5 s; triggers at most every 2 s (refractory), each a DoA.
+  const SearchOptions options = AlwaysTrigger();
+  const auto offline = Events(options, 0);
+  // 6 s of flight, a hop every 0.5 s; triggers at most every 2 s (refractory); every
+  // anomalous window a DoA, the triggering ones marked so.
   EXPECT_GE(Count(offline, "window"), 9);
   EXPECT_GE(Count(offline, "trigger"), 2);
-  EXPECT_EQ(Count(offline, "doa"), Count(offline, "trigger"));
+  EXPECT_EQ(Count(offline, "doa"), Observable(offline, "window", options));
+  int from_trigger = 0;
+  for (const auto& l : offline) from_trigger += l.find("\"from\":\"trigger\"") != std::string::npos ? 1 : 0;
+  EXPECT_EQ(from_trigger, Observable(offline, "trigger", options));
   // The same events with the same values; where a DoA falls among the window events depends
   // on when the post window arrived, so they are compared as sets.
   auto sorted = [](std::vector<std::string> v) {
@@ -98,13 +119,96 @@ TEST_F(SearchPipelineTest, RandomChunksGiveTheEventsOfOneChunk) {
   for (uint64_t seed : {1, 2, 3}) EXPECT_EQ(sorted(Events(AlwaysTrigger(), seed)), sorted(offline)) << "chunk seed " << seed;
 }
 
-TEST_F(SearchPipelineTest, ThresholdAboveEveryScoreRaisesNothing) {
+TEST_F(SearchPipelineTest, ObservingTriggersOnlyGivesOneDoaPerTrigger) {
+  SearchOptions o = AlwaysTrigger();
+  o.observe = "triggers";
+  o.awake_seconds = 0;
+  const auto lines = Events(o, 0);
+  EXPECT_GE(Count(lines, "trigger"), 2);
+  EXPECT_EQ(Count(lines, "doa"), Observable(lines, "trigger", o));
+  for (const auto& l : lines) {
+    if (l.find("\"type\":\"doa\"") != std::string::npos) {
+      EXPECT_NE(l.find("\"from\":\"trigger\""), std::string::npos) << l;
+    }
+  }
+  o.observe = "sometimes";
+  test::ExpectThrowNaming<ConfigError>([&] { o.Validate(); }, {"search.observe", "anomalous-windows|triggers", "sometimes"});
+}
+
+TEST_F(SearchPipelineTest, ATriggerWakesTheResponderForTheWindowsAroundIt) {
+  // The threshold just below the highest score: one trigger. With 2 s awake, the Responder
+  // observes the windows ending up to 2 s before it (retro, from the ring buffer), the
+  // trigger's, and those ending up to 2 s after it (awake), whatever their scores.
+  SearchOptions o;
+  o.sentinel.threshold = 1e9;
+  std::vector<std::pair<double, double>> scores;  // (end, d_re)
+  for (const auto& l : Events(o, 0)) {
+    const auto j = nlohmann::json::parse(l);
+    if (j["type"] == "window") scores.emplace_back(j["clip_end_s"].get<double>(), j["d_re"].get<double>());
+  }
+  ASSERT_GE(scores.size(), 9u);
+  // The highest-scoring window from the fourth on, so retro windows exist before it.
+  const auto top = std::max_element(scores.begin() + 3, scores.end() - 2,
+                                    [](const auto& a, const auto& b) { return a.second < b.second; });
+  double others = 0;
+  for (const auto& [end, d] : scores)
+    if (end != top->first) others = std::max(others, d);
+  if (!(others < top->second)) GTEST_SKIP() << "tiny model: no single highest window";
+  o.sentinel.threshold = 0.5 * (top->second + others);
+  o.awake_seconds = 2.0;  // the retroactive reach: min(awake, 2.6 s the 8 s ring holds beyond its needs)
+  const auto lines = Events(o, 0);
+  ASSERT_EQ(Count(lines, "trigger"), 1);
+  std::map<std::string, std::vector<double>> from;
+  for (const auto& l : lines) {
+    const auto j = nlohmann::json::parse(l);
+    if (j["type"] == "doa") from[j["from"].get<std::string>()].push_back(j["t_trig"].get<double>());
+  }
+  std::vector<double> want_retro, want_awake;
+  for (const auto& [end, d] : scores) {
+    if (end < top->first && end >= top->first - 2.0 - 1e-9 && end >= 1.0 - 1e-9) want_retro.push_back(end);
+    if (end > top->first && end <= top->first + 2.0 + 1e-9) want_awake.push_back(end);
+  }
+  EXPECT_EQ(from["retro"], want_retro);
+  EXPECT_EQ(from["trigger"], std::vector<double>{top->first});
+  EXPECT_EQ(from["awake"], want_awake);
+  EXPECT_TRUE(from["window"].empty()) << "no other window is anomalous";
+  EXPECT_GE(want_retro.size(), 2u);
+  EXPECT_GE(want_awake.size(), 2u);
+  // Streaming equals offline here too, with a ring buffer short enough (6 s, a 1.1 s reach)
+  // that the held background and the retroactive windows are read near its oldest end.
+  o.ring_seconds = 6.0;
+  auto sorted = [](std::vector<std::string> v) {
+    std::sort(v.begin(), v.end());
+    return v;
+  };
+  const auto short_ring = sorted(Events(o, 0));
+  for (uint64_t seed : {4, 5}) EXPECT_EQ(sorted(Events(o, seed)), short_ring) << "chunk seed " << seed;
+  // Off: only the trigger's window.
+  o.awake_seconds = 0;
+  EXPECT_EQ(Count(Events(o, 0), "doa"), 1);
+}
+
+TEST_F(SearchPipelineTest, ThresholdAboveEveryScoreRaisesNothingAndLearnsTheBackground) {
   SearchOptions o;
   o.sentinel.threshold = 1e9;
   const auto lines = Events(o, 0);
   EXPECT_GT(Count(lines, "window"), 0);
   EXPECT_EQ(Count(lines, "trigger"), 0);
   EXPECT_EQ(Count(lines, "doa"), 0);
+  // Every clip was cleared: all of the 6 s but the last clip still held back goes into the
+  // noise estimate, in whole 1 s blocks.
+  const ArrayConfig array = LoadOptionsFile<ArrayConfig>(flight_->array_config);
+  const PoseLog poses = PoseLog::Load(flight_->flight_dir / "poses.csv");
+  const AudioBuffer audio = ReadAudio(flight_->flight_dir / "array.wav");
+  SearchPipeline pipeline(*model_, array, poses, o);
+  pipeline.AcceptWaveform(audio.samples.data(), audio.frames());
+  pipeline.InputFinished();
+  EXPECT_GE(pipeline.background_seconds(), 4.0);
+  EXPECT_LE(pipeline.background_seconds(), audio.frames() / static_cast<double>(array.sample_rate));
+  // An always-anomalous stream leaves none.
+  SearchPipeline anomalous(*model_, array, poses, AlwaysTrigger());
+  anomalous.AcceptWaveform(audio.samples.data(), audio.frames());
+  EXPECT_EQ(anomalous.background_seconds(), 0.0);
 }
 
 TEST_F(SearchPipelineTest, RingBufferTooShortForTheResponderIsAConfigError) {
