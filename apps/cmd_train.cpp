@@ -1,9 +1,11 @@
-// The `train` and `sweep` subcommands: thin layers over skyear::Train and the sweep grid.
+// The `train`, `sweep` and `launch` subcommands: thin layers over skyear::Train, the sweep
+// grid and the local launcher.
 #include <spawn.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <iostream>
 #include <map>
@@ -13,6 +15,7 @@
 #include "core/files.h"
 #include "core/options.h"
 #include "datasets/data_config.h"
+#include "train/launch.h"
 #include "train/sweep.h"
 #include "train/train_options.h"
 #include "train/trainer.h"
@@ -28,6 +31,8 @@ struct TrainArgs {
   int epochs = 0;
   int64_t seed = 0;
   bool resume = false;
+  bool distributed = false;
+  DistributedOptions dist;
   CLI::Option *mask_ratio_opt = nullptr, *epochs_opt = nullptr, *seed_opt = nullptr;  // given or not
 };
 }  // namespace
@@ -45,6 +50,13 @@ void RegisterTrainCommands(CLI::App& app, GlobalOptions& global) {
   a.seed_opt = t->add_option("--seed", a.seed, "seed for initialisation, masking and mixing (default: train.seed)");
   t->add_option("--out", a.out, "run folder (default: checkpoints/<scenario>_<preset>_rho<rho>)");
   t->add_flag("--resume", a.resume, "continue the run in --out from its last checkpoint");
+  t->add_flag("--distributed", a.distributed,
+              "data-parallel over c10d/Gloo: join the job in the torchrun (MASTER_ADDR, MASTER_PORT, RANK, "
+              "WORLD_SIZE) or Slurm (SLURM_PROCID, SLURM_NTASKS, SLURM_NODELIST) environment; train.batch_size "
+              "is the global batch; rank 0 writes --out (shared by all ranks for --resume)");
+  t->add_option("--dist-timeout", a.dist.timeout_s, "seconds a rank waits for the others (rendezvous, each collective)")
+      ->capture_default_str();
+  t->add_option("--dist-bucket-mb", a.dist.bucket_mb, "gradient all-reduce bucket size (MiB)")->capture_default_str();
   t->callback([&global] {
     TrainRequest r;
     r.config_file = a.config;
@@ -58,7 +70,10 @@ void RegisterTrainCommands(CLI::App& app, GlobalOptions& global) {
     r.out = a.out;
     r.resume = a.resume;
     r.threads = global.threads;
+    r.distributed = a.distributed;
+    r.distributed_options = a.dist;
     const TrainResult res = Train(r);
+    if (res.rank != 0) return;  // rank 0 reports for the job
     if (res.already_complete) std::cout << "train: " << res.out.string() << " already completed its epochs\n";
     if (!res.history.empty()) {
       const auto& first = res.history.front();
@@ -206,6 +221,46 @@ void RegisterSweepCommand(CLI::App& app, GlobalOptions& global) {
     RunParallel(sweep, a, global, target);
     std::cout << WriteSweepSummary(sweep) << "sweep: summary in " << (fs::path(sweep.options.out) / "summary.csv").string()
               << "\n";
+  });
+}
+
+}  // namespace skyear
+
+// ---- launch --------------------------------------------------------------------------
+
+namespace skyear {
+
+namespace {
+struct LaunchArgs {
+  LaunchOptions options;
+  std::vector<std::string> command;
+};
+}  // namespace
+
+void RegisterLaunchCommand(CLI::App& app, GlobalOptions& global) {
+  static LaunchArgs a;
+  auto* l = app.add_subcommand(
+      "launch",
+      "start N local ranks of a skyear command with the torchrun environment: skyear launch --nproc 2 -- train "
+      "... --distributed");
+  l->add_option("--nproc", a.options.nproc, "processes (ranks) to start")->check(CLI::PositiveNumber)->capture_default_str();
+  l->add_option("--master-addr", a.options.master_addr, "MASTER_ADDR given to the ranks")->capture_default_str();
+  l->add_option("--master-port", a.options.master_port, "MASTER_PORT given to the ranks; 0: a free port")
+      ->capture_default_str();
+  l->add_option("--grace", a.options.grace_s, "seconds between SIGTERM and SIGKILL when stopping ranks")
+      ->capture_default_str();
+  l->add_option("command", a.command,
+                "the skyear arguments of each rank, after --; unless they set --threads, each rank gets --threads "
+                "(global --threads) / nproc")
+      ->required();
+  l->callback([&global] {
+    std::vector<std::string> args = a.command;
+    // As torchrun sets OMP_NUM_THREADS=1: N ranks share the cores instead of each taking all.
+    if (std::find(args.begin(), args.end(), "--threads") == args.end()) {
+      const int per_rank = std::max(1, global.threads / a.options.nproc);
+      args.insert(args.begin(), {"--threads", std::to_string(per_rank)});
+    }
+    Launch(a.options, "/proc/self/exe", args);
   });
 }
 

@@ -21,9 +21,10 @@ void AddConfigOptions(CLI::App* cmd, std::string* config, GlobalOptions* global)
 
 // synth-corpus, corpus, features, mix
 void RegisterDataCommands(CLI::App& app, GlobalOptions& global);
-// train, sweep
+// train, sweep, launch
 void RegisterTrainCommands(CLI::App& app, GlobalOptions& global);
 void RegisterSweepCommand(CLI::App& app, GlobalOptions& global);
+void RegisterLaunchCommand(CLI::App& app, GlobalOptions& global);
 // calibrate, evaluate, plot-results
 void RegisterCalibrateCommands(CLI::App& app, GlobalOptions& global);
 void RegisterPlotResultsCommand(CLI::App& app, GlobalOptions& global);

@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
   skyear::RegisterDataCommands(app, global);
   skyear::RegisterTrainCommands(app, global);
   skyear::RegisterSweepCommand(app, global);
+  skyear::RegisterLaunchCommand(app, global);
   skyear::RegisterCalibrateCommands(app, global);
   skyear::RegisterPlotResultsCommand(app, global);
   skyear::RegisterExportCommand(app, global);

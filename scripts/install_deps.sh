@@ -6,6 +6,7 @@ set -euo pipefail
 PACKAGES=(
   build-essential cmake ninja-build pkg-config git
   libtorch-dev libopenblas0-openmp
+  libgloo-dev  # headers that LibTorch's c10d ProcessGroupGloo.hpp includes (skyear train --distributed)
   libsndfile1-dev libsoxr-dev libeigen3-dev libhdf5-dev
   libspdlog-dev libfmt-dev libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev libfftw3-dev

@@ -1,7 +1,13 @@
 // The MAE trainer (see trainer.h). Every random draw is a function of (seed, step): batch
 // b of epoch e holds mixer samples e * samples_per_epoch + b * batch .. and its mask noise
-// comes from a generator seeded by (seed, global step). A checkpoint at the end of an epoch
-// therefore resumes to bit-identical weights.
+// comes from a generator seeded by (seed, global step), one row per sample of the global
+// batch. A checkpoint at the end of an epoch therefore resumes to bit-identical weights.
+//
+// Data-parallel (--distributed), rank r of W trains on rows r * B/W .. (r + 1) * B/W - 1 of
+// every global batch, with the same rows of the same mask noise, so a sample gets the same
+// clip and mask whichever rank draws it; the per-rank losses are scaled by 1/W before the
+// backward pass and the gradients summed over the ranks, which gives the gradient of the
+// global batch mean. All ranks then clip and step identically; rank 0 writes the run folder.
 #include "train/trainer.h"
 
 #include <ATen/CPUGeneratorImpl.h>
@@ -13,6 +19,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
+#include <optional>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
@@ -29,6 +37,7 @@
 #include "model/mae.h"
 #include "skyear/version.h"
 #include "train/checkpoint.h"
+#include "train/distributed.h"
 #include "train/optimizer.h"
 #include "train/train_options.h"
 
@@ -134,17 +143,66 @@ torch::Tensor MaskNoise(uint64_t seed, int64_t step, int64_t batch, int64_t patc
   return torch::rand({batch, patches}, gen);
 }
 
+// Clips of the mixer at the listed sample indices, in order (MixerDataset's clips for a
+// shard of the sample range).
+class MixerIndexDataset : public torch::data::datasets::Dataset<MixerIndexDataset, torch::data::TensorExample> {
+ public:
+  MixerIndexDataset(std::shared_ptr<const TrainingMixer> mixer, std::shared_ptr<const LogMel> frontend,
+                    std::vector<uint64_t> indices)
+      : mixer_(std::move(mixer)), frontend_(std::move(frontend)), indices_(std::move(indices)) {}
+  torch::data::TensorExample get(size_t i) override {
+    const auto wave = mixer_->Sample(indices_.at(i));
+    const auto& f = frontend_->options();
+    torch::Tensor x = torch::empty({f.mel.n_mels, f.n_frames}, torch::kFloat32);
+    frontend_->ComputeClip(wave.data(), x.data_ptr<float>());
+    return torch::data::TensorExample(x);
+  }
+  torch::optional<size_t> size() const override { return indices_.size(); }
+
+ private:
+  std::shared_ptr<const TrainingMixer> mixer_;
+  std::shared_ptr<const LogMel> frontend_;
+  std::vector<uint64_t> indices_;
+};
+
+// Ranks other than 0 log warnings and errors only: one progress report per job.
+class ScopedQuietLog {
+ public:
+  explicit ScopedQuietLog(bool quiet) : previous_(spdlog::default_logger()->level()) {
+    if (quiet && previous_ < spdlog::level::warn) spdlog::default_logger()->set_level(spdlog::level::warn);
+  }
+  ~ScopedQuietLog() { spdlog::default_logger()->set_level(previous_); }
+
+ private:
+  spdlog::level::level_enum previous_;
+};
+
+// Validation batches are those of a single process (batch_size clips each, the last one
+// possibly short); rank r of W scores batches r, r + W, ... and the sums are all-reduced.
 double ValidationLoss(Mae& mae, const std::shared_ptr<const TrainingMixer>& mixer,
-                      const std::shared_ptr<const LogMel>& frontend, const TrainOptions& t) {
+                      const std::shared_ptr<const LogMel>& frontend, const TrainOptions& t, Communicator* comm) {
   torch::NoGradGuard no_grad;
-  auto loader = MakeBatchLoader(MixerDataset(mixer, frontend, t.validation_samples, 0), t.batch_size, t.workers);
+  const int rank = comm ? comm->rank() : 0, world = comm ? comm->world_size() : 1;
+  const int64_t batch = t.batch_size, count = t.validation_samples, batches = (count + batch - 1) / batch;
+  std::vector<uint64_t> indices;
+  for (int64_t g = rank; g < batches; g += world)
+    for (int64_t i = g * batch; i < std::min((g + 1) * batch, count); ++i) indices.push_back(static_cast<uint64_t>(i));
   double sum = 0;
-  int64_t n = 0, b = 0;
-  for (auto& batch : *loader) {
-    const int64_t size = batch.data.size(0);
-    const auto noise = MaskNoise(static_cast<uint64_t>(t.seed) ^ 0x5eedULL, -1 - b++, size, mae.sizes().num_patches);
-    sum += mae.Loss(batch.data, noise).item<double>() * size;
-    n += size;
+  int64_t n = 0, k = 0;
+  if (!indices.empty()) {
+    auto loader = MakeBatchLoader(MixerIndexDataset(mixer, frontend, std::move(indices)), batch, t.workers);
+    for (auto& b : *loader) {
+      const int64_t size = b.data.size(0), global_batch = rank + k++ * world;
+      const auto noise = MaskNoise(static_cast<uint64_t>(t.seed) ^ 0x5eedULL, -1 - global_batch, size, mae.sizes().num_patches);
+      sum += mae.Loss(b.data, noise).item<double>() * size;
+      n += size;
+    }
+  }
+  if (comm) {
+    auto sums = torch::tensor(std::vector<double>{sum, static_cast<double>(n)}, torch::dtype(torch::kFloat64));
+    comm->AllReduceSum({sums}, "validation loss all-reduce");
+    sum = sums[0].item<double>();
+    n = static_cast<int64_t>(sums[1].item<double>());
   }
   return sum / n;
 }
@@ -158,6 +216,22 @@ TrainResult Train(const TrainRequest& request) {
   torch::jit::setGraphExecutorOptimize(false);
   const Setup s = Resolve(request);
   const TrainOptions& t = s.train;
+  DistributedEnv env;
+  if (request.distributed) {
+    request.distributed_options.Validate();
+    env = ReadDistributedEnv();
+    if (t.batch_size % env.world_size != 0)
+      throw ConfigError("train.batch_size: the global batch (" + std::to_string(t.batch_size) +
+                        ") must be a multiple of WORLD_SIZE (" + std::to_string(env.world_size) + ")");
+  } else if (const char* w = std::getenv("WORLD_SIZE"); w && std::string(w) != "1") {
+    spdlog::warn("train: WORLD_SIZE={} is set but --distributed is not: this process trains alone", w);
+  }
+  const bool writer = env.rank == 0;  // only rank 0 writes the run folder and logs progress
+  const ScopedQuietLog quiet(!writer);
+  std::unique_ptr<Communicator> comm;
+  if (request.distributed) comm = std::make_unique<Communicator>(env, request.distributed_options);
+  const int rank = env.rank, world = env.world_size;
+  const int64_t local_batch = t.batch_size / world;
   fs::path out = request.out;
   if (out.empty()) {
     char name[128];
@@ -195,18 +269,39 @@ TrainResult Train(const TrainRequest& request) {
   auto frontend = std::make_shared<const LogMel>(s.config.data.frontend);
   const PatchGrid grid = PatchGrid::From(s.config.data.frontend, s.config.data.patch);
 
-  EnsureDirectory(out);
-  ScopedRunLog run_log(out / "train.log");
+  std::optional<ScopedRunLog> run_log;
+  if (writer) {
+    EnsureDirectory(out);
+    run_log.emplace(out / "train.log");
+  }
   CheckpointState state;
   // A crash between the two renames of WriteCheckpointDir leaves the previous copy as last.old.
   const fs::path last = fs::exists(out / "last" / "state.json", ec) ? out / "last" : out / "last.old";
-  if (request.resume && has_last) {
+  const bool resuming = request.resume && has_last;
+  if (resuming) {
     state = ReadCheckpointState(last, s.config_hash);
-  } else {
-    // Input normalisation from training mixes far from the epoch indices.
+  } else if (writer) {
+    // Input normalisation from training mixes far from the epoch indices (rank 0 computes
+    // it; the others receive it below).
     const FeatureStore norm = FeaturesFromMixer(*frontend, *mixer, int64_t{1} << 40, t.norm_samples, request.threads);
     state.norm_mean = norm.norm_mean;
     state.norm_std = norm.norm_std;
+  }
+  if (comm) {
+    // Every rank must start from rank 0's checkpoint (a shared --out) and statistics.
+    auto head = torch::tensor(std::vector<double>{resuming ? 1.0 : 0.0, static_cast<double>(state.epoch),
+                                                  static_cast<double>(state.step), state.norm_mean, state.norm_std},
+                              torch::dtype(torch::kFloat64));
+    const auto mine = head.clone();
+    comm->Broadcast({head}, "start-up state broadcast");
+    if (!torch::equal(head.narrow(0, 0, 3), mine.narrow(0, 0, 3)))
+      throw ConfigError("--distributed: rank " + std::to_string(rank) + " sees " +
+                        (resuming ? "a checkpoint at epoch " + std::to_string(state.epoch) : std::string("no checkpoint")) +
+                        " in " + out.string() + ", rank 0 " +
+                        (head[0].item<double>() > 0 ? "one at epoch " + std::to_string(head[1].item<int>()) : "none") +
+                        ": --out must be on a filesystem that every rank shares");
+    state.norm_mean = head[3].item<double>();
+    state.norm_std = head[4].item<double>();
   }
   state.config_hash = s.config_hash;
   Mae mae(s.model, grid, state.norm_mean, state.norm_std, DeriveSeed(static_cast<uint64_t>(t.seed), {HashString("init")}));
@@ -214,7 +309,7 @@ TrainResult Train(const TrainRequest& request) {
   const auto optimizer_ptr = MakeOptimizer(mae, t);
   torch::optim::AdamW& optimizer = *optimizer_ptr;
 
-  if (request.resume && has_last) {
+  if (resuming) {
     mae.LoadStateFrom(LoadModule(last / "model.pt"));
     try {
       torch::serialize::InputArchive archive;
@@ -225,26 +320,45 @@ TrainResult Train(const TrainRequest& request) {
     }
     spdlog::info("train: resumed {} at epoch {} (step {})", last.string(), state.epoch, state.step);
   }
-  WriteTextFileAtomic(out / "config.yaml", s.resolved_yaml);
+  std::vector<torch::Tensor> params;
+  for (const auto& p : mae.module().parameters(true)) params.push_back(p);
+  if (comm) {
+    // As DDP: the replicas start from rank 0's parameters and buffers, bit for bit.
+    std::vector<torch::Tensor> values = params;
+    for (const auto& b : mae.module().buffers(true)) values.push_back(b);
+    comm->Broadcast(values, "initial parameter broadcast");
+  }
+  if (writer) WriteTextFileAtomic(out / "config.yaml", s.resolved_yaml);
 
   TrainResult result;
   result.out = out;
-  char desc[512];
-  std::snprintf(desc, sizeof desc, "scenario %s, model %s (rho %.2f, %lld parameters), seed %lld, corpus %s, config %s",
+  result.rank = rank;
+  result.world_size = world;
+  char desc[640];
+  std::snprintf(desc, sizeof desc, "scenario %s, model %s (rho %.2f, %lld parameters), seed %lld, corpus %s, config %s%s",
                 s.scenario.name.c_str(), t.model_preset.c_str(), s.model.mask_ratio,
                 static_cast<long long>(mae.NumParameters()), static_cast<long long>(t.seed), s.manifest.c_str(),
-                request.config_file.string().c_str());
+                request.config_file.string().c_str(),
+                comm ? (", " + std::to_string(world) + " processes x batch " + std::to_string(local_batch)).c_str() : "");
   result.describe = desc;
   spdlog::info("train: {}", result.describe);
+  if (comm)
+    spdlog::info("train: distributed over {} ranks, global batch {} = {} x {}, timeout {} s, buckets of {} MiB", world,
+                 t.batch_size, world, local_batch, request.distributed_options.timeout_s,
+                 request.distributed_options.bucket_mb);
   const int64_t spe = t.steps_per_epoch();
-  std::vector<torch::Tensor> params;
-  for (const auto& p : mae.module().parameters(true)) params.push_back(p);
   bool stop = state.epoch >= t.epochs;
   result.already_complete = stop;
   while (!stop) {
     const int epoch = state.epoch;  // 0-based index of the epoch being trained
     const auto start = std::chrono::steady_clock::now();
-    auto loader = MakeBatchLoader(MixerDataset(mixer, frontend, spe * t.batch_size, epoch), t.batch_size, t.workers);
+    // This rank's rows of every global batch of the epoch (all of them on a single process).
+    std::vector<uint64_t> indices;
+    indices.reserve(static_cast<size_t>(spe * local_batch));
+    for (int64_t b = 0; b < spe; ++b)
+      for (int64_t j = 0; j < local_batch; ++j)
+        indices.push_back(static_cast<uint64_t>((epoch * spe + b) * t.batch_size + rank * local_batch + j));
+    auto loader = MakeBatchLoader(MixerIndexDataset(mixer, frontend, std::move(indices)), local_batch, t.workers);
     Progress progress("epoch " + std::to_string(epoch + 1) + "/" + std::to_string(t.epochs), spe);
     double loss_sum = 0, lr = 0;
     int64_t b = 0;
@@ -252,13 +366,31 @@ TrainResult Train(const TrainRequest& request) {
       const int64_t step = state.step;
       lr = LearningRateAt(t, step);
       SetLearningRate(optimizer, lr);
-      const auto noise = MaskNoise(static_cast<uint64_t>(t.seed), step, batch.data.size(0), mae.sizes().num_patches);
+      const auto noise = MaskNoise(static_cast<uint64_t>(t.seed), step, t.batch_size, mae.sizes().num_patches)
+                             .narrow(0, rank * local_batch, local_batch);
       optimizer.zero_grad();
       const auto loss = mae.Loss(batch.data, noise);
-      loss.backward();
+      double l = 0;
+      if (comm) {
+        // Every rank masks the same number of patches per clip, so the global mean is the
+        // mean of the rank means.
+        (loss / world).backward();
+        std::vector<torch::Tensor> sums;
+        for (auto& p : params) {
+          if (!p.grad().defined()) p.mutable_grad() = torch::zeros_like(p);
+          sums.push_back(p.grad());
+        }
+        const auto global_loss = loss.detach().reshape({1}) / world;
+        sums.push_back(global_loss);
+        comm->AllReduceSum(sums, "gradient all-reduce at step " + std::to_string(step));
+        l = global_loss.item<double>();
+      } else {
+        loss.backward();
+      }
+      // Clipping sees the global gradient: every rank holds the same summed one.
       if (t.clip_grad_norm > 0) torch::nn::utils::clip_grad_norm_(params, t.clip_grad_norm);
       optimizer.step();
-      const double l = loss.item<double>();
+      if (!comm) l = loss.item<double>();
       if (!std::isfinite(l)) throw Error("train: loss became " + std::to_string(l) + " at step " + std::to_string(step));
       loss_sum += l;
       ++state.step;
@@ -271,8 +403,8 @@ TrainResult Train(const TrainRequest& request) {
     rec.lr = lr;
     rec.train_loss = loss_sum / std::max<int64_t>(1, b);
     rec.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    rec.samples_per_s = b * t.batch_size / rec.seconds;
-    rec.val_loss = ValidationLoss(mae, val_mixer, frontend, t);
+    rec.samples_per_s = b * t.batch_size / rec.seconds;  // the global batch
+    rec.val_loss = ValidationLoss(mae, val_mixer, frontend, t, comm.get());
     state.history.push_back(rec);
     state.epoch = epoch + 1;
     const bool improved = rec.val_loss < state.best_val_loss;
@@ -285,18 +417,22 @@ TrainResult Train(const TrainRequest& request) {
     }
     spdlog::info("epoch {}/{}: train_loss {:.4f} val_loss {:.4f} lr {:.3g} {:.1f} samples/s{}", rec.epoch, t.epochs,
                  rec.train_loss, rec.val_loss, rec.lr, rec.samples_per_s, improved ? " (best)" : "");
-    if (improved) WriteCheckpointDir(out, "best", mae, nullptr, state);
-    WriteCheckpointDir(out, "last", mae, &optimizer, state);
-    std::string lines;
-    for (const auto& e : state.history) lines += EpochRecordJson(e) + "\n";
-    WriteTextFileAtomic(out / "metrics.jsonl", lines);
-    WriteLossPlot(out / "loss.png", state.history, result.describe);
+    if (writer) {
+      if (improved) WriteCheckpointDir(out, "best", mae, nullptr, state);
+      WriteCheckpointDir(out, "last", mae, &optimizer, state);
+      std::string lines;
+      for (const auto& e : state.history) lines += EpochRecordJson(e) + "\n";
+      WriteTextFileAtomic(out / "metrics.jsonl", lines);
+      WriteLossPlot(out / "loss.png", state.history, result.describe);
+    }
     if (t.early_stop_patience > 0 && state.epochs_without_improvement >= t.early_stop_patience) {
       result.early_stopped = true;
       stop = true;
     }
     if (state.epoch >= t.epochs) stop = true;
   }
+  // No rank reports success before rank 0 has written the last checkpoint.
+  if (comm) comm->Barrier("final barrier");
   result.history = state.history;
   result.best_epoch = state.best_epoch;
   result.best_val_loss = state.best_val_loss;

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "train/checkpoint_state.h"
+#include "train/distributed_env.h"
 
 namespace skyear {
 
@@ -25,6 +26,10 @@ struct TrainRequest {
   std::filesystem::path out;            // empty: checkpoints/<scenario>_<preset>_rho<rho>
   bool resume = false;
   int threads = 0;                      // data threads for loading pools
+  // Data-parallel: join the job described by the torchrun/Slurm environment (see
+  // distributed_env.h). train.batch_size is the global batch, split evenly over the ranks.
+  bool distributed = false;
+  DistributedOptions distributed_options;
 };
 
 struct TrainResult {
@@ -35,10 +40,13 @@ struct TrainResult {
   bool early_stopped = false;
   bool already_complete = false;
   std::string describe;  // how the result was obtained (config, seed, data, model)
+  int rank = 0;          // this process's rank (0 unless distributed)
+  int world_size = 1;
 };
 
-// Throws ConfigError / InputError naming the culprit; never replaces a good checkpoint
-// with a partial one.
+// Throws ConfigError / InputError naming the culprit (DistributedError when a peer is
+// lost); never replaces a good checkpoint with a partial one. Distributed, every rank
+// returns the same history; only rank 0 writes the run folder.
 TrainResult Train(const TrainRequest& request);
 
 }  // namespace skyear
