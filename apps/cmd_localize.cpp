@@ -3,7 +3,6 @@
 // simulated flight's truth). Thin layers over runtime/search_pipeline and
 // calibrate/flight_evaluation.
 #include <spdlog/spdlog.h>
-#include <sys/resource.h>
 
 #include <cstdio>
 #include <filesystem>
@@ -18,6 +17,7 @@
 #include "core/files.h"
 #include "core/logging.h"
 #include "core/options.h"
+#include "core/resources.h"
 #include "datasets/data_config.h"
 #include "runtime/exported_model.h"
 #include "runtime/pose_log.h"
@@ -32,12 +32,6 @@ struct RunArgs {
   double chunk = 0.1;
   bool no_always_on = false;
 };
-
-double PeakRssMib() {
-  struct rusage u {};
-  getrusage(RUSAGE_SELF, &u);
-  return u.ru_maxrss / 1024.0;
-}
 
 void RunSearch(const RunArgs& a, const GlobalOptions& g) {
   SearchOptions options;

@@ -1,6 +1,5 @@
 // The runtime subcommands `detect` and `score`: thin layers over runtime/Sentinel and the
 // exported model.
-#include <sys/resource.h>
 
 #include <cstdio>
 #include <iostream>
@@ -11,6 +10,7 @@
 #include "audio/resample.h"
 #include "core/error.h"
 #include "core/plot.h"
+#include "core/resources.h"
 #include "frontend/log_mel.h"
 #include "runtime/exported_model.h"
 #include "runtime/sentinel.h"
@@ -18,12 +18,6 @@
 namespace skyear {
 
 namespace {
-
-double CpuSeconds() {
-  struct rusage u {};
-  getrusage(RUSAGE_SELF, &u);
-  return u.ru_utime.tv_sec + u.ru_stime.tv_sec + 1e-6 * (u.ru_utime.tv_usec + u.ru_stime.tv_usec);
-}
 
 std::vector<float> Channel(const AudioBuffer& audio, int channel, const std::string& input) {
   if (channel < 0 || channel >= audio.channels)
@@ -121,7 +115,7 @@ void RegisterRuntimeCommands(CLI::App& app, GlobalOptions& global) {
       throw InputError(d.input + ": --channel " + std::to_string(d.channel) + " but the file has " +
                        std::to_string(info.channels) + " channel(s)");
     const int64_t chunk = std::max<int64_t>(1, std::llround(d.chunk * info.sample_rate));
-    const double cpu0 = CpuSeconds();
+    const double cpu0 = ProcessCpuSeconds();
     std::vector<SentinelTrigger> triggers;
     auto emit = [&](std::vector<SentinelTrigger> ts) {
       for (auto& t : ts) {
@@ -143,11 +137,9 @@ void RegisterRuntimeCommands(CLI::App& app, GlobalOptions& global) {
     }
     sentinel.InputFinished();
     emit(sentinel.Decode());
-    const double cpu = CpuSeconds() - cpu0, seconds = static_cast<double>(frames_read) / info.sample_rate;
+    const double cpu = ProcessCpuSeconds() - cpu0, seconds = static_cast<double>(frames_read) / info.sample_rate;
     double max_d_re = 0;
     for (const auto& w : sentinel.windows()) max_d_re = std::max(max_d_re, w.d_re);
-    struct rusage u {};
-    getrusage(RUSAGE_SELF, &u);
     nlohmann::json s = {{"type", "summary"},
                         {"input", d.input},
                         {"channel", d.channel},
@@ -164,7 +156,7 @@ void RegisterRuntimeCommands(CLI::App& app, GlobalOptions& global) {
                         {"cpu_seconds", cpu},
                         {"cpu_seconds_per_audio_second", seconds > 0 ? cpu / seconds : 0.0},
                         {"real_time_factor", seconds > 0 ? cpu / seconds : 0.0},
-                        {"peak_rss_mib", u.ru_maxrss / 1024.0}};
+                        {"peak_rss_mib", PeakRssMib()}};
     std::cout << s.dump() << "\n";
     if (!d.plot.empty()) WriteDetectPlot(d.plot, d.input, model, sentinel, triggers, seconds);
   });

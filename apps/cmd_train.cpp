@@ -1,7 +1,6 @@
 // The `train`, `sweep` and `launch` subcommands: thin layers over skyear::Train, the sweep
 // grid and the local launcher.
 #include <spawn.h>
-#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -14,6 +13,7 @@
 #include "core/error.h"
 #include "core/files.h"
 #include "core/options.h"
+#include "core/resources.h"
 #include "datasets/data_config.h"
 #include "train/launch.h"
 #include "train/sweep.h"
@@ -78,13 +78,11 @@ void RegisterTrainCommands(CLI::App& app, GlobalOptions& global) {
     if (!res.history.empty()) {
       const auto& first = res.history.front();
       const auto& last = res.history.back();
-      struct rusage usage {};
-      getrusage(RUSAGE_SELF, &usage);
       std::printf("train: %zu epochs (%s); val_loss first %.4f, last %.4f, best %.4f at epoch %d (%.0f%% below the first); "
                   "%.1f samples/s; peak RSS %.0f MiB%s -> %s\n",
                   res.history.size(), res.describe.c_str(), first.val_loss, last.val_loss, res.best_val_loss,
                   res.best_epoch, 100.0 * (1.0 - res.best_val_loss / first.val_loss), last.samples_per_s,
-                  usage.ru_maxrss / 1024.0, res.early_stopped ? "; early stop" : "", res.out.string().c_str());
+                  PeakRssMib(), res.early_stopped ? "; early stop" : "", res.out.string().c_str());
     }
   });
 }

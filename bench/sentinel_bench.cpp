@@ -6,7 +6,6 @@
 
 #include <cstdlib>
 
-#include "core/allocator.h"
 #include "core/rng.h"
 #include "runtime/exported_model.h"
 #include "runtime/sentinel.h"
@@ -65,11 +64,4 @@ BENCHMARK(BM_SentinelStream)->Unit(benchmark::kMillisecond);
 }  // namespace
 }  // namespace skyear
 
-int main(int argc, char** argv) {
-  // As the `skyear` program (SKYEAR_DEFAULT_MALLOC=1 measures glibc's defaults).
-  if (!std::getenv("SKYEAR_DEFAULT_MALLOC")) skyear::TuneAllocatorForTensors();
-  benchmark::Initialize(&argc, argv);
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
-}
+// main(): bench/tuned_allocator_main.cpp.

@@ -11,7 +11,6 @@
 #include <cstdlib>
 #include <memory>
 
-#include "core/allocator.h"
 #include "core/options.h"
 #include "datasets/audio_pool.h"
 #include "datasets/data_config.h"
@@ -85,11 +84,4 @@ BENCHMARK(BM_TrainStepRef)->Arg(10)->Arg(75)->Unit(benchmark::kMillisecond)->Min
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  // As the `skyear` program (SKYEAR_DEFAULT_MALLOC=1 measures glibc's defaults).
-  if (!std::getenv("SKYEAR_DEFAULT_MALLOC")) skyear::TuneAllocatorForTensors();
-  benchmark::Initialize(&argc, argv);
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
-}
+// main(): bench/tuned_allocator_main.cpp.

@@ -5,23 +5,18 @@
 
 #include <algorithm>
 #include <cmath>
-#include <ctime>
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
 #include "core/options.h"
+#include "core/resources.h"
 
 namespace skyear {
 namespace {
 
-// CPU seconds of the whole process: the components run one after the other on one thread,
-// and LibTorch's own threads (if any) count towards the Sentinel that uses them.
-double ProcessCpuSeconds() {
-  timespec ts{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
-
+// Adds the process's CPU seconds spent in its scope to *total: the components run one after
+// the other on one thread, and LibTorch's own threads (if any) count towards the Sentinel
+// that uses them.
 class CpuClock {
  public:
   explicit CpuClock(double* total) : total_(total), start_(ProcessCpuSeconds()) {}
