@@ -168,11 +168,20 @@ void WriteFlyoverPlot(const fs::path& png, const Truth& truth, const Events& ev,
   double lo = truth.victim.x() - 50, hi = truth.victim.x() + 50;
   for (const auto& d : ev.doas) lo = std::min(lo, d.origin.x() - 10), hi = std::max(hi, d.origin.x() + 10);
   PlotSeries route{"UAV route", {}, {}, "lines lw 2"}, rays{"rays (DoA)", {}, {}, "lines lc rgb '#888888'"};
+  PlotSeries observed{"Responder observation", {}, {}, "points pt 6 ps 1.0"};
   PlotSeries trig{"trigger", {}, {}, "points pt 7 ps 1.2"}, victim{"victim", {truth.victim.x()}, {truth.victim.y()}, "points pt 3 ps 2.5"};
+  // A trigger's D_re where the UAV was: triggers during a recorded transit fall between the
+  // hover points the max-D_re curve is drawn at.
+  PlotSeries trig_dre{"trigger D_{re}", {}, {}, "points pt 7 ps 1.0"};
   for (const auto& o : truth.observations)
     if (o.uav.x() >= lo && o.uav.x() <= hi) route.x.push_back(o.uav.x()), route.y.push_back(o.uav.y());
   for (const auto& d : ev.doas) {
-    trig.x.push_back(d.origin.x()), trig.y.push_back(d.origin.y());  // every trigger the Responder observed
+    observed.x.push_back(d.origin.x()), observed.y.push_back(d.origin.y());
+    for (const auto& t : ev.triggers)
+      if (t.t_trig == d.t_trig) {
+        trig.x.push_back(d.origin.x()), trig.y.push_back(d.origin.y());
+        trig_dre.x.push_back(d.origin.x()), trig_dre.y.push_back(t.d_re);
+      }
     if (!d.usable) continue;
     // From the observer to its closest approach to the true victim, projected on the ground.
     const double reach = std::max(1.0, (truth.victim - d.origin).dot(d.direction));
@@ -180,12 +189,12 @@ void WriteFlyoverPlot(const fs::path& png, const Truth& truth, const Events& ev,
     for (double v : {d.origin.x(), end.x(), kNan}) rays.x.push_back(v);
     for (double v : {d.origin.y(), end.y(), kNan}) rays.y.push_back(v);
   }
-  std::vector<PlotSeries> top = {route, rays, trig, victim};
+  std::vector<PlotSeries> top = {route, rays, observed, trig, victim};
   if (!ev.positions.empty()) {
     const auto& p = ev.positions.back().position;
     top.push_back({"final estimate", {p.x()}, {p.y()}, "points pt 2 ps 2.5"});
   }
-  PlotPanel map("Route, triggers and usable rays (top view)", "x (m)", "y (m)", false, top);
+  PlotPanel map("Route, Responder observations, triggers and usable rays (top view)", "x (m)", "y (m)", false, top);
 
   PlotSeries snr{"victim SNR at mic 0 (dB)", {}, {}, "linespoints pt 7 ps 0.5"};
   PlotSeries dre{"max D_{re}", {}, {}, "linespoints pt 7 ps 0.5"};
@@ -199,8 +208,9 @@ void WriteFlyoverPlot(const fs::path& png, const Truth& truth, const Events& ev,
     if (std::isfinite(obs_error[i])) err.x.push_back(x), err.y.push_back(std::max(obs_error[i], 1e-2));
   }
   PlotPanel snr_panel("Received SNR along the route", "UAV x (m)", "SNR (dB)", false, {snr});
-  PlotPanel dre_panel("Sentinel score along the route", "UAV x (m)", "D_{re}", false,
-                      {dre, {"D_{th}", {x_min, x_max}, {threshold, threshold}, "lines dashtype 2"}});
+  std::vector<PlotSeries> dre_series = {dre, {"D_{th}", {x_min, x_max}, {threshold, threshold}, "lines dashtype 2"}};
+  if (!trig_dre.x.empty()) dre_series.push_back(trig_dre);
+  PlotPanel dre_panel("Sentinel score along the route (max D_{re} per hover point)", "UAV x (m)", "D_{re}", false, dre_series);
   const bool any_fix = !err.x.empty();
   if (!any_fix) err = {"no position fix", {x_min, x_max}, {-1, -1}, "lines"};  // keeps gnuplot's ranges defined
   PlotPanel err_panel("Localisation error along the route", "UAV x (m)", "error (m)", any_fix, {err});
