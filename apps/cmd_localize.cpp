@@ -154,9 +154,10 @@ void RegisterLocalizeCommands(CLI::App& app, GlobalOptions& global) {
   static RunArgs r;
   auto* run = app.add_subcommand(
       "run",
-      "the onboard chain over a multi-channel recording: the Sentinel on mic 0, the Responder's DoA on each trigger, "
-      "the continuous localisation over all rays; one JSON object per line (window, trigger, doa, position, no_fix, "
-      "summary) to --out");
+      "the onboard chain over a multi-channel recording: the Sentinel on mic 0; the Responder's DoA on every window "
+      "scored above D_th and, once a trigger has woken it, on every window from search.awake_seconds before it (as far "
+      "as the ring buffer holds) to search.awake_seconds after it; the continuous localisation over all rays; one JSON "
+      "object per line (window, trigger, doa, position, no_fix, summary) to --out");
   run->add_option("--model", r.model, "exported model (skyear export)")->required()->check(CLI::ExistingFile);
   run->add_option("--array", r.array, "array config (configs/arrays/*.yaml): mic positions, rate")->required()->check(CLI::ExistingFile);
   run->add_option("--input", r.input, "M-channel recording at the array's rate (e.g. simulate-flight's array.wav)")
