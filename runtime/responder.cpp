@@ -93,11 +93,8 @@ Responder::Responder(const ArrayConfig& array, const ResponderOptions& options)
     cross_sum_.assign(num_mics, std::vector<std::complex<double>>(bins, 0.0));
     noise_cross_.assign(num_mics, std::vector<std::complex<float>>(bins, 0.0f));
   }
-  if (from_background_) {
-    background_cross_.assign(num_mics, std::vector<std::complex<double>>(bins, 0.0));
-    if (snr_weight_ != SnrWeight::kNone) background_power_.assign(num_mics, std::vector<double>(bins, 0.0));
-  }
   if (snr_weight_ != SnrWeight::kNone) {
+    power_sum_.assign(num_mics, std::vector<double>(bins, 0.0));
     noise_power_.assign(num_mics, std::vector<double>(bins, 0.0));
     window_power_.assign(num_mics, std::vector<double>(bins, 0.0));
     bin_weights_.assign(num_mics, std::vector<float>(bins, 0.0f));
@@ -110,9 +107,13 @@ int64_t Responder::history_samples() const {
   return window_samples() + (noise_aware_ && !from_background_ ? gap_samples_ + noise_samples_ : 0);
 }
 
+void Responder::ClearNoiseSums() {
+  for (auto& c : cross_sum_) std::fill(c.begin(), c.end(), 0.0);
+  for (auto& p : power_sum_) std::fill(p.begin(), p.end(), 0.0);
+}
+
 void Responder::ResetBackground() {
-  for (auto& c : background_cross_) std::fill(c.begin(), c.end(), 0.0);
-  for (auto& p : background_power_) std::fill(p.begin(), p.end(), 0.0);
+  ClearNoiseSums();
   background_weight_ = 0.0;
   background_blocks_ = 0;
   cleared_begin_ = cleared_end_ = -1;
@@ -139,39 +140,38 @@ void Responder::NoteBackground(const RingBuffer& ring, int64_t begin_sample, int
     }
     for (int m = 0; m < array_.num_mics(); ++m) pointers_[m] = samples[m].data();
     gcc_.Transform(pointers_);
-    AccumulateBackgroundBlock();
+    // Forgetting: each block's weight falls by exp(-block / memory) per later block.
+    const double decay = std::exp(-static_cast<double>(block) / array_.sample_rate / options_.noise_memory_seconds);
+    AccumulateNoiseBlock(decay);
+    background_weight_ = decay * background_weight_ + 1.0;
+    ++background_blocks_;
   }
 }
 
-void Responder::AccumulateBackgroundBlock() {
+void Responder::AccumulateNoiseBlock(double decay) {
   const int num_mics = array_.num_mics(), lo = gcc_.first_bin(), hi = gcc_.last_bin();
-  const double decay = std::exp(-static_cast<double>(window_samples()) / array_.sample_rate / options_.noise_memory_seconds);
   const auto& x0 = gcc_.spectrum(0);
   for (int m = 1; m < num_mics; ++m) {
     const auto& x = gcc_.spectrum(m);
-    auto& c = background_cross_[m];
+    auto& c = cross_sum_[m];
     for (int k = lo; k <= hi; ++k)
       c[k] = decay * c[k] + std::complex<double>(x[k]) * std::conj(std::complex<double>(x0[k]));
   }
   if (snr_weight_ != SnrWeight::kNone)
     for (int m = 0; m < num_mics; ++m) {
       const auto& x = gcc_.spectrum(m);
-      auto& p = background_power_[m];
+      auto& p = power_sum_[m];
       for (int k = lo; k <= hi; ++k) p[k] = decay * p[k] + std::norm(x[k]);
     }
-  background_weight_ = decay * background_weight_ + 1.0;
-  ++background_blocks_;
 }
 
-void Responder::BackgroundEstimate() {
-  // Blocks have the window's length, so the mean is on the window's scale already.
+void Responder::SetNoiseEstimate(double scale) {
   const int num_mics = array_.num_mics(), lo = gcc_.first_bin(), hi = gcc_.last_bin();
-  const double inv = 1.0 / background_weight_;
   for (int m = 1; m < num_mics; ++m)
-    for (int k = lo; k <= hi; ++k) noise_cross_[m][k] = std::complex<float>(background_cross_[m][k] * inv);
+    for (int k = lo; k <= hi; ++k) noise_cross_[m][k] = std::complex<float>(cross_sum_[m][k] * scale);
   if (snr_weight_ != SnrWeight::kNone)
     for (int m = 0; m < num_mics; ++m) {
-      for (int k = lo; k <= hi; ++k) noise_power_[m][k] = background_power_[m][k] * inv;
+      for (int k = lo; k <= hi; ++k) noise_power_[m][k] = power_sum_[m][k] * scale;
       SmoothInBand(noise_power_[m]);
     }
 }
@@ -208,36 +208,18 @@ void Responder::SmoothInBand(std::vector<double>& power) {
 void Responder::EstimateNoise(const std::vector<std::vector<float>>& noise) {
   // Blocks of the window's length, so a rotor tone leaks into its neighbouring bins exactly
   // as it does in the window; evenly spread (overlapping if need be) over the stretch.
-  const int num_mics = array_.num_mics(), lo = gcc_.first_bin(), hi = gcc_.last_bin();
+  const int num_mics = array_.num_mics();
   const int64_t block = std::min<int64_t>(window_samples(), noise_samples_);
   const int64_t blocks = (noise_samples_ + block - 1) / block;
-  for (auto& c : cross_sum_) std::fill(c.begin(), c.end(), 0.0);
-  for (auto& p : noise_power_) std::fill(p.begin(), p.end(), 0.0);
+  ClearNoiseSums();
   for (int64_t b = 0; b < blocks; ++b) {
     const int64_t start = blocks == 1 ? 0 : b * (noise_samples_ - block) / (blocks - 1);
     for (int m = 0; m < num_mics; ++m) pointers_[m] = noise[m].data() + start;
     gcc_.Transform(pointers_, static_cast<int>(block));
-    const auto& x0 = gcc_.spectrum(0);
-    for (int m = 1; m < num_mics; ++m) {
-      const auto& x = gcc_.spectrum(m);
-      for (int k = lo; k <= hi; ++k)
-        cross_sum_[m][k] += std::complex<double>(x[k]) * std::conj(std::complex<double>(x0[k]));
-    }
-    if (snr_weight_ != SnrWeight::kNone)
-      for (int m = 0; m < num_mics; ++m) {
-        const auto& x = gcc_.spectrum(m);
-        for (int k = lo; k <= hi; ++k) noise_power_[m][k] += std::norm(x[k]);
-      }
+    AccumulateNoiseBlock(1.0);
   }
   // Spectral power grows with the length transformed: put the estimates on the window's scale.
-  const double to_window = static_cast<double>(window_samples()) / (static_cast<double>(blocks) * block);
-  for (int m = 1; m < num_mics; ++m)
-    for (int k = lo; k <= hi; ++k) noise_cross_[m][k] = std::complex<float>(cross_sum_[m][k] * to_window);
-  if (snr_weight_ != SnrWeight::kNone)
-    for (int m = 0; m < num_mics; ++m) {
-      for (int k = lo; k <= hi; ++k) noise_power_[m][k] *= to_window;
-      SmoothInBand(noise_power_[m]);
-    }
+  SetNoiseEstimate(static_cast<double>(window_samples()) / (static_cast<double>(blocks) * block));
 }
 
 void Responder::ComputeSnrWeights(std::string& note) {
@@ -310,7 +292,7 @@ Observation Responder::Observe(const RingBuffer& ring, int64_t trigger_sample, c
   bool noise_estimated = false;
   if (from_background_) {
     if (background_weight_ > 0) {
-      BackgroundEstimate();
+      SetNoiseEstimate(1.0 / background_weight_);  // blocks have the window's length: its scale already
       noise_estimated = true;
       obs.weighting = "noise-aware";
     } else {

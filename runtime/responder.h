@@ -47,21 +47,22 @@
 // victim 20-80 degrees below the array plane, a rotor source from around the array plane
 // (harmonics of 190 Hz plus as much red broadband noise, 6 dB above the victim; 3% faster
 // in the window than in the noise stretch, so its tones have moved) and white noise;
-// median DoA error in degrees over 20 seeded directions per column:
+// median DoA error in degrees over 20 seeded directions per column (with the |u| = 1 DoA
+// of runtime/doa.h):
 //   victim / white noise:        +10 dB   0 dB  -5 dB  -10 dB  all four
 //   circular7 (non-planar)
-//     phat                         1.69   2.04   1.42   2.90   2.05
-//     noise-aware                  1.31   0.99   1.85   2.19   1.59
-//     noise-aware + wiener         0.71   0.80   1.63   3.67   1.22
-//     noise-aware + ml             0.60   1.17   2.26   5.10   1.57
+//     phat                         1.24   1.67   1.28   3.05   1.75
+//     noise-aware                  1.03   0.76   1.33   1.56   1.10
+//     noise-aware + wiener         0.63   0.52   1.21   2.26   0.92
+//     noise-aware + ml             0.33   0.75   1.69   4.34   1.14
 //   flat ring (planar)
 //     phat                         1.93   2.28   1.52   3.29   2.27
 //     noise-aware                  1.42   0.99   1.10   1.90   1.25
 //     noise-aware + wiener         0.80   0.68   1.08   2.08   0.93
 //     noise-aware + ml             0.47   0.87   1.21   5.46   1.03
 // The subtraction helps over the SNRs taken together and most at the lowest (-10 dB, both
-// arrays: 3.16 -> 1.98 degrees). An SNR weight on top halves the error at high SNR but
-// makes the low-SNR end worse (-10 dB: 3.20 wiener, 5.44 ml), presumably because its
+// arrays: 3.22 -> 1.68 degrees). An SNR weight on top halves the error at high SNR but
+// makes the low-SNR end worse (-10 dB: 2.23 wiener, 5.37 ml), presumably because its
 // weights come from noisy per-bin SNR estimates and suppress the faint high-frequency bins
 // that carry most of the delay. A far victim is heard at low SNR and a near one is located
 // well either way, so the default takes the better low end. (The first design tried, an
@@ -236,10 +237,12 @@ class Responder {
   enum class SnrWeight { kNone, kWiener, kMl };
   // noise_cross_ (and noise_power_ for an SNR weight) from the noise stretch.
   void EstimateNoise(const std::vector<std::vector<float>>& noise);
-  // Adds the block in gcc_'s spectra to the forgetting average of the background.
-  void AccumulateBackgroundBlock();
-  // noise_cross_ (and noise_power_) from that average.
-  void BackgroundEstimate();
+  // cross_sum_ (and power_sum_) = decay x themselves + the block in gcc_'s spectra: decay 1
+  // sums a noise stretch's blocks, decay < 1 keeps the background's forgetting average.
+  void AccumulateNoiseBlock(double decay);
+  void ClearNoiseSums();
+  // noise_cross_ (and noise_power_, smoothed) = scale x the sums.
+  void SetNoiseEstimate(double scale);
   void SmoothInBand(std::vector<double>& power);
   // bin_weights_ from noise_power_ and the window's spectra, which gcc_ must hold; a pair
   // left without an SNR weight is added to `note`.
@@ -252,16 +255,16 @@ class Responder {
   bool noise_aware_;
   bool from_background_;  // noise_source == "background"
   SnrWeight snr_weight_;
-  // The background average: per mic, per bin, sums decayed by exp(-block / memory) per
-  // block, and the decayed count of blocks they hold.
-  std::vector<std::vector<std::complex<double>>> background_cross_;
-  std::vector<std::vector<double>> background_power_;
+  // "background": the decayed count of blocks in cross_sum_ / power_sum_.
   double background_weight_ = 0.0;
   int64_t background_blocks_ = 0;
   int64_t cleared_begin_ = -1, cleared_end_ = -1;  // the cleared stretch being collected
   int64_t background_until_ = 0;                    // samples before this are in the average
   int smoothing_half_width_;  // bins either side in the frequency smoothing
-  std::vector<std::vector<std::complex<double>>> cross_sum_;   // per mic, per bin
+  // Noise sums per mic, per bin: of the current noise stretch ("before-window"), or the
+  // background's average, decayed by exp(-block / memory) per block ("background").
+  std::vector<std::vector<std::complex<double>>> cross_sum_;
+  std::vector<std::vector<double>> power_sum_;                 // SNR weights only
   std::vector<std::vector<std::complex<float>>> noise_cross_;  // per mic (0 unused): N_m0 on the window's scale
   std::vector<std::vector<double>> noise_power_;   // per mic, per bin: N_m
   std::vector<std::vector<double>> window_power_;  // per mic, per bin: P_m, then the SNR

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
@@ -171,12 +172,7 @@ void SearchPipeline::InputFinished() {
   RunResponder();
   // No trigger can reach back any more: the held background goes into the noise estimate
   // (for a stream that goes on after a pause, e.g. a Reset-free reconnect).
-  while (!held_background_.empty()) {
-    const HeldBackground h = held_background_.front();
-    held_background_.pop_front();
-    CpuClock clock(&compute_.background_cpu_s);
-    responder_.NoteBackground(ring_, h.begin, h.end);
-  }
+  ReleaseBackground(std::numeric_limits<int64_t>::max());
   for (const auto& t : pending_)
     spdlog::warn("run: window ({}) at {:.2f} s not observed: the stream ended before its post window ({} s)", t.from, t.t,
                  options_.responder.post_seconds);
@@ -255,7 +251,11 @@ void SearchPipeline::NoteWindow(const SentinelWindow& window, bool background, b
   } else {
     held_background_.push_back({std::max(begin, anomalous_end_), end, end});
   }
-  while (!held_background_.empty() && held_background_.front().clip_end <= begin - reach) {
+  ReleaseBackground(begin - reach);
+}
+
+void SearchPipeline::ReleaseBackground(int64_t clips_ending_by) {
+  while (!held_background_.empty() && held_background_.front().clip_end <= clips_ending_by) {
     const HeldBackground h = held_background_.front();
     held_background_.pop_front();
     CpuClock clock(&compute_.background_cpu_s);

@@ -125,6 +125,8 @@ class SearchPipeline {
   // A window the Sentinel scored: background for the Responder's noise estimate or not (a
   // triggering one also takes back the background its retroactive reach covers).
   void NoteWindow(const SentinelWindow& window, bool background, bool triggering);
+  // Notes the held background clips ending by this sample, oldest first.
+  void ReleaseBackground(int64_t clips_ending_by);
   void AlwaysOnResponder();
 
   const ArrayConfig& array_;

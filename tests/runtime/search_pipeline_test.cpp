@@ -80,6 +80,13 @@ test::TempDir* SearchPipelineTest::dir_ = nullptr;
 test::TinyFlight* SearchPipelineTest::flight_ = nullptr;
 ExportedModel* SearchPipelineTest::model_ = nullptr;
 
+// Events compared as sets: where a DoA falls among the window events depends on when its
+// window arrived.
+std::vector<std::string> Sorted(std::vector<std::string> v) {
+  std::sort(v.begin(), v.end());
+  return v;
+}
+
 int Count(const std::vector<std::string>& lines, const std::string& type) {
   int n = 0;
   for (const auto& l : lines) n += l.find("\"type\":\"" + type + "\"") != std::string::npos ? 1 : 0;
@@ -112,11 +119,7 @@ TEST_F(SearchPipelineTest, RandomChunksGiveTheEventsOfOneChunk) {
   EXPECT_EQ(from_trigger, Observable(offline, "trigger", options));
   // The same events with the same values; where a DoA falls among the window events depends
   // on when the post window arrived, so they are compared as sets.
-  auto sorted = [](std::vector<std::string> v) {
-    std::sort(v.begin(), v.end());
-    return v;
-  };
-  for (uint64_t seed : {1, 2, 3}) EXPECT_EQ(sorted(Events(AlwaysTrigger(), seed)), sorted(offline)) << "chunk seed " << seed;
+  for (uint64_t seed : {1, 2, 3}) EXPECT_EQ(Sorted(Events(AlwaysTrigger(), seed)), Sorted(offline)) << "chunk seed " << seed;
 }
 
 TEST_F(SearchPipelineTest, ObservingTriggersOnlyGivesOneDoaPerTrigger) {
@@ -177,12 +180,8 @@ TEST_F(SearchPipelineTest, ATriggerWakesTheResponderForTheWindowsAroundIt) {
   // Streaming equals offline here too, with a ring buffer short enough (6 s, a 1.1 s reach)
   // that the held background and the retroactive windows are read near its oldest end.
   o.ring_seconds = 6.0;
-  auto sorted = [](std::vector<std::string> v) {
-    std::sort(v.begin(), v.end());
-    return v;
-  };
-  const auto short_ring = sorted(Events(o, 0));
-  for (uint64_t seed : {4, 5}) EXPECT_EQ(sorted(Events(o, seed)), short_ring) << "chunk seed " << seed;
+  const auto short_ring = Sorted(Events(o, 0));
+  for (uint64_t seed : {4, 5}) EXPECT_EQ(Sorted(Events(o, seed)), short_ring) << "chunk seed " << seed;
   // Off: only the trigger's window.
   o.awake_seconds = 0;
   EXPECT_EQ(Count(Events(o, 0), "doa"), 1);
