@@ -45,11 +45,14 @@ configure_file(core/version.h.in ${CMAKE_BINARY_DIR}/generated/skyear/version.h 
 add_subdirectory(core)       # errors, options/YAML, files, RNG, logging
 add_subdirectory(audio)      # decode/encode, resample, level calibration
 add_subdirectory(frontend)   # STFT, mel filterbank, log-Mel, patches
-add_subdirectory(datasets)   # corpora, mixer, test audio, synthetic corpus, feature store, loader
+add_subdirectory(datasets)   # corpora, splits, mixer, test audio, synthetic corpus, feature store
+add_subdirectory(sim)        # array scene and flight simulator: config, route, render, truth
 add_subdirectory(model)      # the MAE (TorchScript module built from C++)
-add_subdirectory(train)      # the trainer and its checkpoints
-add_subdirectory(calibrate)  # thresholds, the detection experiment, baselines
-add_subdirectory(runtime)    # what flies: exported model, Sentinel, ring buffer (Responder to come)
+add_subdirectory(train)      # the trainer, its LibTorch dataset, checkpoints, sweep, launcher
+add_subdirectory(calibrate)  # thresholds on held-out audio: test-audio sets, scoring, metrics, policies
+add_subdirectory(baselines)  # band-energy detector, DCASE dense autoencoder
+add_subdirectory(runtime)    # what flies: exported model, Sentinel, ring buffer, Responder, localiser
+add_subdirectory(evaluation) # detection experiment, unseen corpus, flight evaluation, detect figure
 add_subdirectory(export)     # calibrated checkpoint -> frozen TorchScript archive + metadata
 add_subdirectory(apps)       # the `skyear` program
 

@@ -1,4 +1,4 @@
 # apps: the one command-line program, `skyear`, a thin layer over the libraries.
 add_executable(skyear skyear.cpp cmd_calibrate.cpp cmd_data.cpp cmd_export.cpp cmd_flight.cpp cmd_localize.cpp cmd_runtime.cpp cmd_train.cpp)
-target_link_libraries(skyear PRIVATE skyear_datasets skyear_train skyear_calibrate skyear_export skyear_runtime CLI11::CLI11 ${TORCH_LIBRARIES})
+target_link_libraries(skyear PRIVATE skyear_datasets skyear_sim skyear_train skyear_calibrate skyear_evaluation skyear_export skyear_runtime CLI11::CLI11 ${TORCH_LIBRARIES})
 skyear_torch_sources(skyear cmd_localize.cpp cmd_runtime.cpp)

@@ -4,7 +4,7 @@
 
 #include "apps/commands.h"
 #include "calibrate/calibrator.h"
-#include "calibrate/evaluator.h"
+#include "evaluation/evaluator.h"
 
 namespace skyear {
 

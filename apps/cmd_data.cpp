@@ -7,8 +7,6 @@
 #include <nlohmann/json.hpp>
 
 #include "apps/commands.h"
-#include "calibrate/audio_set.h"
-#include "calibrate/calibrator.h"
 #include "core/error.h"
 #include "core/files.h"
 #include "core/options.h"
@@ -21,6 +19,7 @@
 #include "datasets/mixer.h"
 #include "datasets/synth_corpus.h"
 #include "datasets/test_audio_set.h"
+#include "evaluation/unseen_corpus.h"
 #include "frontend/log_mel.h"
 #include "skyear/version.h"
 #include "train/checkpoint_state.h"
@@ -135,31 +134,11 @@ void RunFeatures(const FeatureArgs& a, const GlobalOptions& g) {
             << " dB, std " << store.norm_std << " dB; provenance " << store.provenance_json << "\n";
 }
 
-// The corpus narrowed to the recordings that neither trained nor calibrated the model of
-// `calibration_file`: the data `skyear evaluate` draws from.
-Corpus UnseenCorpus(const Corpus& corpus, const LoadedConfig& config, const std::string& scenario_arg,
-                    const std::string& calibration_file, std::string* note) {
-  const CalibrationRecord calib = ReadCalibration(calibration_file);
-  const TrainedModelInfo model = ReadTrainedModelInfo(calib.checkpoint);
-  const std::string scenario = config.LoadScenario(scenario_arg).name;
-  if (scenario != calib.scenario)
-    throw InputError("--unseen-by " + calibration_file + ": a calibration of scenario " + calib.scenario + ", not " + scenario);
-  const UnseenPools p = UnseenRecordings(corpus.ForScenario(scenario), TrainingFiles(model), calib.background_files,
-                                         calib.victim_files, corpus.origin);
-  Corpus out;
-  out.origin = corpus.origin;
-  for (const auto* pool : {&p.uav, &p.ambience, &p.victims}) out.entries.insert(out.entries.end(), pool->begin(), pool->end());
-  *note = "only recordings unseen by " + calib.checkpoint.string() + " and its calibration " + calibration_file + " (" +
-          std::to_string(p.uav.size()) + " UAV, " + std::to_string(p.ambience.size()) + " ambience, " +
-          std::to_string(p.victims.size()) + " victim)";
-  return out;
-}
-
 void RunMix(const MixArgs& a, const GlobalOptions& g) {
   const LoadedConfig config = LoadConfig(a.config, g.overrides);
   std::string note;
   const Corpus corpus = a.unseen_by.empty() ? LoadManifest(a.manifest)
-                                            : UnseenCorpus(LoadManifest(a.manifest), config, a.scenario, a.unseen_by, &note);
+                                            : UnseenCorpus(LoadManifest(a.manifest), config.LoadScenario(a.scenario).name, a.unseen_by, &note);
   MixRequest r;
   r.recordings_note = note;
   r.scenario = a.scenario;

@@ -1,12 +1,12 @@
 // The simulate-flight subcommand: renders a flight config (configs/flights/) from a corpus
-// into array.wav + poses.csv + truth.json; a thin layer over datasets/flight.h.
+// into array.wav + poses.csv + truth.json; a thin layer over sim/flight.h.
 #include <cstdio>
 #include <iostream>
 
 #include "apps/commands.h"
 #include "core/error.h"
 #include "datasets/corpus.h"
-#include "datasets/flight.h"
+#include "sim/flight.h"
 
 namespace skyear {
 namespace {

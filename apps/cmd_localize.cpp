@@ -1,7 +1,7 @@
 // The localisation subcommands: `run` (Sentinel -> Responder -> localiser over a
 // multi-channel recording and its pose log) and `evaluate-flight` (events against a
 // simulated flight's truth). Thin layers over runtime/search_pipeline and
-// calibrate/flight_evaluation.
+// evaluation/flight_evaluation.
 #include <spdlog/spdlog.h>
 
 #include <cstdio>
@@ -12,7 +12,7 @@
 
 #include "apps/commands.h"
 #include "audio/audio_file.h"
-#include "calibrate/flight_evaluation.h"
+#include "evaluation/flight_evaluation.h"
 #include "core/error.h"
 #include "core/files.h"
 #include "core/logging.h"

@@ -1,9 +1,5 @@
 // The `train`, `sweep` and `launch` subcommands: thin layers over skyear::Train, the sweep
 // grid and the local launcher.
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <cstdio>
 #include <iostream>
@@ -19,8 +15,6 @@
 #include "train/sweep.h"
 #include "train/train_options.h"
 #include "train/trainer.h"
-
-extern char** environ;
 
 namespace skyear {
 
@@ -96,92 +90,12 @@ namespace fs = std::filesystem;
 
 namespace {
 struct SweepArgs {
-  std::string config, manifest, log_level;
+  std::string config, manifest;
   bool list = false;
   int index = -1;
   int jobs = 1;
 };
 
-int TargetEpochs(const LoadedSweep& sweep, const std::vector<std::string>& overrides) {
-  if (sweep.options.epochs > 0) return sweep.options.epochs;
-  const LoadedConfig base = LoadConfig(sweep.base_config, overrides);
-  TrainOptions t;
-  ReadOptions(base.root["train"], sweep.base_config.string(), t, "train");
-  return t.epochs;
-}
-
-void RunOne(const LoadedSweep& sweep, const SweepRun& run, const SweepArgs& a, const GlobalOptions& g, int target) {
-  const int done = CompletedEpochs(run);
-  if (done >= target) {
-    std::printf("sweep: run %d (%s, rho %.3f) complete (%d epochs), skipped\n", run.index, run.scenario.c_str(),
-                run.mask_ratio, done);
-    return;
-  }
-  TrainRequest r;
-  r.config_file = sweep.base_config;
-  r.overrides = g.overrides;
-  r.manifest = a.manifest;
-  r.scenario = run.scenario;
-  r.model_preset = sweep.options.model_preset;
-  r.mask_ratio = run.mask_ratio;
-  r.epochs = target;
-  r.seed = sweep.options.seed;
-  r.out = run.out;
-  r.resume = true;
-  r.threads = g.threads;
-  const TrainResult res = Train(r);
-  std::printf("sweep: run %d (%s, rho %.3f): best val_loss %.4f at epoch %d -> %s\n", run.index, run.scenario.c_str(),
-              run.mask_ratio, res.best_val_loss, res.best_epoch, res.out.string().c_str());
-}
-
-// Runs the incomplete runs as child processes of this program, `jobs` at a time, each with
-// threads / jobs LibTorch threads.
-void RunParallel(const LoadedSweep& sweep, const SweepArgs& a, const GlobalOptions& g, int target) {
-  std::vector<const SweepRun*> todo;
-  for (const auto& run : sweep.runs)
-    if (CompletedEpochs(run) < target) todo.push_back(&run);
-  const int per_job = std::max(1, g.threads / std::max(1, a.jobs));
-  std::map<pid_t, const SweepRun*> running;
-  std::vector<int> failed;
-  size_t next = 0;
-  std::printf("sweep: %zu of %zu runs to do, %d at a time with %d threads each\n", todo.size(), sweep.runs.size(), a.jobs,
-              per_job);
-  std::fflush(stdout);
-  while (next < todo.size() || !running.empty()) {
-    while (next < todo.size() && static_cast<int>(running.size()) < a.jobs) {
-      const SweepRun& run = *todo[next++];
-      std::vector<std::string> args = {"/proc/self/exe", "--threads", std::to_string(per_job), "--log-level",
-                                       g.log_level, "sweep",
-                                       "--config", a.config, "--manifest", a.manifest, "--index",
-                                       std::to_string(run.index)};
-      for (const auto& o : g.overrides) {
-        args.push_back("--set");
-        args.push_back(o);
-      }
-      EnsureDirectory(run.out);
-      std::vector<char*> argv;
-      for (auto& s : args) argv.push_back(s.data());
-      argv.push_back(nullptr);
-      pid_t pid;
-      if (posix_spawn(&pid, "/proc/self/exe", nullptr, nullptr, argv.data(), environ) != 0)
-        throw Error("sweep: cannot start a child process for run " + std::to_string(run.index));
-      running[pid] = &run;
-    }
-    int status = 0;
-    const pid_t pid = ::wait(&status);
-    if (pid < 0) break;
-    auto it = running.find(pid);
-    if (it == running.end()) continue;
-    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) failed.push_back(it->second->index);
-    running.erase(it);
-  }
-  if (!failed.empty()) {
-    std::string list;
-    for (int i : failed) list += (list.empty() ? "" : ", ") + std::to_string(i);
-    std::cout << WriteSweepSummary(sweep);
-    throw Error("sweep: runs failed: " + list + " (see <run>/train.log); completed runs are kept, rerun to retry");
-  }
-}
 }  // namespace
 
 void RegisterSweepCommand(CLI::App& app, GlobalOptions& global) {
@@ -207,16 +121,24 @@ void RegisterSweepCommand(CLI::App& app, GlobalOptions& global) {
       return;
     }
     if (a.manifest.empty()) throw CLI::RequiredError("--manifest");
-    const int target = TargetEpochs(sweep, global.overrides);
-    a.log_level = global.log_level;
+    const int target = SweepTargetEpochs(sweep, global.overrides);
     if (a.index >= 0) {
       if (a.index >= static_cast<int>(sweep.runs.size()))
         throw ConfigError("--index " + std::to_string(a.index) + ": the grid has runs 0.." +
                           std::to_string(sweep.runs.size() - 1));
-      RunOne(sweep, sweep.runs[a.index], a, global, target);
+      TrainSweepRun(sweep, sweep.runs[a.index], {a.manifest, global.overrides, global.threads}, target);
       return;
     }
-    RunParallel(sweep, a, global, target);
+    TrainSweepInParallel(sweep, target, a.jobs, global.threads, [&](const SweepRun& run, int threads) {
+      std::vector<std::string> argv = {"/proc/self/exe", "--threads", std::to_string(threads), "--log-level",
+                                       global.log_level, "sweep", "--config", a.config, "--manifest", a.manifest,
+                                       "--index", std::to_string(run.index)};
+      for (const auto& o : global.overrides) {
+        argv.push_back("--set");
+        argv.push_back(o);
+      }
+      return SweepChildCommand{"/proc/self/exe", argv};
+    });
     std::cout << WriteSweepSummary(sweep) << "sweep: summary in " << (fs::path(sweep.options.out) / "summary.csv").string()
               << "\n";
   });

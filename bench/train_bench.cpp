@@ -14,7 +14,7 @@
 #include "core/options.h"
 #include "datasets/audio_pool.h"
 #include "datasets/data_config.h"
-#include "datasets/torch_dataset.h"
+#include "train/torch_dataset.h"
 #include "model/mae.h"
 #include "train/optimizer.h"
 

@@ -1,14 +1,12 @@
-// Options of calibration and evaluation (the `calibrate:` and `evaluate:` sections of a
-// config): how the labelled test-audio sets are built and scored, the threshold policy,
-// and the baselines evaluated beside the MAE.
+// Options of calibration (the `calibrate:` section of a config): how the labelled
+// test-audio sets are built and scored, the candidate scorings and the threshold policy.
+// The detection experiment's own options are evaluation/evaluate_options.h.
 #pragma once
 
 #include <cstdint>
 #include <string>
 #include <vector>
 
-#include "calibrate/band_energy.h"
-#include "calibrate/dense_autoencoder.h"
 #include "calibrate/threshold_policy.h"
 
 namespace skyear {
@@ -42,24 +40,6 @@ struct CalibrateOptions {
     v("score_spaces", score_spaces);
     v("seed", seed);
     v("batch_size", batch_size);
-  }
-  void Validate() const;
-};
-
-struct EvaluateOptions {
-  int count = 100;  // test audios with a victim per height, and victim-free audios
-  int64_t seed = 0;
-  std::vector<std::string> baselines = {"band-energy", "dense-ae"};
-  BandEnergyOptions band_energy;
-  DenseAutoencoderOptions dense_ae;
-
-  template <class V>
-  void Visit(V& v) {
-    v("count", count);
-    v("seed", seed);
-    v("baselines", baselines);
-    v("band_energy", band_energy);
-    v("dense_ae", dense_ae);
   }
   void Validate() const;
 };

@@ -44,20 +44,11 @@ void CalibrateOptions::Validate() const {
   if (batch_size < 1) throw ConfigError("calibrate.batch_size: expected >= 1");
 }
 
-void EvaluateOptions::Validate() const {
-  if (count < 1) throw ConfigError("evaluate.count (--count): expected >= 1, got " + std::to_string(count));
-  for (const auto& b : baselines) RequireOneOf(b, {"band-energy", "dense-ae"}, "evaluate.baselines");
-  band_energy.Validate();
-}
-
 HarnessConfig LoadHarnessConfig(const fs::path& file, const std::vector<std::string>& overrides) {
   HarnessConfig h;
   h.config = LoadConfig(file, overrides);
   ReadOptions(h.config.root["calibrate"], file.string(), h.calibrate, "calibrate");
-  ReadOptions(h.config.root["evaluate"], file.string(), h.evaluate, "evaluate");
   h.calibrate.Validate();
-  h.evaluate.Validate();
-  h.evaluate.dense_ae.Validate(h.config.data.frontend.n_frames);
   return h;
 }
 

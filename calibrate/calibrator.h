@@ -18,11 +18,10 @@
 
 namespace skyear {
 
-// The config file with its calibrate/evaluate sections read and validated.
+// The config file with its calibrate section read and validated.
 struct HarnessConfig {
   LoadedConfig config;
   CalibrateOptions calibrate;
-  EvaluateOptions evaluate;
 };
 HarnessConfig LoadHarnessConfig(const std::filesystem::path& file, const std::vector<std::string>& overrides);
 

@@ -1,23 +1,18 @@
-// The local launcher (see launch.h): fork + exec of N ranks, signals taken synchronously
-// with sigtimedwait so forwarding and reaping happen in one loop without handlers.
+// The local launcher (see launch.h): the ranks are children of one process pool
+// (core/process_pool.h), all started at once; the first that fails stops the others.
 #include "train/launch.h"
 
 #include <arpa/inet.h>
 #include <netinet/in.h>
-#include <signal.h>
 #include <spdlog/spdlog.h>
-#include <sys/prctl.h>
 #include <sys/socket.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cstring>
-#include <map>
-#include <optional>
 
 #include "core/error.h"
+#include "core/process_pool.h"
 
 extern char** environ;
 
@@ -51,26 +46,6 @@ int FreePort(const std::string& addr) {
 }
 
 namespace {
-using Clock = std::chrono::steady_clock;
-
-std::string HowItEnded(int status) {
-  if (WIFEXITED(status)) return "exited with code " + std::to_string(WEXITSTATUS(status));
-  if (WIFSIGNALED(status))
-    return "was killed by signal " + std::to_string(WTERMSIG(status)) + " (" + ::strsignal(WTERMSIG(status)) + ")";
-  return "ended with status " + std::to_string(status);
-}
-
-// Restores the caller's signal mask however Launch leaves.
-class SignalMask {
- public:
-  explicit SignalMask(const sigset_t& block) { ::sigprocmask(SIG_BLOCK, &block, &old_); }
-  ~SignalMask() { ::sigprocmask(SIG_SETMASK, &old_, nullptr); }
-  const sigset_t& old() const { return old_; }
-
- private:
-  sigset_t old_;
-};
-
 bool IsLoopback(const std::string& addr) { return addr == "localhost" || addr.rfind("127.", 0) == 0 || addr == "::1"; }
 }  // namespace
 
@@ -96,100 +71,28 @@ void Launch(const LaunchOptions& options, const std::string& program, const std:
   base.push_back("LOCAL_WORLD_SIZE=" + std::to_string(options.nproc));
   if (!has_ifname && IsLoopback(options.master_addr)) base.push_back("GLOO_SOCKET_IFNAME=lo");
 
-  sigset_t watched;
-  sigemptyset(&watched);
-  for (int s : {SIGCHLD, SIGINT, SIGTERM, SIGHUP}) sigaddset(&watched, s);
-  const SignalMask mask(watched);  // taken with sigtimedwait below, and unblocked in the children
-
-  std::vector<std::string> argv_strings = {program};
-  argv_strings.insert(argv_strings.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (auto& a : argv_strings) argv.push_back(a.data());
-  argv.push_back(nullptr);
-
-  std::map<pid_t, int> alive;  // pid -> rank
-  const pid_t self = ::getpid();
-  auto signal_all = [&](int sig) {
-    for (const auto& [pid, rank] : alive) ::kill(pid, sig);
-  };
+  std::vector<std::string> argv = {program};
+  argv.insert(argv.end(), args.begin(), args.end());
+  std::vector<ChildProcess> ranks;
   for (int rank = 0; rank < options.nproc; ++rank) {
     std::vector<std::string> env = base;
     env.push_back("RANK=" + std::to_string(rank));
     env.push_back("LOCAL_RANK=" + std::to_string(rank));
-    std::vector<char*> envp;
-    for (auto& kv : env) envp.push_back(kv.data());
-    envp.push_back(nullptr);
-    const pid_t pid = ::fork();
-    if (pid < 0) {
-      signal_all(SIGKILL);
-      throw Error("launch: cannot start rank " + std::to_string(rank) + ": " + std::strerror(errno));
-    }
-    if (pid == 0) {
-      // Only async-signal-safe calls between fork and exec. A child outlives no launcher.
-      ::sigprocmask(SIG_SETMASK, &mask.old(), nullptr);
-      ::prctl(PR_SET_PDEATHSIG, SIGTERM);
-      if (::getppid() != self) ::_exit(126);
-      ::execve(program.c_str(), argv.data(), envp.data());
-      const char msg[] = "skyear launch: exec failed\n";
-      [[maybe_unused]] const auto n = ::write(2, msg, sizeof msg - 1);
-      ::_exit(127);
-    }
-    alive[pid] = rank;
-    spdlog::info("launch: rank {} pid {}", rank, pid);
+    ranks.push_back({"rank " + std::to_string(rank), program, argv, env});
   }
-
-  struct Failure {
-    int rank;
-    pid_t pid;
-    std::string how;
-  };
-  std::optional<Failure> failure;
-  int interrupted = 0;
-  std::optional<Clock::time_point> kill_at;  // SIGKILL whoever is left then
-  while (!alive.empty()) {
-    timespec tick{0, 200 * 1000 * 1000};
-    siginfo_t info;
-    const int sig = ::sigtimedwait(&watched, &info, &tick);
-    if (sig == SIGINT || sig == SIGTERM || sig == SIGHUP) {
-      if (!interrupted) {
-        interrupted = sig;
-        spdlog::warn("launch: {}: forwarding it to the {} running rank(s)", ::strsignal(sig), alive.size());
-        signal_all(sig);
-        kill_at = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(options.grace_s));
-      } else {
-        signal_all(SIGKILL);  // a second interrupt: no more patience
-      }
-    }
-    for (auto it = alive.begin(); it != alive.end();) {
-      int status = 0;
-      if (::waitpid(it->first, &status, WNOHANG) != it->first) {
-        ++it;
-        continue;
-      }
-      const int rank = it->second;
-      const pid_t pid = it->first;
-      it = alive.erase(it);
-      if (WIFEXITED(status) && WEXITSTATUS(status) == 0) {
-        spdlog::debug("launch: rank {} finished", rank);
-        continue;
-      }
-      if (failure || interrupted) continue;
-      failure = Failure{rank, pid, HowItEnded(status)};
-      spdlog::error("launch: rank {} (pid {}) {}; stopping the {} running rank(s)", rank, pid, failure->how, alive.size());
-      signal_all(SIGTERM);
-      kill_at = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(options.grace_s));
-    }
-    if (kill_at && Clock::now() >= *kill_at && !alive.empty()) {
-      spdlog::warn("launch: {} ranks still running {} s after SIGTERM: SIGKILL", alive.size(), options.grace_s);
-      signal_all(SIGKILL);
-      kill_at.reset();
-    }
+  ProcessPoolOptions pool;
+  pool.max_running = options.nproc;
+  pool.stop_on_failure = true;
+  pool.grace_s = options.grace_s;
+  const ProcessPoolResult r = RunProcessPool(ranks, pool);
+  if (r.interrupted_by)
+    throw Error(std::string("launch: interrupted by ") + ::strsignal(r.interrupted_by) +
+                "; the signal was forwarded to every rank");
+  if (r.first_failure) {
+    const ChildOutcome& o = r.outcomes[*r.first_failure];
+    throw Error("launch: " + o.label + " of " + std::to_string(options.nproc) + " (pid " + std::to_string(o.pid) + ") " +
+                o.how + "; the other ranks were stopped");
   }
-  if (interrupted)
-    throw Error(std::string("launch: interrupted by ") + ::strsignal(interrupted) + "; the signal was forwarded to every rank");
-  if (failure)
-    throw Error("launch: rank " + std::to_string(failure->rank) + " of " + std::to_string(options.nproc) + " (pid " +
-                std::to_string(failure->pid) + ") " + failure->how + "; the other ranks were stopped");
 }
 
 }  // namespace skyear

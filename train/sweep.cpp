@@ -1,13 +1,21 @@
 // The masking-ratio sweep grid and its summary (see sweep.h).
 #include "train/sweep.h"
 
+#include <algorithm>
 #include <cmath>
+#include <csignal>
+#include <cstring>
+#include <iostream>
 #include <cstdio>
 #include <sstream>
 
 #include "core/error.h"
 #include "core/files.h"
 #include "core/options.h"
+#include "core/process_pool.h"
+#include "datasets/data_config.h"
+#include "train/train_options.h"
+#include "train/trainer.h"
 #include "train/checkpoint_state.h"
 
 namespace skyear {
@@ -75,6 +83,71 @@ std::string WriteSweepSummary(const LoadedSweep& sweep) {
   }
   WriteTextFileAtomic(fs::path(sweep.options.out) / "summary.csv", csv.str());
   return table.str();
+}
+
+int SweepTargetEpochs(const LoadedSweep& sweep, const std::vector<std::string>& overrides) {
+  if (sweep.options.epochs > 0) return sweep.options.epochs;
+  const LoadedConfig base = LoadConfig(sweep.base_config, overrides);
+  TrainOptions t;
+  ReadOptions(base.root["train"], sweep.base_config.string(), t, "train");
+  return t.epochs;
+}
+
+void TrainSweepRun(const LoadedSweep& sweep, const SweepRun& run, const SweepRunRequest& request, int target) {
+  const int done = CompletedEpochs(run);
+  if (done >= target) {
+    std::printf("sweep: run %d (%s, rho %.3f) complete (%d epochs), skipped\n", run.index, run.scenario.c_str(),
+                run.mask_ratio, done);
+    return;
+  }
+  TrainRequest r;
+  r.config_file = sweep.base_config;
+  r.overrides = request.overrides;
+  r.manifest = request.manifest;
+  r.scenario = run.scenario;
+  r.model_preset = sweep.options.model_preset;
+  r.mask_ratio = run.mask_ratio;
+  r.epochs = target;
+  r.seed = sweep.options.seed;
+  r.out = run.out;
+  r.resume = true;
+  r.threads = request.threads;
+  const TrainResult res = Train(r);
+  std::printf("sweep: run %d (%s, rho %.3f): best val_loss %.4f at epoch %d -> %s\n", run.index, run.scenario.c_str(),
+              run.mask_ratio, res.best_val_loss, res.best_epoch, res.out.string().c_str());
+}
+
+void TrainSweepInParallel(const LoadedSweep& sweep, int target, int jobs, int threads,
+                          const std::function<SweepChildCommand(const SweepRun& run, int threads)>& command_for) {
+  if (jobs < 1) throw ConfigError("--jobs: expected >= 1, got " + std::to_string(jobs));
+  std::vector<const SweepRun*> todo;
+  for (const auto& run : sweep.runs)
+    if (CompletedEpochs(run) < target) todo.push_back(&run);
+  const int per_job = std::max(1, threads / jobs);
+  std::printf("sweep: %zu of %zu runs to do, %d at a time with %d threads each\n", todo.size(), sweep.runs.size(), jobs,
+              per_job);
+  std::fflush(stdout);
+  std::vector<ChildProcess> children;
+  for (const SweepRun* run : todo) {
+    EnsureDirectory(run->out);
+    const SweepChildCommand c = command_for(*run, per_job);
+    children.push_back({"run " + std::to_string(run->index), c.program, c.argv, std::nullopt});
+  }
+  ProcessPoolOptions pool;
+  pool.max_running = jobs;
+  pool.stop_on_failure = false;
+  const ProcessPoolResult result = RunProcessPool(children, pool);
+  if (result.interrupted_by)
+    throw Error(std::string("sweep: interrupted by ") + ::strsignal(result.interrupted_by) +
+                "; the signal was forwarded to the running runs; rerun to resume them");
+  std::string failed;
+  for (size_t i = 0; i < todo.size(); ++i)
+    if (!result.outcomes[i].ok)
+      failed += (failed.empty() ? "" : ", ") + std::to_string(todo[i]->index) + " (" + result.outcomes[i].how + ")";
+  if (!failed.empty()) {
+    std::cout << WriteSweepSummary(sweep);
+    throw Error("sweep: runs failed: " + failed + " (see <run>/train.log); completed runs are kept, rerun to retry");
+  }
 }
 
 }  // namespace skyear

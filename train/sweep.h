@@ -5,6 +5,7 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -54,5 +55,30 @@ int CompletedEpochs(const SweepRun& run);
 // Summary over the grid: summary.csv (scenario,mask_ratio,epochs,best_epoch,best_val_loss,
 // final_val_loss,out) in the sweep folder, and the same as a text table (returned).
 std::string WriteSweepSummary(const LoadedSweep& sweep);
+
+// The epoch count every run trains to: the sweep's `epochs`, else the base config's
+// train.epochs (after `overrides`).
+int SweepTargetEpochs(const LoadedSweep& sweep, const std::vector<std::string>& overrides);
+
+struct SweepRunRequest {
+  std::string manifest;                // corpus manifest CSV
+  std::vector<std::string> overrides;  // --set of the base config
+  int threads = 0;
+};
+
+// Trains run `run` of the grid to `target_epochs` in this process, resuming it, unless it
+// is complete already. Prints one line of outcome.
+void TrainSweepRun(const LoadedSweep& sweep, const SweepRun& run, const SweepRunRequest& request, int target_epochs);
+
+// Trains every incomplete run as a child process, `jobs` at a time, through the process
+// pool (core/process_pool.h). `command_for(run, threads)` gives the child's program and argv
+// (for `skyear`: the program itself with `sweep --index I`). Failed runs are collected; the
+// others go on. Throws Error naming the failed runs (completed ones are kept).
+struct SweepChildCommand {
+  std::string program;
+  std::vector<std::string> argv;
+};
+void TrainSweepInParallel(const LoadedSweep& sweep, int target_epochs, int jobs, int threads,
+                          const std::function<SweepChildCommand(const SweepRun& run, int threads)>& command_for);
 
 }  // namespace skyear

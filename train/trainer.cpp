@@ -33,7 +33,7 @@
 #include "datasets/audio_pool.h"
 #include "datasets/data_config.h"
 #include "datasets/feature_extraction.h"
-#include "datasets/torch_dataset.h"
+#include "train/torch_dataset.h"
 #include "model/mae.h"
 #include "skyear/version.h"
 #include "train/checkpoint.h"

@@ -1,5 +1,5 @@
 // Band-energy baseline (see band_energy.h).
-#include "calibrate/band_energy.h"
+#include "baselines/band_energy.h"
 
 #include <algorithm>
 #include <cmath>

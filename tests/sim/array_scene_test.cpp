@@ -1,7 +1,7 @@
-// Tests for datasets/array_scene with synthetic signals (no corpus): arrival delays against
+// Tests for sim/array_scene with synthetic signals (no corpus): arrival delays against
 // |s - r_m| / c, Doppler on a moving array, 1/d rotor spreading, plane-wave delays, the
 // levels that the rotor and ambience scaling give at mic 0, and the propagation laws.
-#include "datasets/array_scene.h"
+#include "sim/array_scene.h"
 
 #include <gtest/gtest.h>
 

@@ -1,9 +1,9 @@
-// Tests for calibrate/flight_evaluation through `skyear evaluate-flight`: on events of
+// Tests for evaluation/flight_evaluation through `skyear evaluate-flight`: on events of
 // `skyear run` over a short simulated flight, observations.csv has a row per truth
 // observation, summary.json the promised keys with DoA errors recomputed from the events,
 // and events of a known ray geometry give the expected DoA and localisation errors; a
 // malformed events file fails naming file and line, writing nothing.
-#include "calibrate/flight_evaluation.h"
+#include "evaluation/flight_evaluation.h"
 
 #include <gtest/gtest.h>
 

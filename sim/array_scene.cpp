@@ -1,5 +1,5 @@
 // Array scene simulator (see array_scene.h).
-#include "datasets/array_scene.h"
+#include "sim/array_scene.h"
 
 #include <algorithm>
 #include <cmath>

@@ -85,7 +85,7 @@ class Trajectory {
 // Kaiser-windowed sinc interpolation, normalised to unit DC gain per phase. With half_width
 // 16 and beta 10 the exact taps are off by under 1e-5 samples in delay and 1e-3 dB in gain
 // up to 0.4 x the sample rate; the table used for time-varying delays rounds the fraction to
-// the nearest 1/phases, i.e. by at most 1 / (2 phases) sample (tests/datasets/array_scene_test.cpp).
+// the nearest 1/phases, i.e. by at most 1 / (2 phases) sample (tests/sim/array_scene_test.cpp).
 struct InterpolationOptions {
   int half_width = 16;  // taps on each side; 2 x half_width taps in all
   double kaiser_beta = 10.0;

@@ -1,25 +1,23 @@
-// Flight simulation (`skyear simulate-flight`): a flight config (configs/flights/) names a
-// scenario, an array, a victim calling repeatedly at a world position, a trajectory (the
-// paper's flyover as hover points every X m, or continuous flight), the rotors and a seed.
-// From a corpus it renders what the M-channel array hears along the trajectory: the victim
-// by the array scene simulator (datasets/array_scene.h), the UAV's ego-noise from
-// body-fixed rotors, the ambience as a diffuse field of plane waves. It writes array.wav,
-// poses.csv and truth.json (and, optionally, victim-only and noise-only WAVs) atomically.
+// Flight configs (configs/flights/): a scenario, an array, a victim calling repeatedly at a
+// world position, a trajectory (the paper's flyover as hover points every X m, or continuous
+// flight), the rotors, the ambience field and a seed, read from YAML with every relative path
+// resolved against the flight file's folder.
 #pragma once
 
 #include <cstdint>
 #include <filesystem>
-#include <optional>
 #include <string>
 #include <vector>
 
 #include "audio/array.h"
-#include "datasets/array_scene.h"
-#include "datasets/corpus.h"
 #include "datasets/data_config.h"
 #include "datasets/scenario.h"
+#include "sim/array_scene.h"
 
 namespace skyear {
+
+// [x, y, z] from a validated 3-element option.
+Vec3 Vec3FromTriple(const std::vector<double>& v);
 
 // The victim: calls made of `clips_per_call` active clips of `clip_seconds` from different
 // victim recordings (picked as the paper's test-audio protocol picks them), separated by
@@ -166,62 +164,5 @@ struct LoadedFlight {
 // Throws ConfigError naming the file and the key for anything invalid (including the
 // files it names), InputError when a named file cannot be read.
 LoadedFlight LoadFlight(const std::filesystem::path& file, const std::vector<std::string>& overrides = {});
-
-struct HoverPoint {
-  int index = 0;
-  int leg = 0;  // waypoint i to i + 1
-  Vec3 position = Vec3::Zero();
-  int64_t begin_sample = 0;
-  int64_t end_sample = 0;
-};
-
-// The flight in samples: the one place where hover, transit and total sample counts are
-// derived from the options.
-struct FlightPlan {
-  Trajectory trajectory;
-  std::vector<HoverPoint> hovers;  // empty for continuous flight
-  double path_length_m = 0.0;
-
-  // Poses every 1 / rate_hz s from t = 0 to the first row at or after the end of the audio.
-  std::vector<ArrayPose> PoseTrack(double rate_hz) const;
-};
-
-FlightPlan PlanFlight(const TrajectoryOptions& options, int sample_rate);
-
-struct VictimCall {
-  int index = 0;
-  double start_s = 0.0;  // emission times
-  double end_s = 0.0;
-};
-
-// Calls from first_call_s until the first one starting at or after until_s; pause lengths
-// drawn from `seed`. Start times are rounded to the sample grid of `sample_rate`.
-std::vector<VictimCall> ScheduleVictimCalls(const VictimOptions& options, double until_s, int sample_rate,
-                                            uint64_t seed);
-
-struct FlightRequest {
-  std::filesystem::path out_dir;
-  std::optional<uint64_t> seed;  // overrides the flight's seed
-  bool write_components = false;  // also victim.wav (victim only) and noise.wav (UAV + ambience)
-  int threads = 1;
-};
-
-struct FlightSummary {
-  uint64_t seed = 0;
-  int64_t frames = 0;
-  int channels = 0;
-  int sample_rate = 0;
-  double duration_s = 0.0;
-  int hover_points = 0;
-  int victim_calls = 0;
-  double max_call_snr_db = -300.0;  // best victim call at mic 0
-  double uav_db_spl_mic0 = 0.0;     // measured active levels at mic 0
-  double ambience_db_spl_mic0 = 0.0;
-  std::string describe;  // one line of provenance
-};
-
-// Loads the scenario's recordings from `corpus`, renders the flight and writes the output
-// folder. Inputs are all read and checked before anything is written.
-FlightSummary SimulateFlight(const LoadedFlight& flight, const Corpus& corpus, const FlightRequest& request);
 
 }  // namespace skyear

@@ -1,8 +1,8 @@
-// Tests for datasets/flight: the paper's flyover as hover points, the pose track, the
+// Tests for sim/flight (config, plan, render, truth): the paper's flyover as hover points, the pose track, the
 // victim's call schedule, config errors that name file and key, and whole flights on the
 // built-in synthetic corpus (levels at mic 0, components that sum to the mix, truth.json,
 // determinism, nothing written on failure).
-#include "datasets/flight.h"
+#include "sim/flight.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-// End-to-end tests for calibrate/calibrator and calibrate/evaluator through the `skyear`
+// End-to-end tests for calibrate/calibrator and evaluation/evaluator through the `skyear`
 // program on a tiny model of the synthetic corpus: calibration and evaluation share no
 // seed, no victim and no background recording; calib.json and results.csv carry what they promise; bad
 // input (a checkpoint of another scenario, an empty victim set, a count of 0, a

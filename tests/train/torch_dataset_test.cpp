@@ -1,6 +1,6 @@
-// Tests for datasets/torch_dataset: [B, F, T] batches, bit-identical across runs and
+// Tests for train/torch_dataset: [B, F, T] batches, bit-identical across runs and
 // worker counts, from the mixer and from a feature store.
-#include "datasets/torch_dataset.h"
+#include "train/torch_dataset.h"
 
 #include <gtest/gtest.h>
 

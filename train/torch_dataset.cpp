@@ -1,5 +1,5 @@
 // LibTorch datasets (see torch_dataset.h).
-#include "datasets/torch_dataset.h"
+#include "train/torch_dataset.h"
 
 #include "core/error.h"
 

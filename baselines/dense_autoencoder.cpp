@@ -1,5 +1,5 @@
 // DCASE-style dense autoencoder baseline (see dense_autoencoder.h).
-#include "calibrate/dense_autoencoder.h"
+#include "baselines/dense_autoencoder.h"
 
 #include <spdlog/spdlog.h>
 #include <torch/torch.h>

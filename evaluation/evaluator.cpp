@@ -1,5 +1,5 @@
 // The detection experiment (see evaluator.h).
-#include "calibrate/evaluator.h"
+#include "evaluation/evaluator.h"
 
 #include <spdlog/spdlog.h>
 
@@ -11,11 +11,12 @@
 #include <sstream>
 
 #include "calibrate/audio_set.h"
-#include "calibrate/band_energy.h"
+#include "baselines/band_energy.h"
 #include "calibrate/calibrator.h"
-#include "calibrate/dense_autoencoder.h"
+#include "baselines/dense_autoencoder.h"
 #include "calibrate/mae_detector.h"
 #include "calibrate/set_metrics.h"
+#include "evaluation/evaluate_options.h"
 #include "core/error.h"
 #include "core/files.h"
 #include "core/options.h"
@@ -163,9 +164,10 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
   if (!request.calibration.empty() && request.checkpoint.empty())
     throw ConfigError("--calibration: only with --checkpoint (sweep runs use their own calib.json)");
   if (request.manifest.empty()) throw ConfigError("--manifest: expected the evaluation corpus manifest CSV");
-  HarnessConfig h = LoadHarnessConfig(request.config_file, request.overrides);
-  if (request.count) h.evaluate.count = *request.count;
-  h.evaluate.Validate();
+  const HarnessConfig h = LoadHarnessConfig(request.config_file, request.overrides);
+  EvaluateOptions eval = ReadEvaluateOptions(h.config);
+  if (request.count) eval.count = *request.count;
+  eval.Validate(h.config.data.frontend.n_frames);
   for (double hm : request.heights_m)
     if (!(hm > 0)) throw ConfigError("--heights: expected heights > 0 m, got " + std::to_string(hm));
   if (request.out.empty()) throw ConfigError("--out: expected an output folder");
@@ -196,8 +198,8 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
   summary["config_file"] = request.config_file.string();
   summary["overrides"] = request.overrides;
   summary["manifest"] = fs::absolute(request.manifest).lexically_normal().string();
-  summary["count"] = h.evaluate.count;
-  summary["seed"] = h.evaluate.seed;
+  summary["count"] = eval.count;
+  summary["seed"] = eval.seed;
   summary["scenarios"] = json::object();
 
   for (auto& [scenario_name, models] : by_scenario) {
@@ -246,13 +248,13 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
                                                         h.calibrate.batch_size, std::vector<std::string>{m.calib.score_space}));
       thresholds.push_back(m.calib.threshold);
     }
-    std::vector<std::string> baseline_names = request.baselines ? h.evaluate.baselines : std::vector<std::string>{};
+    std::vector<std::string> baseline_names = request.baselines ? eval.baselines : std::vector<std::string>{};
     std::vector<WindowDetector*> baseline_ptrs;
     std::unique_ptr<AudioPool> train_uav, train_amb;
     std::unique_ptr<TrainingMixer> train_mixer;
     for (const auto& name : baseline_names) {
       if (name == "band-energy") {
-        detectors.push_back(std::make_unique<BandEnergyDetector>(frontend, h.evaluate.band_energy));
+        detectors.push_back(std::make_unique<BandEnergyDetector>(frontend, eval.band_energy));
       } else {
         if (!train_mixer) {  // the dense AE trains on the scenario's training recordings, as the MAE did
           const Corpus tc = LoadManifest(first.info.manifest).ForScenario(scenario_name);
@@ -264,7 +266,7 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
           train_mixer = std::make_unique<TrainingMixer>(*train_uav, *train_amb, scenario, first.info.full_scale_db_spl, mo,
                                                         frontend.ClipSamples());
         }
-        detectors.push_back(std::make_unique<DenseAutoencoderDetector>(frontend, h.evaluate.dense_ae, *train_mixer, request.threads));
+        detectors.push_back(std::make_unique<DenseAutoencoderDetector>(frontend, eval.dense_ae, *train_mixer, request.threads));
       }
       baseline_ptrs.push_back(detectors.back().get());
     }
@@ -287,8 +289,8 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
       for (const auto& cs : csets) thresholds.push_back(ChooseThreshold(cs, layout, cref.threshold_options).threshold);
     }
 
-    AudioSetSpec spec{"evaluation", static_cast<uint64_t>(h.evaluate.seed),
-                      request.heights_m.empty() ? scenario.heights_m : request.heights_m, h.evaluate.count, h.evaluate.count};
+    AudioSetSpec spec{"evaluation", static_cast<uint64_t>(eval.seed),
+                      request.heights_m.empty() ? scenario.heights_m : request.heights_m, eval.count, eval.count};
     std::vector<WindowDetector*> all;
     for (auto& d : detectors) all.push_back(d.get());
     spdlog::info("evaluate {}: {} test audios x {} detectors", scenario_name, spec.total(), all.size());
@@ -367,8 +369,8 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
   std::ostringstream d;
   size_t models = 0;
   for (const auto& [name, ms] : by_scenario) models += ms.size();
-  d << models << " model(s); evaluation corpus " << request.manifest << "; " << h.evaluate.count
-    << " victim audios per height and " << h.evaluate.count << " victim-free; seed " << h.evaluate.seed << "; config "
+  d << models << " model(s); evaluation corpus " << request.manifest << "; " << eval.count
+    << " victim audios per height and " << eval.count << " victim-free; seed " << eval.seed << "; config "
     << request.config_file.string() << "; thresholds from each model's calib.json (policy "
     << by_scenario.begin()->second.front().calib.policy << "); propagation law per scenario in summary.json";
   result.describe = d.str();

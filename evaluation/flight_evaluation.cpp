@@ -1,5 +1,5 @@
 // Flight evaluation (see flight_evaluation.h).
-#include "calibrate/flight_evaluation.h"
+#include "evaluation/flight_evaluation.h"
 
 #include <Eigen/Core>
 #include <algorithm>

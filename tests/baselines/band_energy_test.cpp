@@ -1,7 +1,7 @@
-// Tests for calibrate/band_energy: a 1 kHz burst 20 dB above white noise raises the scores
+// Tests for baselines/band_energy: a 1 kHz burst 20 dB above white noise raises the scores
 // of the windows that contain it; a 6 kHz burst (outside 300-4000 Hz) does not; the
 // running floor stays near the noise energy.
-#include "calibrate/band_energy.h"
+#include "baselines/band_energy.h"
 
 #include <gtest/gtest.h>
 

@@ -1,6 +1,6 @@
 // Flight evaluation (`skyear evaluate-flight`): a run's events (runtime/search_pipeline.h,
 // written by `skyear run`) scored against the truth of a simulated flight
-// (datasets/flight.h, `skyear simulate-flight`). Per observation of the truth (a hover point,
+// (sim/flight.h, `skyear simulate-flight`). Per observation of the truth (a hover point,
 // or a stretch of continuous flight): the victim's SNR at mic 0, the Sentinel's highest D_re,
 // whether it triggered, the DoA error of the Responder's observations and the error of the
 // position known at its end. Writes observations.csv, summary.json and flyover.png (the
