@@ -7,6 +7,8 @@
 #include <ATen/CPUGeneratorImpl.h>
 
 #include <cmath>
+#include <iomanip>
+#include <locale>
 #include <numeric>
 #include <sstream>
 
@@ -17,9 +19,28 @@ namespace skyear {
 
 namespace {
 
+// A stream for TorchScript source: numbers are printed the same whatever the global C++
+// locale (no digit grouping, '.' as the decimal point).
+std::ostringstream SourceStream() {
+  std::ostringstream s;
+  s.imbue(std::locale::classic());
+  return s;
+}
+
+// A double as a TorchScript float literal that parses back to the same value: 17 significant
+// digits, independent of the C and C++ locales (std::to_string would give 6 decimals in the
+// C locale's format).
+std::string ScriptFloat(double v) {
+  std::ostringstream s = SourceStream();
+  s << std::setprecision(17) << v;
+  std::string text = s.str();
+  if (text.find_first_of(".eE") == std::string::npos) text += ".0";  // keep it a float literal
+  return text;
+}
+
 // One pre-norm Transformer block: x + attn(norm1(x)); x + mlp(norm2(x)).
 std::string BlockSource(int dim, int heads) {
-  std::ostringstream s;
+  std::ostringstream s = SourceStream();
   const int head_dim = dim / heads;
   s << "def forward(self, x: Tensor) -> Tensor:\n"
     << "    B = x.size(0)\n"
@@ -27,7 +48,7 @@ std::string BlockSource(int dim, int heads) {
     << "    h = torch.layer_norm(x, [" << dim << "], self.norm1_weight, self.norm1_bias, 1e-06, False)\n"
     << "    qkv = torch.linear(h, self.qkv_weight, self.qkv_bias).reshape(B, L, 3, " << heads << ", " << head_dim
     << ").permute(2, 0, 3, 1, 4)\n"
-    << "    attn = torch.softmax(torch.matmul(qkv[0], qkv[1].transpose(-2, -1)) * " << std::to_string(1.0 / std::sqrt(head_dim))
+    << "    attn = torch.softmax(torch.matmul(qkv[0], qkv[1].transpose(-2, -1)) * " << ScriptFloat(1.0 / std::sqrt(head_dim))
     << ", -1)\n"
     << "    h = torch.matmul(attn, qkv[2]).transpose(1, 2).reshape(B, L, " << dim << ")\n"
     << "    x = x + torch.linear(h, self.proj_weight, self.proj_bias)\n"
@@ -73,7 +94,7 @@ torch::jit::Module MakeBlock(const std::string& class_name, int dim, int heads, 
 std::string MaeSource(const MaeOptions& o, const PatchGrid& g, const MaeSizes& s) {
   const int F = g.freq_patches * g.patch, T = g.time_patches * g.patch, P = g.patch;
   const int N = s.num_patches, PP = s.patch_dim, L = s.len_keep, D = o.embed_dim, Dd = o.decoder_embed_dim;
-  std::ostringstream src;
+  std::ostringstream src = SourceStream();
   // [B, F, T] -> [B, N, P*P], patch n = fi * time_patches + ti, pixels row-major.
   src << "def patchify(self, imgs: Tensor) -> Tensor:\n"
       << "    B = imgs.size(0)\n"
@@ -112,15 +133,16 @@ std::string MaeSource(const MaeOptions& o, const PatchGrid& g, const MaeSizes& s
       << "    var = target.var(-1, True, True)\n"
       << "    target = (target - mean) / torch.sqrt(var + 1e-06)\n"
       << "    return ((pred - target) ** 2).mean(-1)\n\n";
-  // Masking by argsort of noise: the len_keep smallest are visible.
+  // Masking by argsort of noise: the len_keep smallest are visible. The mask is made on the
+  // input's device and in its dtype.
   src << "def run(self, imgs: Tensor, noise: Tensor) -> Tuple[Tensor, Tensor, Tensor]:\n"
       << "    B = imgs.size(0)\n"
       << "    ids_shuffle = torch.argsort(noise, 1)\n"
       << "    ids_restore = torch.argsort(ids_shuffle, 1)\n"
       << "    latent = self.encode(self.embed(imgs), ids_shuffle[:, :" << L << "])\n"
       << "    pred = self.decode(latent, ids_restore)\n"
-      << "    mask = torch.cat([torch.zeros([B, " << L << "], dtype=imgs.dtype), torch.ones([B, " << N - L
-      << "], dtype=imgs.dtype)], 1)\n"
+      << "    mask = torch.cat([torch.zeros([B, " << L << "], dtype=imgs.dtype, device=imgs.device), torch.ones([B, " << N - L
+      << "], dtype=imgs.dtype, device=imgs.device)], 1)\n"
       << "    mask = torch.gather(mask, 1, ids_restore)\n"
       << "    return self.patch_errors(imgs, pred), mask, pred\n\n";
   src << "def loss(self, imgs: Tensor, noise: Tensor) -> Tensor:\n"
@@ -259,7 +281,11 @@ torch::Tensor Mae::Score(const torch::Tensor& imgs) {
 
 namespace {
 bool IsDecayed(const std::string& name, const torch::Tensor& t) {
-  // Weight matrices decay; biases, norms (1-D) and tokens do not (MAE's add_weight_decay).
+  // Weight matrices decay; biases and norm weights (1-D) do not, as in MAE's main_pretrain.py
+  // (timm's add_weight_decay: no decay on 1-D parameters and biases). The cls and mask tokens
+  // are not decayed either: that is Sky-Ear's choice, not MAE's. MAE pre-training decays them
+  // (they are [1, 1, D], not 1-D, and no skip list is passed); only its fine-tuning exempts
+  // cls_token through no_weight_decay(). pos_embed is a fixed buffer here and in MAE.
   return t.dim() >= 2 && name.find("token") == std::string::npos;
 }
 }  // namespace

@@ -47,8 +47,9 @@ class Mae {
   std::pair<torch::Tensor, torch::Tensor> SpaceScores(const torch::Tensor& imgs);
   torch::Tensor Score(const torch::Tensor& imgs);
 
-  // Trainable parameters split as MAE's optimiser does: weight decay on weight matrices
-  // only, none on biases, norms and tokens.
+  // Trainable parameters split for AdamW: weight decay on weight matrices only; none on
+  // biases and norms (as MAE's main_pretrain.py) and none on the cls and mask tokens (Sky-Ear's
+  // choice: MAE pre-training does decay its tokens).
   std::vector<torch::Tensor> DecayParameters() const;
   std::vector<torch::Tensor> NoDecayParameters() const;
   int64_t NumParameters() const;

@@ -1,11 +1,20 @@
-// Tests for model/mae: shapes in pipeline order, masking, loss definition, deterministic
-// scoring, gradients, and a TorchScript save/load round trip.
+// Tests for model/mae: shapes in pipeline order, masking, the loss on a constructed image,
+// deterministic scoring, gradients, the generated script (devices, attention scale), and a
+// TorchScript save/load round trip. Numerical parity with an independent PyTorch MAE is in
+// mae_reference_test.cpp.
 #include "model/mae.h"
 
 #include <gtest/gtest.h>
 
+#include <torch/csrc/jit/ir/constants.h>
+#include <torch/csrc/jit/ir/ir.h>
+
+#include <cmath>
+#include <functional>
+#include <locale>
 #include <set>
 #include <sstream>
+#include <utility>
 
 #include "core/error.h"
 #include "frontend/patchify.h"
@@ -60,18 +69,45 @@ TEST(MaeTest, PatchifyMatchesTheFrontendLayout) {
   EXPECT_TRUE(torch::equal(mae.module().get_method("unpatchify")({p}).toTensor(), x));
 }
 
-TEST(MaeTest, MaskedNoiseOrderDecidesVisibilityAndLossIsMaskedMean) {
+TEST(MaeTest, MaskedNoiseOrderDecidesVisibility) {
   Mae mae(Tiny(0.5), kGrid, -30.0, 6.0, 2);
   const auto x = Images(2);
   const auto noise = torch::rand({2, 96});
   auto out = mae.module().get_method("run")({x, noise}).toTuple()->elements();
-  const auto errors = out[0].toTensor(), mask = out[1].toTensor();
+  const auto mask = out[1].toTensor();
   // The 48 largest noise values are masked.
   const auto order = torch::argsort(noise, /*dim=*/1, /*descending=*/false);
   for (int b = 0; b < 2; ++b)
     for (int i = 0; i < 96; ++i) EXPECT_EQ(mask[b][order[b][i]].template item<float>(), i < 48 ? 0.0f : 1.0f);
-  const auto expected = (errors * mask).sum() / mask.sum();
-  EXPECT_NEAR(mae.Loss(x, noise).item<float>(), expected.item<float>(), 1e-6);
+}
+
+// A constructed image whose per-patch errors are known by hand: with the prediction head
+// zeroed (pred = 0), a constant patch has error 0 (its normalised target is 0) and a patch of
+// alternating +-1 (after the input normalisation) has error mean(t^2) = (63/64) v / (v + 1e-6)
+// with v = 64/63 its unbiased variance. Patches 30..47 and 60..95 alternate, the rest are
+// constant; noise n / 96 keeps patches 0..47 visible and masks 48..95. The loss is the mean
+// error of the masked patches: 36 of 48 alternate -> 0.75 e (all patches: 54/96 e; visible
+// patches: 18/48 e; masked sum over N: 36/96 e). With rho = 0 it is the mean of all 96.
+TEST(MaeTest, LossIsTheMeanErrorOfTheMaskedPatchesOfAConstructedImage) {
+  const double v = 64.0 / 63.0, e = (63.0 / 64.0) * v / (v + 1e-6);
+  auto img = torch::full({1, 64, 96}, -27.0f);  // normalised: 0.5 everywhere
+  for (int n = 0; n < 96; ++n) {
+    if (!((n >= 30 && n < 48) || n >= 60)) continue;
+    const int fi = n / 12, ti = n % 12;
+    for (int r = 0; r < 8; ++r)
+      for (int c = 0; c < 8; ++c) img[0][fi * 8 + r][ti * 8 + c] = (r * 8 + c) % 2 == 0 ? -24.0f : -36.0f;
+  }
+  const auto noise = torch::arange(96, torch::kFloat).div(96.0).unsqueeze(0);
+  for (const double rho : {0.5, 0.0}) {
+    Mae mae(Tiny(rho), kGrid, -30.0, 6.0, 9);
+    {
+      torch::NoGradGuard g;
+      mae.module().attr("decoder_pred_weight").toTensor().zero_();
+      mae.module().attr("decoder_pred_bias").toTensor().zero_();
+    }
+    const double expected = rho > 0 ? 36.0 / 48.0 * e : 54.0 / 96.0 * e;
+    EXPECT_NEAR(mae.Loss(img, noise).item<float>(), expected, 1e-6) << "rho " << rho;
+  }
 }
 
 TEST(MaeTest, PerPatchErrorIsAgainstTheNormalisedTarget) {
@@ -143,8 +179,9 @@ TEST(MaeTest, RhoZeroIsAPlainAutoencoderScoringEveryPatch) {
   EXPECT_EQ(mae.sizes().len_keep, 96);
   EXPECT_EQ(mae.sizes().score_passes, 1);
   const auto x = Images(2);
-  auto out = mae.module().get_method("run")({x, torch::rand({2, 96})}).toTuple()->elements();
-  EXPECT_NEAR(mae.Loss(x, torch::rand({2, 96})).item<float>(), out[0].toTensor().mean().item<float>(), 1e-6);
+  // Nothing is masked, so the noise only permutes the tokens, which the encoder and decoder
+  // do not see (positions are added before the shuffle): the loss does not depend on it.
+  EXPECT_NEAR(mae.Loss(x, torch::rand({2, 96})).item<float>(), mae.Loss(x, torch::rand({2, 96})).item<float>(), 1e-5);
   EXPECT_GE(mae.ErrorMap(x).min().item<float>(), 0.0f);
 }
 
@@ -169,6 +206,64 @@ TEST(MaeTest, InitialisationIsSeededAndSaveLoadRoundTrips) {
   EXPECT_TRUE(torch::equal(loaded.forward({x}).toTensor(), a.Score(x)));
   c.LoadStateFrom(loaded);
   EXPECT_TRUE(torch::equal(c.Score(x), a.Score(x)));
+}
+
+// Every tensor the TorchScript methods create follows the input's device: a factory
+// (zeros, ones, full, ...) without a device makes a CPU tensor, which breaks on CUDA.
+TEST(MaeTest, TensorsCreatedInTheScriptFollowTheInputDevice) {
+  for (const double rho : {0.25, 0.0}) {
+    Mae mae(Tiny(rho), kGrid, -30.0, 6.0, 1);
+    const std::set<std::string> factories = {"aten::zeros", "aten::ones",   "aten::full",  "aten::empty", "aten::rand",
+                                             "aten::randn", "aten::arange", "aten::tensor", "aten::eye"};
+    int found = 0;
+    std::function<void(torch::jit::Block*, const std::string&)> visit = [&](torch::jit::Block* block,
+                                                                             const std::string& where) {
+      for (torch::jit::Node* node : block->nodes()) {
+        for (torch::jit::Block* sub : node->blocks()) visit(sub, where);
+        if (!factories.count(node->kind().toQualString())) continue;
+        ++found;
+        const auto* schema = node->maybeSchema();
+        ASSERT_NE(schema, nullptr) << where;
+        const auto index = schema->argumentIndexWithName("device");
+        ASSERT_TRUE(index.has_value()) << where << ": " << *schema;
+        const auto device = torch::jit::toIValue(node->input(*index));
+        EXPECT_FALSE(device && device->isNone()) << where << ": " << node->kind().toQualString() << " has no device";
+      }
+    };
+    for (const auto& m : mae.module().modules())
+      for (const auto& method : m.get_methods()) visit(method.graph()->block(), method.name());
+    if (rho > 0) EXPECT_GE(found, 2) << "the mask is built from zeros and ones";
+  }
+}
+
+// The attention scale in the script is exactly 1 / sqrt(head_dim), whatever the global C++
+// locale (here one with ',' as the decimal point that groups every digit).
+TEST(MaeTest, AttentionScaleIsExactInAnyLocale) {
+  struct Odd : std::numpunct<char> {
+    char do_decimal_point() const override { return ','; }
+    char do_thousands_sep() const override { return '.'; }
+    std::string do_grouping() const override { return "\1"; }
+  };
+  const std::locale previous = std::locale::global(std::locale(std::locale::classic(), new Odd));
+  struct Restore {
+    std::locale l;
+    ~Restore() { std::locale::global(l); }
+  } restore{previous};
+  MaeOptions o = Tiny(0.25);
+  o.num_heads = 4;  // head_dim 8: 1 / sqrt(8) has no short decimal form
+  Mae mae(o, kGrid, -30.0, 6.0, 1);
+  for (const auto& [name, head_dim] : {std::pair<const char*, int>{"enc0", 8}, {"dec0", 8}}) {
+    const auto block = mae.module().attr(name).toModule();
+    int scales = 0;
+    for (torch::jit::Node* node : block.get_method("forward").graph()->nodes()) {
+      if (node->kind() != c10::Symbol::fromQualString("aten::mul")) continue;
+      const auto value = torch::jit::toIValue(node->input(1));
+      if (!value || !value->isDouble()) continue;
+      ++scales;
+      EXPECT_EQ(value->toDouble(), 1.0 / std::sqrt(static_cast<double>(head_dim))) << name;
+    }
+    EXPECT_EQ(scales, 1) << name;
+  }
 }
 
 TEST(MaeTest, BadOptionsAreConfigErrors) {
