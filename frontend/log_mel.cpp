@@ -51,8 +51,8 @@ namespace {
 
 // Scratch buffers per thread, reused across calls (no allocation on the hot path).
 struct Scratch {
-  RealFft::AlignedBuffer frame, fft_scratch;
-  std::vector<std::complex<float>> spec;
+  RealFft::AlignedBuffer frame;
+  std::vector<std::complex<float>> spec;  // 16-byte aligned, as operator new's storage is
   std::vector<float> power;  // bins x frames, bin-major, for the filterbank
   int n_fft = 0;
 };
@@ -61,7 +61,6 @@ Scratch& ThreadScratch(int n_fft, int64_t bins, int64_t frames) {
   thread_local Scratch s;
   if (s.n_fft != n_fft) {
     s.frame = RealFft::Allocate(n_fft);
-    s.fft_scratch = RealFft::Allocate(n_fft);
     s.spec.resize(n_fft / 2 + 1);
     s.n_fft = n_fft;
   }
@@ -122,7 +121,7 @@ void LogMel::ComputeFrames(const float* wave, int64_t n, int64_t frames, float* 
         fr[i] = v * window_[i];
       }
     }
-    fft_.Forward(fr, reinterpret_cast<std::complex<float>*>(scratch.fft_scratch.get()), scratch.spec.data());
+    fft_.Forward(fr, scratch.spec.data());  // r2c leaves fr, and so its zero padding, as it was
     const std::complex<float>* c = scratch.spec.data();
     for (int k = 0; k < bins; ++k) {
       const float p = c[k].real() * c[k].real() + c[k].imag() * c[k].imag();

@@ -57,7 +57,9 @@ std::vector<int> MaxLags(const ArrayConfig& array, const GccPhatOptions& options
 
 // FFTW (planned with FFTW_ESTIMATE, as RealFft does) was measured here 2-4x faster for a
 // half size 2^a x {1, 3, 5, 9, 15} than for other 5-smooth sizes nearby (e.g. 12288 against
-// 12150 for a 0.5 s window at 48 kHz).
+// 12150 for a 0.5 s window at 48 kHz). That was for a half-size complex FFT; FFTW's r2c and
+// c2r plans for these even sizes still split off a factor 2 and run a half-size complex FFT
+// (rdft2-ct-dit/2), and r2c of 24576 points was measured about 1.5x faster than of 24300.
 bool IsFastHalfSize(int n) {
   int threes = 0, fives = 0;
   while (n % 3 == 0) n /= 3, ++threes;
@@ -67,8 +69,8 @@ bool IsFastHalfSize(int n) {
 }
 
 // Linear (not circular) correlation at every lag searched, and one more on each side for
-// the sub-sample fit, needs window + max_lag + 1 zero-padded samples. RealFft runs a
-// complex FFT of half the size.
+// the sub-sample fit, needs window + max_lag + 1 zero-padded samples. The size is even (RealFft
+// needs it) and chosen by its half.
 int FftSizeFor(int window_samples, const std::vector<int>& max_lags) {
   const int largest = *std::max_element(max_lags.begin(), max_lags.end());
   int half = (window_samples + largest + 2 + 1) / 2;
@@ -84,7 +86,8 @@ GccPhat::GccPhat(const ArrayConfig& array, int window_samples, const GccPhatOpti
       window_(window_samples),
       sample_rate_(array.sample_rate),
       max_lag_(MaxLags(array, options, window_samples)),
-      fft_(FftSizeFor(window_samples, max_lag_)) {
+      fft_(FftSizeFor(window_samples, max_lag_)),
+      ifft_(fft_.size()) {
   const int n = fft_.size(), bins = fft_.num_bins();
   const double nyquist = sample_rate_ / 2.0;
   if (options_.f_hi > nyquist + 1e-9)
@@ -99,11 +102,9 @@ GccPhat::GccPhat(const ArrayConfig& array, int window_samples, const GccPhatOpti
                       "] Hz holds no FFT bin of a " + std::to_string(n) + "-point FFT");
 
   time_ = RealFft::Allocate(n);
-  scratch_ = RealFft::Allocate(n);
-  hartley_ = RealFft::Allocate(n);
   spectra_.assign(num_mics_, std::vector<std::complex<float>>(bins));
   cross_.assign(bins, 0.0f);
-  hartley_out_.resize(bins);
+  inverse_in_ = RealFft::Allocate(2 * static_cast<size_t>(bins));
   corr_.resize(n);
   unit_circle_.resize(n);
   for (int i = 0; i < n; ++i) {
@@ -135,29 +136,19 @@ void GccPhat::LoadChannel(int mic, const float* samples, int length) {
   float* t = time_.get();
   std::copy(samples, samples + length, t);
   std::fill(t + length, t + fft_.size(), 0.0f);
-  fft_.Forward(t, reinterpret_cast<std::complex<float>*>(scratch_.get()), spectra_[mic].data());
+  fft_.Forward(t, spectra_[mic].data());
 }
 
 void GccPhat::CrossCorrelate() {
-  const int n = fft_.size(), half = n / 2;
-  // Inverse transform through the same real FFT (no second FFTW plan): for a Hermitian
-  // spectrum H, the real sequence s[k] = Re H[k] + Im H[k] has DFT S with
-  // DFT(H)[t] = Re S[t] - Im S[t] and DFT(H)[n-t] = Re S[t] + Im S[t] (the Hartley pair).
-  float* s = hartley_.get();
-  s[0] = cross_[0].real();
-  for (int k = 1; k < half; ++k) {
-    const float re = cross_[k].real(), im = cross_[k].imag();
-    s[k] = re + im;
-    s[n - k] = re - im;
-  }
-  s[half] = cross_[half].real() + cross_[half].imag();
-  fft_.Forward(s, reinterpret_cast<std::complex<float>*>(scratch_.get()), hartley_out_.data());
-  // corr(lag) = sum_k H[k] e^{+2 pi i k lag / n} = DFT(H)[-lag].
-  for (int t = 0; t <= half; ++t) {
-    const float re = hartley_out_[t].real(), im = hartley_out_[t].imag();
-    corr_[t] = re + im;
-    if (t > 0 && t < half) corr_[n - t] = re - im;
-  }
+  // corr(lag) = sum_k H[k] e^{+2 pi i k lag / n} over the full Hermitian spectrum (H[n-k] =
+  // conj H[k]) is FFTW's unnormalised c2r of the num_bins() values of cross_, and it lands at
+  // corr_[lag mod n]. c2r overwrites its input and EvaluateFineGrid() still needs cross_, so
+  // it runs on a copy (one pass over num_bins() values): planning it with FFTW_PRESERVE_INPUT
+  // instead was slightly slower in most runs here. The copy also restores the zeros outside the
+  // band that the previous c2r clobbered. c2r reads only the real parts of DC and Nyquist.
+  auto* h = reinterpret_cast<std::complex<float>*>(inverse_in_.get());
+  std::copy(cross_.begin(), cross_.end(), h);
+  ifft_.Backward(h, corr_.data());
 }
 
 void GccPhat::EvaluateFineGrid(int lag, std::vector<double>& fine) {

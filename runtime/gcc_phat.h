@@ -131,16 +131,15 @@ class GccPhat {
   int window_;
   int sample_rate_;
   std::vector<int> max_lag_;
-  RealFft fft_;
+  RealFft fft_;          // r2c: a zero-padded window to its spectrum
+  InverseRealFft ifft_;  // c2r: a weighted cross-spectrum to the correlation at every lag
   int bin_lo_, bin_hi_;  // bins used, inclusive
 
   RealFft::AlignedBuffer time_;                 // fft_size() reals: a zero-padded window
-  RealFft::AlignedBuffer scratch_;              // fft_size() / 2 complex values
   std::vector<std::vector<std::complex<float>>> spectra_;  // per mic, num_bins()
-  std::vector<std::complex<float>> cross_;      // weighted cross-spectrum of one pair
+  std::vector<std::complex<float>> cross_;      // weighted cross-spectrum of one pair (0 outside the band)
   double cross_norm_ = 0.0;                     // sum of |cross_| over the full Hermitian spectrum
-  RealFft::AlignedBuffer hartley_;              // fft_size() reals: the inverse transform's input
-  std::vector<std::complex<float>> hartley_out_;
+  RealFft::AlignedBuffer inverse_in_;           // num_bins() complex values: a copy of cross_ for c2r, which destroys it
   std::vector<float> corr_;                     // fft_size() lags, index (lag mod fft_size)
   std::vector<float> magnitude_;                // |weighted cross-spectrum|, per bin
   std::vector<std::complex<float>> unit_circle_;  // e^{+2 pi i n / fft_size}
