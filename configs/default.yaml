@@ -22,7 +22,9 @@ patch:
   size: 8                # P; must divide F and T -> (64/8) x (96/8) = 96 patches
 corpus:
   downmix: mean          # mean | first
-  crossfade_seconds: 0.02
+  crossfade_seconds: 0.02  # where a drawn segment goes on into another recording
+  join_groups: true      # numbered slices of one recording (split.group_regex) joined in order into
+                         # one recording, levelled once; false: each file a recording of its own
   active_level:
     frame_seconds: 0.05
     active_range_db: 30  # level = RMS over frames within 30 dB of the loudest

@@ -193,28 +193,86 @@ void SplitOptions::Validate() const {
   }
 }
 
-std::string RecordingGroup(const CorpusEntry& entry, const std::string& group_regex) {
+namespace {
+
+std::string GroupOf(const CorpusEntry& entry, const std::regex& re) {
   const fs::path rel(entry.file);
   const std::string stem = rel.stem().string();
   std::smatch m;
-  const std::regex re(group_regex);
   const std::string key = std::regex_match(stem, m, re) && m.size() > 1 && m[1].length() > 0 ? m[1].str() : stem;
   return (rel.parent_path() / key).generic_string();
+}
+
+bool IsDigit(char c) { return c >= '0' && c <= '9'; }
+
+// <0, 0, >0 as a sorts before, with or after b, runs of digits compared by value.
+int NaturalCompare(const std::string& a, const std::string& b) {
+  size_t i = 0, j = 0;
+  while (i < a.size() && j < b.size()) {
+    if (IsDigit(a[i]) && IsDigit(b[j])) {
+      size_t ei = i, ej = j;
+      while (ei < a.size() && IsDigit(a[ei])) ++ei;
+      while (ej < b.size() && IsDigit(b[ej])) ++ej;
+      size_t si = i, sj = j;  // significant digits: leading zeros skipped
+      while (si + 1 < ei && a[si] == '0') ++si;
+      while (sj + 1 < ej && b[sj] == '0') ++sj;
+      if (ei - si != ej - sj) return ei - si < ej - sj ? -1 : 1;
+      const int c = a.compare(si, ei - si, b, sj, ej - sj);
+      if (c != 0) return c;
+      i = ei;
+      j = ej;
+    } else {
+      if (a[i] != b[j]) return static_cast<unsigned char>(a[i]) < static_cast<unsigned char>(b[j]) ? -1 : 1;
+      ++i;
+      ++j;
+    }
+  }
+  if (i < a.size()) return 1;
+  if (j < b.size()) return -1;
+  return 0;
+}
+
+}  // namespace
+
+std::string RecordingGroup(const CorpusEntry& entry, const std::string& group_regex) {
+  return GroupOf(entry, std::regex(group_regex));
+}
+
+bool SliceOrderLess(const CorpusEntry& a, const CorpusEntry& b) {
+  const int c = NaturalCompare(fs::path(a.file).stem().string(), fs::path(b.file).stem().string());
+  if (c != 0) return c < 0;
+  return a.file < b.file;
+}
+
+std::vector<RecordingGroupMembers> GroupByRecording(const std::vector<CorpusEntry>& entries,
+                                                    const std::string& group_regex) {
+  const std::regex re(group_regex);
+  std::vector<RecordingGroupMembers> groups;
+  std::map<std::pair<std::string, std::string>, size_t> index;  // (stratum, group) -> position in groups
+  for (size_t i = 0; i < entries.size(); ++i) {
+    std::string stratum = std::string(RoleName(entries[i].role)) + "/" + entries[i].scenario;
+    std::string name = GroupOf(entries[i], re);
+    const auto [it, added] = index.try_emplace({stratum, name}, groups.size());
+    if (added) groups.push_back({std::move(stratum), std::move(name), {}});
+    groups[it->second].members.push_back(i);
+  }
+  for (auto& g : groups)
+    std::stable_sort(g.members.begin(), g.members.end(),
+                     [&](size_t a, size_t b) { return SliceOrderLess(entries[a], entries[b]); });
+  return groups;
 }
 
 CorpusSplit SplitByRecording(const std::vector<CorpusEntry>& entries, const SplitOptions& options) {
   options.Validate();
   // stratum -> group -> entry indices
-  std::map<std::string, std::map<std::string, std::vector<size_t>>> strata;
-  for (size_t i = 0; i < entries.size(); ++i) {
-    const std::string stratum = std::string(RoleName(entries[i].role)) + "/" + entries[i].scenario;
-    strata[stratum][RecordingGroup(entries[i], options.group_regex)].push_back(i);
-  }
+  std::map<std::string, std::map<std::string, const std::vector<size_t>*>> strata;
+  const std::vector<RecordingGroupMembers> groups = GroupByRecording(entries, options.group_regex);
+  for (const auto& g : groups) strata[g.stratum][g.name] = &g.members;
   std::vector<bool> is_validation(entries.size(), false);
-  for (const auto& [stratum, groups] : strata) {
+  for (const auto& [stratum, named] : strata) {
     std::vector<std::pair<uint64_t, const std::vector<size_t>*>> order;
-    for (const auto& [name, idx] : groups)
-      order.push_back({DeriveSeed(static_cast<uint64_t>(options.seed), {HashString(name)}), &idx});
+    for (const auto& [name, idx] : named)
+      order.push_back({DeriveSeed(static_cast<uint64_t>(options.seed), {HashString(name)}), idx});
     std::sort(order.begin(), order.end(),
               [](const auto& a, const auto& b) { return a.first < b.first; });
     size_t n_val = static_cast<size_t>(std::ceil(options.validation_fraction * order.size() - 1e-9));
@@ -233,7 +291,7 @@ void CorpusOptions::Validate() const {
   if (!(crossfade_seconds >= 0 && crossfade_seconds < 1))
     throw ConfigError("corpus.crossfade_seconds: expected 0 <= s < 1, got " + std::to_string(crossfade_seconds));
   active_level.Validate();
-  split.Validate();
+  split.Validate();  // also the grouping that join_groups joins by
 }
 
 }  // namespace skyear

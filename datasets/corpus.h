@@ -70,6 +70,22 @@ struct SplitOptions {
 
 std::string RecordingGroup(const CorpusEntry& entry, const std::string& group_regex);
 
+// Slice order of two files of one recording: their stems compared with runs of digits taken
+// as numbers ("rec_2" before "rec_10", "x_007" with "x_7" by value), ties broken by the text.
+bool SliceOrderLess(const CorpusEntry& a, const CorpusEntry& b);
+
+// One recording: the entries of one (role, scenario) stratum whose RecordingGroup is `name`.
+struct RecordingGroupMembers {
+  std::string stratum;          // "<role>/<scenario>"
+  std::string name;             // RecordingGroup(entry, group_regex)
+  std::vector<size_t> members;  // indices into the entries, in slice order (SliceOrderLess)
+};
+
+// The recording groups of `entries`, in order of each group's first entry. This is the
+// grouping SplitByRecording keeps on one side of the split and AudioPool joins.
+std::vector<RecordingGroupMembers> GroupByRecording(const std::vector<CorpusEntry>& entries,
+                                                    const std::string& group_regex);
+
 struct CorpusSplit {
   std::vector<CorpusEntry> train;
   std::vector<CorpusEntry> validation;
@@ -83,7 +99,12 @@ CorpusSplit SplitByRecording(const std::vector<CorpusEntry>& entries, const Spli
 // How recordings are prepared before use.
 struct CorpusOptions {
   std::string downmix = "mean";  // mean | first: how multi-channel recordings become mono
-  double crossfade_seconds = 0.02;  // between consecutive recordings when a segment spans files
+  double crossfade_seconds = 0.02;  // between consecutive recordings when a segment spans recordings
+  // Numbered slices of one recording (the split's recording groups, split.group_regex) are
+  // joined in slice order into one continuous recording before pooling and levelled once as
+  // a whole, so a drawn segment changes recording only where a joined recording ends. false:
+  // every file is its own pooled recording, levelled on its own (the behaviour before).
+  bool join_groups = true;
   ActiveLevelOptions active_level;
   SplitOptions split;
 
@@ -91,6 +112,7 @@ struct CorpusOptions {
   void Visit(V& v) {
     v("downmix", downmix);
     v("crossfade_seconds", crossfade_seconds);
+    v("join_groups", join_groups);
     v("active_level", active_level);
     v("split", split);
   }

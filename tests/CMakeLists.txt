@@ -39,6 +39,7 @@ skyear_test(frontend/log_mel_test LIBS skyear_frontend skyear_audio LABELS pytho
 skyear_test(frontend/patchify_test LIBS skyear_frontend)
 skyear_test(datasets/corpus_test LIBS skyear_datasets LABELS devdata)
 skyear_test(datasets/mixer_test LIBS skyear_datasets LABELS devdata)
+skyear_test(datasets/audio_pool_test LIBS skyear_datasets LABELS devdata)
 skyear_test(datasets/test_audio_test LIBS skyear_datasets LABELS devdata)
 skyear_test(datasets/synth_corpus_test LIBS skyear_datasets)
 skyear_test(datasets/feature_store_test LIBS skyear_datasets LABELS python)

@@ -9,6 +9,7 @@
 #include "audio/audio_file.h"
 #include "core/error.h"
 #include "core/files.h"
+#include "datasets/data_config.h"
 #include "tests/test_util.h"
 
 namespace skyear {
@@ -125,6 +126,60 @@ TEST(CorpusTest, SplitIsByRecordingSeededAndStratified) {
   std::set<std::string> val_a;
   for (const auto& e : a.validation) val_a.insert(e.file);
   EXPECT_NE(val_a, val_c) << "another seed gives another split";
+}
+
+TEST(CorpusTest, SliceOrderIsNumeric) {
+  auto less = [](const std::string& a, const std::string& b) {
+    CorpusEntry x, y;
+    x.file = a;
+    y.file = b;
+    return SliceOrderLess(x, y);
+  };
+  EXPECT_TRUE(less("u/rec_2.wav", "u/rec_10.wav"));
+  EXPECT_FALSE(less("u/rec_10.wav", "u/rec_2.wav"));
+  EXPECT_TRUE(less("u/B_S2_D1_067-bebop_004_.wav", "u/B_S2_D1_068-bebop_000_.wav"));
+  EXPECT_TRUE(less("w/1-137296-A-160.wav", "w/1-137296-A-164.wav"));
+  EXPECT_TRUE(less("u/x_9.wav", "u/x_010.wav")) << "leading zeros: by value";
+  EXPECT_FALSE(less("u/a_1.wav", "u/a_1.wav"));
+}
+
+TEST(CorpusTest, GroupByRecordingIsTheSplitsGrouping) {
+  std::vector<CorpusEntry> entries;
+  auto add = [&](const std::string& file, Role role, const std::string& scenario) {
+    CorpusEntry e;
+    e.file = file;
+    e.role = role;
+    e.scenario = scenario;
+    entries.push_back(e);
+  };
+  add("uav/r_10.wav", Role::kUav, "");
+  add("uav/solo.wav", Role::kUav, "");
+  add("uav/r_2.wav", Role::kUav, "");
+  add("uav/r_1.wav", Role::kUav, "");
+  add("uav/other/r_1.wav", Role::kUav, "");        // another folder: another recording
+  add("ambience/r_1.wav", Role::kAmbience, "desert");
+  add("ambience/r_2.wav", Role::kAmbience, "forest");  // same name, other stratum
+  const std::string re = SplitOptions{}.group_regex;
+  const auto groups = GroupByRecording(entries, re);
+  ASSERT_EQ(groups.size(), 5u);
+  EXPECT_EQ(groups[0].name, "uav/r");
+  EXPECT_EQ(groups[0].stratum, "uav/");
+  EXPECT_EQ(groups[0].members, (std::vector<size_t>{3, 2, 0})) << "slice order r_1, r_2, r_10";
+  EXPECT_EQ(groups[1].members, (std::vector<size_t>{1}));
+  EXPECT_EQ(groups[2].members, (std::vector<size_t>{4}));
+  EXPECT_EQ(groups[3].stratum, "ambience/desert");
+  EXPECT_EQ(groups[4].stratum, "ambience/forest");
+  for (const auto& g : groups)
+    for (size_t i : g.members) EXPECT_EQ(RecordingGroup(entries[i], re), g.name);
+}
+
+TEST(CorpusTest, JoinGroupsOptionDefaultsOnAndReadsFromConfig) {
+  EXPECT_TRUE(CorpusOptions{}.join_groups);
+  const fs::path config = test::SourceDir() / "configs" / "default.yaml";
+  EXPECT_TRUE(LoadConfig(config).data.corpus.join_groups);
+  EXPECT_FALSE(LoadConfig(config, {"corpus.join_groups=false"}).data.corpus.join_groups);
+  test::ExpectThrowNaming<ConfigError>([&] { LoadConfig(config, {"corpus.join_groups=sometimes"}); },
+                                       {"corpus.join_groups", "true or false"});
 }
 
 TEST(CorpusTest, DevManifestLoadsWithEveryRole) {
