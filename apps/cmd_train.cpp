@@ -25,6 +25,7 @@ struct TrainArgs {
   int epochs = 0;
   int64_t seed = 0;
   bool resume = false;
+  std::string init_from;
   bool distributed = false;
   DistributedOptions dist;
   CLI::Option *mask_ratio_opt = nullptr, *epochs_opt = nullptr, *seed_opt = nullptr;  // given or not
@@ -44,6 +45,10 @@ void RegisterTrainCommands(CLI::App& app, GlobalOptions& global) {
   a.seed_opt = t->add_option("--seed", a.seed, "seed for initialisation, masking and mixing (default: train.seed)");
   t->add_option("--out", a.out, "run folder (default: checkpoints/<scenario>_<preset>_rho<rho>)");
   t->add_flag("--resume", a.resume, "continue the run in --out from its last checkpoint");
+  t->add_option("--init-from", a.init_from,
+                "fine-tune: start from this trained run's weights (RUN_DIR, its best/, or a last/) and keep its input "
+                "normalisation; the frontend, patch grid and architecture must match; recorded in the checkpoint")
+      ->check(CLI::ExistingDirectory);
   t->add_flag("--distributed", a.distributed,
               "data-parallel over c10d/Gloo: join the job in the torchrun (MASTER_ADDR, MASTER_PORT, RANK, "
               "WORLD_SIZE) or Slurm (SLURM_PROCID, SLURM_NTASKS, SLURM_NODELIST) environment; train.batch_size "
@@ -63,6 +68,7 @@ void RegisterTrainCommands(CLI::App& app, GlobalOptions& global) {
     if (a.seed_opt->count()) r.seed = a.seed;
     r.out = a.out;
     r.resume = a.resume;
+    r.init_from = a.init_from;
     r.threads = global.threads;
     r.distributed = a.distributed;
     r.distributed_options = a.dist;

@@ -37,12 +37,14 @@ inline double DbfsToDbSpl(double dbfs, double full_scale_db_spl) { return dbfs +
 double GainToLevel(double current_dbfs, double target_db_spl, double full_scale_db_spl);
 
 // Distance attenuation of the victim's waveform.
-//   amplitude: waveform x d^-alpha      (the paper's protocol; alpha = 2 desert, 2.5 forest)
-//   intensity: waveform x d^-(alpha/2)  (alpha is the intensity exponent; alpha = 2 is free field)
+//   intensity: waveform x d^-(alpha/2)  (the default: alpha is the intensity exponent, and the
+//              paper's alpha = 2 is "free space", where intensity falls as 1/d^2; DESIGN.md)
+//   amplitude: waveform x d^-alpha      (the paper's protocol read literally; a stress setting:
+//              -14 dB SNR at 15 m in the forest, where no detector works)
 // d is in metres relative to `reference_distance_m` (the distance at which the source level
 // is defined, 1 m); distances below the reference are not amplified.
 struct PropagationOptions {
-  std::string law = "amplitude";
+  std::string law = "intensity";
   double alpha = 2.0;
   double reference_distance_m = 1.0;
 
@@ -53,7 +55,7 @@ struct PropagationOptions {
     v("reference_distance_m", reference_distance_m);
   }
   void Validate() const;
-  std::string Describe() const;  // e.g. "amplitude law, waveform x d^-2"
+  std::string Describe() const;  // e.g. "intensity law, waveform x d^-1 (alpha 2)"
 };
 
 double PropagationGain(const PropagationOptions& options, double distance_m);

@@ -76,6 +76,8 @@ CheckpointState ReadCheckpointState(const fs::path& dir, const std::string& expe
     c.epochs_without_improvement = j.at("epochs_without_improvement");
     c.norm_mean = j.at("norm_mean");
     c.norm_std = j.at("norm_std");
+    c.parent_run = j.value("parent_run", "");
+    c.parent_config_hash = j.value("parent_config_hash", "");
     for (const auto& e : j.at("history")) c.history.push_back(RecordFromJson(e));
     return c;
   } catch (const json::exception& e) {

@@ -33,6 +33,8 @@ struct CheckpointState {
   int epochs_without_improvement = 0;
   double norm_mean = 0, norm_std = 1;
   std::string config_hash;
+  std::string parent_run;          // fine-tuned from this weights folder (--init-from); empty: trained from scratch
+  std::string parent_config_hash;  // and that run's config hash
   std::vector<EpochRecord> history;
 };
 

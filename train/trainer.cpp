@@ -85,6 +85,7 @@ Setup Resolve(const TrainRequest& r) {
   root["model_resolved"] = OptionsToYaml(s.model);
   root["train_resolved"] = OptionsToYaml(s.train);
   root["manifest"] = s.manifest;
+  if (!r.init_from.empty()) root["init_from"] = fs::absolute(r.init_from).lexically_normal().string();
   s.resolved_yaml = YamlToString(root);
   // The identity of a run: everything but the epoch budget and the file names.
   YAML::Node id = YAML::Clone(root);
@@ -207,44 +208,65 @@ double ValidationLoss(Mae& mae, const std::shared_ptr<const TrainingMixer>& mixe
   return sum / n;
 }
 
-}  // namespace
-
-TrainResult Train(const TrainRequest& request) {
-  // Training runs the TorchScript methods in the plain interpreter: the optimising graph
-  // executor (profiling, differentiable subgraphs) made a ref-preset step ~15% slower here
-  // (51 vs 59 samples/s, bench/train_bench with SKYEAR_JIT_OPT=1 vs 0).
-  torch::jit::setGraphExecutorOptimize(false);
-  const Setup s = Resolve(request);
-  const TrainOptions& t = s.train;
+// The run's processes: this one's rank, the communicator when distributed.
+struct Ranks {
   DistributedEnv env;
+  std::unique_ptr<Communicator> comm;
+  int64_t local_batch = 0;
+  bool writer() const { return env.rank == 0; }  // only rank 0 writes the run folder and logs progress
+};
+
+Ranks JoinRanks(const TrainRequest& request, const TrainOptions& t) {
+  Ranks r;
   if (request.distributed) {
     request.distributed_options.Validate();
-    env = ReadDistributedEnv();
-    if (t.batch_size % env.world_size != 0)
+    r.env = ReadDistributedEnv();
+    if (t.batch_size % r.env.world_size != 0)
       throw ConfigError("train.batch_size: the global batch (" + std::to_string(t.batch_size) +
-                        ") must be a multiple of WORLD_SIZE (" + std::to_string(env.world_size) + ")");
+                        ") must be a multiple of WORLD_SIZE (" + std::to_string(r.env.world_size) + ")");
   } else if (const char* w = std::getenv("WORLD_SIZE"); w && std::string(w) != "1") {
     spdlog::warn("train: WORLD_SIZE={} is set but --distributed is not: this process trains alone", w);
   }
-  const bool writer = env.rank == 0;  // only rank 0 writes the run folder and logs progress
-  const ScopedQuietLog quiet(!writer);
-  std::unique_ptr<Communicator> comm;
-  if (request.distributed) comm = std::make_unique<Communicator>(env, request.distributed_options);
-  const int rank = env.rank, world = env.world_size;
-  const int64_t local_batch = t.batch_size / world;
-  fs::path out = request.out;
-  if (out.empty()) {
+  r.local_batch = t.batch_size / r.env.world_size;
+  return r;
+}
+
+// The output folder and whether it holds a checkpoint to resume.
+struct RunFolder {
+  fs::path out;
+  bool resuming = false;
+  fs::path last;  // the checkpoint to resume (last/, or last.old after a crash between renames)
+};
+
+RunFolder OpenRunFolder(const TrainRequest& request, const Setup& s) {
+  RunFolder f;
+  f.out = request.out;
+  if (f.out.empty()) {
     char name[128];
-    std::snprintf(name, sizeof name, "%s_%s_rho%.2f", s.scenario.name.c_str(), t.model_preset.c_str(), s.model.mask_ratio);
-    out = fs::path("checkpoints") / name;
+    std::snprintf(name, sizeof name, "%s_%s_rho%.2f", s.scenario.name.c_str(), s.train.model_preset.c_str(), s.model.mask_ratio);
+    f.out = fs::path("checkpoints") / name;
   }
   std::error_code ec;
-  const bool has_last = fs::exists(out / "last" / "state.json", ec) || fs::exists(out / "last.old", ec);
+  const bool has_last = fs::exists(f.out / "last" / "state.json", ec) || fs::exists(f.out / "last.old", ec);
   if (has_last && !request.resume)
-    throw ConfigError(out.string() + ": holds a checkpoint; pass --resume to continue it or choose a new --out");
-  if (request.resume && !has_last) spdlog::info("train: --resume, but {} holds no checkpoint: starting afresh", out.string());
+    throw ConfigError(f.out.string() + ": holds a checkpoint; pass --resume to continue it or choose a new --out");
+  if (request.resume && !has_last) spdlog::info("train: --resume, but {} holds no checkpoint: starting afresh", f.out.string());
+  f.resuming = request.resume && has_last;
+  // A crash between the two renames of WriteCheckpointDir leaves the previous copy as last.old.
+  f.last = fs::exists(f.out / "last" / "state.json", ec) ? f.out / "last" : f.out / "last.old";
+  return f;
+}
 
-  // Data: the scenario's recordings, split by recording; validation mixes use held-out ones.
+// The training and validation mixes of the scenario: its recordings split by recording
+// group, validation mixes from the held-out groups.
+struct TrainingData {
+  std::unique_ptr<AudioPool> uav, amb, val_uav, val_amb;
+  std::shared_ptr<const TrainingMixer> mixer, val_mixer;
+  std::shared_ptr<const LogMel> frontend;
+  PatchGrid grid;
+};
+
+TrainingData LoadTrainingData(const Setup& s, int threads) {
   const Corpus corpus = LoadManifest(s.manifest).ForScenario(s.scenario.name);
   const CorpusSplit split = SplitByRecording(corpus.entries, s.config.data.corpus.split);
   const int sr = s.config.data.frontend.stft.sample_rate;
@@ -256,175 +278,271 @@ TrainResult Train(const TrainRequest& request) {
                      " has too few recordings to hold out validation ones (needs >= 2 recording groups each of UAV and ambience)");
   spdlog::info("train: loading {} UAV + {} ambience training and {} + {} validation recordings", train_uav.size(),
                train_amb.size(), val_uav.size(), val_amb.size());
-  const AudioPool uav(train_uav, sr, co, request.threads), amb(train_amb, sr, co, request.threads);
-  const AudioPool vuav(val_uav, sr, co, request.threads), vamb(val_amb, sr, co, request.threads);
+  TrainingData d;
+  d.uav = std::make_unique<AudioPool>(train_uav, sr, co, threads);
+  d.amb = std::make_unique<AudioPool>(train_amb, sr, co, threads);
+  d.val_uav = std::make_unique<AudioPool>(val_uav, sr, co, threads);
+  d.val_amb = std::make_unique<AudioPool>(val_amb, sr, co, threads);
   MixerOptions mo = s.config.data.mixer;
-  mo.seed = static_cast<int64_t>(DeriveSeed(static_cast<uint64_t>(mo.seed), {static_cast<uint64_t>(t.seed)}));
+  mo.seed = static_cast<int64_t>(DeriveSeed(static_cast<uint64_t>(mo.seed), {static_cast<uint64_t>(s.train.seed)}));
   const int64_t clip = s.config.data.frontend.ClipSamples();
   const double fs_db = s.config.array.full_scale_db_spl;
-  auto mixer = std::make_shared<const TrainingMixer>(uav, amb, s.scenario, fs_db, mo, clip);
+  d.mixer = std::make_shared<const TrainingMixer>(*d.uav, *d.amb, s.scenario, fs_db, mo, clip);
   MixerOptions vmo = mo;
   vmo.seed = static_cast<int64_t>(DeriveSeed(static_cast<uint64_t>(mo.seed), {HashString("validation")}));
-  auto val_mixer = std::make_shared<const TrainingMixer>(vuav, vamb, s.scenario, fs_db, vmo, clip);
-  auto frontend = std::make_shared<const LogMel>(s.config.data.frontend);
-  const PatchGrid grid = PatchGrid::From(s.config.data.frontend, s.config.data.patch);
+  d.val_mixer = std::make_shared<const TrainingMixer>(*d.val_uav, *d.val_amb, s.scenario, fs_db, vmo, clip);
+  d.frontend = std::make_shared<const LogMel>(s.config.data.frontend);
+  d.grid = PatchGrid::From(s.config.data.frontend, s.config.data.patch);
+  return d;
+}
 
-  std::optional<ScopedRunLog> run_log;
-  if (writer) {
-    EnsureDirectory(out);
-    run_log.emplace(out / "train.log");
-  }
+// The state a run starts from: a checkpoint to resume, or a fresh state whose input
+// normalisation comes from the parent run (--init-from) or from training mixes far from the
+// epoch indices. Rank 0 decides; the others receive it.
+CheckpointState StartingState(const Setup& s, const RunFolder& folder, const TrainingData& data,
+                              const std::optional<TrainedModelInfo>& parent, const Ranks& ranks, int threads) {
   CheckpointState state;
-  // A crash between the two renames of WriteCheckpointDir leaves the previous copy as last.old.
-  const fs::path last = fs::exists(out / "last" / "state.json", ec) ? out / "last" : out / "last.old";
-  const bool resuming = request.resume && has_last;
-  if (resuming) {
-    state = ReadCheckpointState(last, s.config_hash);
-  } else if (writer) {
-    // Input normalisation from training mixes far from the epoch indices (rank 0 computes
-    // it; the others receive it below).
-    const FeatureStore norm = FeaturesFromMixer(*frontend, *mixer, int64_t{1} << 40, t.norm_samples, request.threads);
+  if (folder.resuming) {
+    state = ReadCheckpointState(folder.last, s.config_hash);
+  } else if (parent) {
+    // The parent's weights were learned against its normalisation: keep it, so the first
+    // layer sees the new drone's inputs on the scale it knows (both corpora are levelled to
+    // the scenario's dB SPL, so the statistics differ little anyway).
+    state.norm_mean = parent->state.norm_mean;
+    state.norm_std = parent->state.norm_std;
+    state.parent_run = fs::absolute(parent->weights_dir).lexically_normal().string();
+    state.parent_config_hash = parent->state.config_hash;
+  } else if (ranks.writer()) {
+    const FeatureStore norm =
+        FeaturesFromMixer(*data.frontend, *data.mixer, int64_t{1} << 40, s.train.norm_samples, threads);
     state.norm_mean = norm.norm_mean;
     state.norm_std = norm.norm_std;
   }
-  if (comm) {
+  if (ranks.comm) {
     // Every rank must start from rank 0's checkpoint (a shared --out) and statistics.
-    auto head = torch::tensor(std::vector<double>{resuming ? 1.0 : 0.0, static_cast<double>(state.epoch),
+    auto head = torch::tensor(std::vector<double>{folder.resuming ? 1.0 : 0.0, static_cast<double>(state.epoch),
                                                   static_cast<double>(state.step), state.norm_mean, state.norm_std},
                               torch::dtype(torch::kFloat64));
     const auto mine = head.clone();
-    comm->Broadcast({head}, "start-up state broadcast");
+    ranks.comm->Broadcast({head}, "start-up state broadcast");
     if (!torch::equal(head.narrow(0, 0, 3), mine.narrow(0, 0, 3)))
-      throw ConfigError("--distributed: rank " + std::to_string(rank) + " sees " +
-                        (resuming ? "a checkpoint at epoch " + std::to_string(state.epoch) : std::string("no checkpoint")) +
-                        " in " + out.string() + ", rank 0 " +
+      throw ConfigError("--distributed: rank " + std::to_string(ranks.env.rank) + " sees " +
+                        (folder.resuming ? "a checkpoint at epoch " + std::to_string(state.epoch) : std::string("no checkpoint")) +
+                        " in " + folder.out.string() + ", rank 0 " +
                         (head[0].item<double>() > 0 ? "one at epoch " + std::to_string(head[1].item<int>()) : "none") +
                         ": --out must be on a filesystem that every rank shares");
     state.norm_mean = head[3].item<double>();
     state.norm_std = head[4].item<double>();
   }
   state.config_hash = s.config_hash;
-  Mae mae(s.model, grid, state.norm_mean, state.norm_std, DeriveSeed(static_cast<uint64_t>(t.seed), {HashString("init")}));
+  return state;
+}
 
+// The parent of a fine-tuning run (--init-from), checked against this run's frontend, patch
+// grid and architecture: its weights must fit the model being trained.
+std::optional<TrainedModelInfo> ReadParentRun(const TrainRequest& request, const Setup& s) {
+  if (request.init_from.empty()) return std::nullopt;
+  TrainedModelInfo parent = ReadTrainedModelInfo(request.init_from);
+  const std::string where = "--init-from " + request.init_from.string();
+  const std::string mine = OptionsToString(s.config.data.frontend), theirs = OptionsToString(parent.frontend);
+  if (mine != theirs)
+    throw ConfigError(where + ": the run was trained with another frontend:\n" + theirs + "this run's (" +
+                      s.config.file.string() + ") is:\n" + mine + "fine-tuning needs the same log-Mel input");
+  if (parent.patch.size != s.config.data.patch.size)
+    throw ConfigError(where + ": patch.size " + std::to_string(parent.patch.size) + ", this run's is " +
+                      std::to_string(s.config.data.patch.size) + " (another patch grid)");
+  MaeOptions a = parent.model, b = s.model;
+  a.mask_ratio = b.mask_ratio;  // the masking ratio and the scoring may change; the architecture may not
+  a.top_k_percent = b.top_k_percent;
+  a.score_mode = b.score_mode;
+  a.score_space = b.score_space;
+  if (OptionsToString(a) != OptionsToString(b))
+    throw ConfigError(where + ": model preset " + parent.model_preset + " has another architecture than " +
+                      s.train.model_preset + ":\n" + OptionsToString(parent.model) + "this run's:\n" +
+                      OptionsToString(s.model) + "use --model " + parent.model_preset);
+  spdlog::info("train: fine-tuning from {} (all weights; its input normalisation mean {:.2f} dB, std {:.2f} dB kept)",
+               parent.Describe(), parent.state.norm_mean, parent.state.norm_std);
+  return parent;
+}
+
+// The optimiser's state of a resumed run.
+void LoadOptimizerState(torch::optim::AdamW& optimizer, const fs::path& file) {
+  try {
+    torch::serialize::InputArchive archive;
+    archive.load_from(file.string());
+    optimizer.load(archive);
+  } catch (const c10::Error& e) {
+    throw InputError(file.string() + ": corrupt optimiser state (" + e.what_without_backtrace() + ")");
+  }
+}
+
+// One epoch of steps over this rank's rows of every global batch. Returns the mean loss
+// and the last learning rate; advances state.step.
+struct EpochSteps {
+  double loss_sum = 0, lr = 0;
+  int64_t batches = 0;
+};
+
+EpochSteps TrainOneEpoch(Mae& mae, torch::optim::AdamW& optimizer, std::vector<torch::Tensor>& params,
+                         const TrainingData& data, const TrainOptions& t, const Ranks& ranks, CheckpointState& state) {
+  const int epoch = state.epoch;  // 0-based index of the epoch being trained
+  const int rank = ranks.env.rank, world = ranks.env.world_size;
+  const int64_t local_batch = ranks.local_batch, spe = t.steps_per_epoch();
+  Communicator* comm = ranks.comm.get();
+  // This rank's rows of every global batch of the epoch (all of them on a single process).
+  std::vector<uint64_t> indices;
+  indices.reserve(static_cast<size_t>(spe * local_batch));
+  for (int64_t b = 0; b < spe; ++b)
+    for (int64_t j = 0; j < local_batch; ++j)
+      indices.push_back(static_cast<uint64_t>((epoch * spe + b) * t.batch_size + rank * local_batch + j));
+  auto loader = MakeBatchLoader(MixerIndexDataset(data.mixer, data.frontend, std::move(indices)), local_batch, t.workers);
+  Progress progress("epoch " + std::to_string(epoch + 1) + "/" + std::to_string(t.epochs), spe);
+  EpochSteps e;
+  for (auto& batch : *loader) {
+    const int64_t step = state.step;
+    e.lr = LearningRateAt(t, step);
+    SetLearningRate(optimizer, e.lr);
+    const auto noise = MaskNoise(static_cast<uint64_t>(t.seed), step, t.batch_size, mae.sizes().num_patches)
+                           .narrow(0, rank * local_batch, local_batch);
+    optimizer.zero_grad();
+    const auto loss = mae.Loss(batch.data, noise);
+    double l = 0;
+    if (comm) {
+      // Every rank masks the same number of patches per clip, so the global mean is the
+      // mean of the rank means.
+      (loss / world).backward();
+      std::vector<torch::Tensor> sums;
+      for (auto& p : params) {
+        if (!p.grad().defined()) p.mutable_grad() = torch::zeros_like(p);
+        sums.push_back(p.grad());
+      }
+      const auto global_loss = loss.detach().reshape({1}) / world;
+      sums.push_back(global_loss);
+      comm->AllReduceSum(sums, "gradient all-reduce at step " + std::to_string(step));
+      l = global_loss.item<double>();
+    } else {
+      loss.backward();
+    }
+    // Clipping sees the global gradient: every rank holds the same summed one.
+    if (t.clip_grad_norm > 0) torch::nn::utils::clip_grad_norm_(params, t.clip_grad_norm);
+    optimizer.step();
+    if (!comm) l = loss.item<double>();
+    if (!std::isfinite(l)) throw Error("train: loss became " + std::to_string(l) + " at step " + std::to_string(step));
+    e.loss_sum += l;
+    ++state.step;
+    progress.Update(++e.batches);
+  }
+  progress.Finish();
+  return e;
+}
+
+// Records the finished epoch in `state`: history, best epoch, patience. Returns whether the
+// validation loss improved.
+bool RecordEpoch(CheckpointState& state, const EpochRecord& rec) {
+  state.history.push_back(rec);
+  state.epoch = rec.epoch;
+  if (rec.val_loss < state.best_val_loss) {
+    state.best_val_loss = rec.val_loss;
+    state.best_epoch = rec.epoch;
+    state.epochs_without_improvement = 0;
+    return true;
+  }
+  ++state.epochs_without_improvement;
+  return false;
+}
+
+// best/ (when improved) and last/ checkpoints, metrics.jsonl and loss.png.
+void WriteEpochOutputs(const fs::path& out, Mae& mae, torch::optim::AdamW& optimizer, const CheckpointState& state,
+                       bool improved, const std::string& describe) {
+  if (improved) WriteCheckpointDir(out, "best", mae, nullptr, state);
+  WriteCheckpointDir(out, "last", mae, &optimizer, state);
+  std::string lines;
+  for (const auto& e : state.history) lines += EpochRecordJson(e) + "\n";
+  WriteTextFileAtomic(out / "metrics.jsonl", lines);
+  WriteLossPlot(out / "loss.png", state.history, describe);
+}
+
+}  // namespace
+
+TrainResult Train(const TrainRequest& request) {
+  // Training runs the TorchScript methods in the plain interpreter: the optimising graph
+  // executor (profiling, differentiable subgraphs) made a ref-preset step ~15% slower here
+  // (51 vs 59 samples/s, bench/train_bench with SKYEAR_JIT_OPT=1 vs 0).
+  torch::jit::setGraphExecutorOptimize(false);
+  const Setup s = Resolve(request);
+  const TrainOptions& t = s.train;
+
+  // Set-up: ranks, run folder, parent run, data, starting state, model and optimiser.
+  Ranks ranks = JoinRanks(request, t);
+  const ScopedQuietLog quiet(!ranks.writer());
+  if (request.distributed) ranks.comm = std::make_unique<Communicator>(ranks.env, request.distributed_options);
+  const RunFolder folder = OpenRunFolder(request, s);
+  const std::optional<TrainedModelInfo> parent = folder.resuming ? std::nullopt : ReadParentRun(request, s);
+  const TrainingData data = LoadTrainingData(s, request.threads);
+  std::optional<ScopedRunLog> run_log;
+  if (ranks.writer()) {
+    EnsureDirectory(folder.out);
+    run_log.emplace(folder.out / "train.log");
+  }
+  CheckpointState state = StartingState(s, folder, data, parent, ranks, request.threads);
+  Mae mae(s.model, data.grid, state.norm_mean, state.norm_std, DeriveSeed(static_cast<uint64_t>(t.seed), {HashString("init")}));
   const auto optimizer_ptr = MakeOptimizer(mae, t);
   torch::optim::AdamW& optimizer = *optimizer_ptr;
-
-  if (resuming) {
-    mae.LoadStateFrom(LoadModule(last / "model.pt"));
-    try {
-      torch::serialize::InputArchive archive;
-      archive.load_from((last / "optimizer.pt").string());
-      optimizer.load(archive);
-    } catch (const c10::Error& e) {
-      throw InputError((last / "optimizer.pt").string() + ": corrupt optimiser state (" + e.what_without_backtrace() + ")");
-    }
-    spdlog::info("train: resumed {} at epoch {} (step {})", last.string(), state.epoch, state.step);
+  if (folder.resuming) {
+    mae.LoadStateFrom(LoadModule(folder.last / "model.pt"));
+    LoadOptimizerState(optimizer, folder.last / "optimizer.pt");
+    spdlog::info("train: resumed {} at epoch {} (step {})", folder.last.string(), state.epoch, state.step);
+  } else if (parent) {
+    mae.LoadStateFrom(LoadModule(parent->weights_dir / "model.pt"));
   }
   std::vector<torch::Tensor> params;
   for (const auto& p : mae.module().parameters(true)) params.push_back(p);
-  if (comm) {
+  if (ranks.comm) {
     // As DDP: the replicas start from rank 0's parameters and buffers, bit for bit.
     std::vector<torch::Tensor> values = params;
     for (const auto& b : mae.module().buffers(true)) values.push_back(b);
-    comm->Broadcast(values, "initial parameter broadcast");
+    ranks.comm->Broadcast(values, "initial parameter broadcast");
   }
-  if (writer) WriteTextFileAtomic(out / "config.yaml", s.resolved_yaml);
+  if (ranks.writer()) WriteTextFileAtomic(folder.out / "config.yaml", s.resolved_yaml);
 
+  const int world = ranks.env.world_size;
   TrainResult result;
-  result.out = out;
-  result.rank = rank;
+  result.out = folder.out;
+  result.rank = ranks.env.rank;
   result.world_size = world;
-  char desc[640];
-  std::snprintf(desc, sizeof desc, "scenario %s, model %s (rho %.2f, %lld parameters), seed %lld, corpus %s, config %s%s",
+  char desc[900];
+  std::snprintf(desc, sizeof desc, "scenario %s, model %s (rho %.2f, %lld parameters), seed %lld, corpus %s, config %s%s%s",
                 s.scenario.name.c_str(), t.model_preset.c_str(), s.model.mask_ratio,
                 static_cast<long long>(mae.NumParameters()), static_cast<long long>(t.seed), s.manifest.c_str(),
                 request.config_file.string().c_str(),
-                comm ? (", " + std::to_string(world) + " processes x batch " + std::to_string(local_batch)).c_str() : "");
+                state.parent_run.empty() ? "" : (", fine-tuned from " + state.parent_run).c_str(),
+                ranks.comm ? (", " + std::to_string(world) + " processes x batch " + std::to_string(ranks.local_batch)).c_str()
+                           : "");
   result.describe = desc;
   spdlog::info("train: {}", result.describe);
-  if (comm)
+  if (ranks.comm)
     spdlog::info("train: distributed over {} ranks, global batch {} = {} x {}, timeout {} s, buckets of {} MiB", world,
-                 t.batch_size, world, local_batch, request.distributed_options.timeout_s,
+                 t.batch_size, world, ranks.local_batch, request.distributed_options.timeout_s,
                  request.distributed_options.bucket_mb);
-  const int64_t spe = t.steps_per_epoch();
+
+  // Epochs: steps, validation, checkpoint.
   bool stop = state.epoch >= t.epochs;
   result.already_complete = stop;
   while (!stop) {
-    const int epoch = state.epoch;  // 0-based index of the epoch being trained
     const auto start = std::chrono::steady_clock::now();
-    // This rank's rows of every global batch of the epoch (all of them on a single process).
-    std::vector<uint64_t> indices;
-    indices.reserve(static_cast<size_t>(spe * local_batch));
-    for (int64_t b = 0; b < spe; ++b)
-      for (int64_t j = 0; j < local_batch; ++j)
-        indices.push_back(static_cast<uint64_t>((epoch * spe + b) * t.batch_size + rank * local_batch + j));
-    auto loader = MakeBatchLoader(MixerIndexDataset(mixer, frontend, std::move(indices)), local_batch, t.workers);
-    Progress progress("epoch " + std::to_string(epoch + 1) + "/" + std::to_string(t.epochs), spe);
-    double loss_sum = 0, lr = 0;
-    int64_t b = 0;
-    for (auto& batch : *loader) {
-      const int64_t step = state.step;
-      lr = LearningRateAt(t, step);
-      SetLearningRate(optimizer, lr);
-      const auto noise = MaskNoise(static_cast<uint64_t>(t.seed), step, t.batch_size, mae.sizes().num_patches)
-                             .narrow(0, rank * local_batch, local_batch);
-      optimizer.zero_grad();
-      const auto loss = mae.Loss(batch.data, noise);
-      double l = 0;
-      if (comm) {
-        // Every rank masks the same number of patches per clip, so the global mean is the
-        // mean of the rank means.
-        (loss / world).backward();
-        std::vector<torch::Tensor> sums;
-        for (auto& p : params) {
-          if (!p.grad().defined()) p.mutable_grad() = torch::zeros_like(p);
-          sums.push_back(p.grad());
-        }
-        const auto global_loss = loss.detach().reshape({1}) / world;
-        sums.push_back(global_loss);
-        comm->AllReduceSum(sums, "gradient all-reduce at step " + std::to_string(step));
-        l = global_loss.item<double>();
-      } else {
-        loss.backward();
-      }
-      // Clipping sees the global gradient: every rank holds the same summed one.
-      if (t.clip_grad_norm > 0) torch::nn::utils::clip_grad_norm_(params, t.clip_grad_norm);
-      optimizer.step();
-      if (!comm) l = loss.item<double>();
-      if (!std::isfinite(l)) throw Error("train: loss became " + std::to_string(l) + " at step " + std::to_string(step));
-      loss_sum += l;
-      ++state.step;
-      progress.Update(++b);
-    }
-    progress.Finish();
+    const EpochSteps steps = TrainOneEpoch(mae, optimizer, params, data, t, ranks, state);
     EpochRecord rec;
-    rec.epoch = epoch + 1;
+    rec.epoch = state.epoch + 1;
     rec.step = state.step;
-    rec.lr = lr;
-    rec.train_loss = loss_sum / std::max<int64_t>(1, b);
+    rec.lr = steps.lr;
+    rec.train_loss = steps.loss_sum / std::max<int64_t>(1, steps.batches);
     rec.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    rec.samples_per_s = b * t.batch_size / rec.seconds;  // the global batch
-    rec.val_loss = ValidationLoss(mae, val_mixer, frontend, t, comm.get());
-    state.history.push_back(rec);
-    state.epoch = epoch + 1;
-    const bool improved = rec.val_loss < state.best_val_loss;
-    if (improved) {
-      state.best_val_loss = rec.val_loss;
-      state.best_epoch = rec.epoch;
-      state.epochs_without_improvement = 0;
-    } else {
-      ++state.epochs_without_improvement;
-    }
+    rec.samples_per_s = steps.batches * t.batch_size / rec.seconds;  // the global batch
+    rec.val_loss = ValidationLoss(mae, data.val_mixer, data.frontend, t, ranks.comm.get());
+    const bool improved = RecordEpoch(state, rec);
     spdlog::info("epoch {}/{}: train_loss {:.4f} val_loss {:.4f} lr {:.3g} {:.1f} samples/s{}", rec.epoch, t.epochs,
                  rec.train_loss, rec.val_loss, rec.lr, rec.samples_per_s, improved ? " (best)" : "");
-    if (writer) {
-      if (improved) WriteCheckpointDir(out, "best", mae, nullptr, state);
-      WriteCheckpointDir(out, "last", mae, &optimizer, state);
-      std::string lines;
-      for (const auto& e : state.history) lines += EpochRecordJson(e) + "\n";
-      WriteTextFileAtomic(out / "metrics.jsonl", lines);
-      WriteLossPlot(out / "loss.png", state.history, result.describe);
-    }
+    if (ranks.writer()) WriteEpochOutputs(folder.out, mae, optimizer, state, improved, result.describe);
     if (t.early_stop_patience > 0 && state.epochs_without_improvement >= t.early_stop_patience) {
       result.early_stopped = true;
       stop = true;
@@ -432,7 +550,7 @@ TrainResult Train(const TrainRequest& request) {
     if (state.epoch >= t.epochs) stop = true;
   }
   // No rank reports success before rank 0 has written the last checkpoint.
-  if (comm) comm->Barrier("final barrier");
+  if (ranks.comm) ranks.comm->Barrier("final barrier");
   result.history = state.history;
   result.best_epoch = state.best_epoch;
   result.best_val_loss = state.best_val_loss;

@@ -25,6 +25,9 @@ struct TrainRequest {
   std::optional<int64_t> seed;          // --seed
   std::filesystem::path out;            // empty: checkpoints/<scenario>_<preset>_rho<rho>
   bool resume = false;
+  // Fine-tune: start from this trained run's weights (its best/, or the folder given) and
+  // input normalisation instead of a fresh initialisation; recorded in the checkpoint.
+  std::filesystem::path init_from;
   int threads = 0;                      // data threads for loading pools
   // Data-parallel: join the job described by the torchrun/Slurm environment (see
   // distributed_env.h). train.batch_size is the global batch, split evenly over the ranks.

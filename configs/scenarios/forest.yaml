@@ -5,7 +5,7 @@ levels:
   ambience_db_spl: 35
   victim_db_spl: 120
 propagation:
-  law: amplitude
+  law: intensity         # waveform x d^-alpha/2 (DESIGN.md); amplitude: the paper-literal stress setting
   alpha: 2.5
   reference_distance_m: 1.0
 heights_m: [15, 20, 35, 50]

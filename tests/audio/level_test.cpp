@@ -37,11 +37,13 @@ TEST(LevelTest, GainReachesTargetSpl) {
 
 TEST(LevelTest, AttenuationMatchesClosedFormOfEachLaw) {
   PropagationOptions amp;  // amplitude law, alpha 2: level falls 40 log10(d) dB
+  amp.law = "amplitude";
   amp.alpha = 2.0;
   PropagationOptions inten;
   inten.law = "intensity";
   inten.alpha = 2.0;  // intensity law, alpha 2: free field, 20 log10(d) dB
   PropagationOptions forest;
+  forest.law = "amplitude";
   forest.alpha = 2.5;
   for (double d : {1.0, 2.0, 5.0, 15.0, 50.0}) {
     EXPECT_NEAR(PropagationGain(amp, d), std::pow(d, -2.0), 1e-15) << d;
@@ -61,7 +63,7 @@ TEST(LevelTest, PropagationValidation) {
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("propagation.law: expected amplitude|intensity"), std::string::npos);
   }
-  EXPECT_NE(PropagationOptions{}.Describe().find("amplitude law"), std::string::npos);
+  EXPECT_NE(PropagationOptions{}.Describe().find("intensity law"), std::string::npos) << "the default law";
 }
 
 }  // namespace

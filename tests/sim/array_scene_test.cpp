@@ -121,7 +121,8 @@ TEST(ArraySceneTest, StationaryArrayHearsEachMicAfterItsExactDistanceDelay) {
   const Vec3 uav(3.0, -4.0, 10.0), victim(0.0, 0.0, 0.0);
   const int64_t frames = 4000;
   const Trajectory traj = Trajectory::Stationary(kRate, frames, uav, attitude);
-  PropagationOptions law;  // amplitude, alpha 2
+  PropagationOptions law;
+  law.law = "amplitude";  // alpha 2: the stronger of the two laws, so a wrong exponent shows
   const SourceSignal pulse = Pulse(100, 4000, 0.005);
   AudioBuffer out{kRate, array.num_mics(), std::vector<float>(frames * array.num_mics(), 0.0f)};
   AddWorldPointSource(traj, array, victim, law, pulse, FractionalDelayInterpolator(), AllMics(array), &out);
@@ -204,7 +205,7 @@ TEST(ArraySceneTest, MovingArrayHearsTheDopplerShiftedTone) {
     const Trajectory traj = Trajectory::Straight(kRate, frames, Vec3(0, 0, 10), Vec3(direction * v * 3.0, 0, 10));
     AudioBuffer out{kRate, 1, std::vector<float>(frames, 0.0f)};
     AddWorldPointSource(traj, array, victim, law, tone, FractionalDelayInterpolator(), {0}, &out);
-    // The gain d^-2 drifts by a few percent over the run; zero crossings do not see it.
+    // The distance gain drifts by a few percent over the run; zero crossings do not see it.
     const double radial = -direction * v;  // d(distance)/dt
     const double expected = f * (1.0 - radial / c);
     const double measured = MeasuredFrequency(out, 0, kRate / 2, frames - kRate / 2);

@@ -241,7 +241,7 @@ TEST_F(SimulateFlightTest, WritesAudioPosesAndTruthThatAgree) {
   const auto truth = ReadJson(out / "truth.json");
   EXPECT_EQ(truth["seed"], 5);
   EXPECT_EQ(truth["audio"]["frames"], 3 * 48000);
-  EXPECT_EQ(truth["propagation"]["law"], "amplitude");
+  EXPECT_EQ(truth["propagation"]["law"], "intensity");
   EXPECT_EQ(truth["propagation"]["alpha"], 2.0);
   EXPECT_EQ(truth["scenario"]["name"], "desert");
   EXPECT_EQ(truth["corpus"]["recordings"]["victim"], 4);

@@ -7,6 +7,7 @@
 #include <torch/script.h>
 
 #include <fstream>
+#include <nlohmann/json.hpp>
 
 #include "core/files.h"
 #include "tests/test_util.h"
@@ -124,6 +125,54 @@ TEST_F(TrainerTest, ScenarioWithoutAmbienceAndEmptyCorpusAreErrors) {
   r = test::RunCommand(cmd.replace(cmd.find(manifest), manifest.size(), (corpus_->path() / "c" / "empty.csv").string()));
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.output.find("manifest lists no files"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir_ / "z" / "last"));
+}
+
+TEST_F(TrainerTest, FineTunedRunStartsFromItsParentRecordsItAndResumesExactly) {
+  const fs::path parent = dir_ / "parent", a = dir_ / "ft_a", b = dir_ / "ft_b";
+  auto r = test::RunCommand(Train(parent, "--epochs 2"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  // Fine-tune (here on the same corpus: the mechanism, not a new airframe).
+  r = test::RunCommand(Train(a, "--epochs 1 --init-from " + parent.string()));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto state = nlohmann::json::parse(ReadTextFile(a / "last" / "state.json"));
+  EXPECT_EQ(state["parent_run"], fs::absolute(parent / "best").lexically_normal().string());
+  const auto parent_state = nlohmann::json::parse(ReadTextFile(parent / "best" / "state.json"));
+  EXPECT_EQ(state["parent_config_hash"], parent_state["config_hash"]);
+  EXPECT_EQ(state["norm_mean"], parent_state["norm_mean"]) << "the parent's input normalisation is kept";
+  EXPECT_EQ(state["norm_std"], parent_state["norm_std"]);
+  // One epoch from the parent's weights starts lower than one from scratch: the weights came along.
+  const auto scratch_dir = dir_ / "scratch";
+  r = test::RunCommand(Train(scratch_dir, "--epochs 1"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto scratch = nlohmann::json::parse(ReadTextFile(scratch_dir / "last" / "state.json"));
+  EXPECT_LT(state["history"][0]["train_loss"].get<double>(), scratch["history"][0]["train_loss"].get<double>());
+
+  // Resume: 3 epochs in one go equal 1 + resume to 3, bit for bit.
+  r = test::RunCommand(Train(b, "--epochs 3 --init-from " + parent.string()));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = test::RunCommand(Train(a, "--epochs 3 --resume --init-from " + parent.string()));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto wa = Weights(a / "last" / "model.pt"), wb = Weights(b / "last" / "model.pt");
+  for (const auto& [name, t] : wa) EXPECT_TRUE(torch::equal(t, wb.at(name))) << name;
+}
+
+TEST_F(TrainerTest, InitFromRefusesAnotherFrontendPatchGridOrArchitecture) {
+  const fs::path parent = dir_ / "parent";
+  auto r = test::RunCommand(Train(parent, "--epochs 1"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = test::RunCommand(Train(dir_ / "x", "--epochs 1 --init-from " + parent.string() + " --set frontend.mel.n_mels=32"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("--init-from " + parent.string() + ": the run was trained with another frontend"), std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("n_mels"), std::string::npos) << r.output;
+  r = test::RunCommand(Train(dir_ / "y", "--epochs 1 --init-from " + parent.string() + " --set patch.size=16"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("patch.size 8, this run's is 16 (another patch grid)"), std::string::npos) << r.output;
+  r = test::RunCommand(Train(dir_ / "z", "--epochs 1 --init-from " + parent.string() + " --set model.embed_dim=64"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("has another architecture"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir_ / "x" / "last"));
   EXPECT_FALSE(fs::exists(dir_ / "z" / "last"));
 }
 
