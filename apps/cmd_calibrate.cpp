@@ -17,7 +17,7 @@ struct CalibrateArgs {
 struct EvaluateArgs {
   std::string checkpoint, sweep, scenario, calibration, config, manifest, out;
   int count = 100;
-  std::vector<double> heights;
+  std::vector<double> heights, snr_db;
   bool no_baselines = false;
   CLI::Option* count_opt = nullptr;
 };
@@ -53,7 +53,8 @@ void RegisterCalibrateCommands(CLI::App& app, GlobalOptions& global) {
 
   static EvaluateArgs e;
   auto* ev = app.add_subcommand("evaluate",
-                                "detection rate, false alarms, balanced accuracy, AUC and pAUC per model and height, with baselines");
+                                "detection rate, false alarms, balanced accuracy, AUC and pAUC per model and height (or per "
+                                "victim-span SNR with --snr-db), with baselines");
   auto* ck = ev->add_option("--checkpoint", e.checkpoint, "one training run folder");
   auto* sw = ev->add_option("--sweep", e.sweep,
                             "a sweep folder: every completed run in it (runs without calib.json are calibrated first)");
@@ -63,11 +64,20 @@ void RegisterCalibrateCommands(CLI::App& app, GlobalOptions& global) {
   AddConfigOptions(ev, &e.config, &global);
   ev->get_option("--config")->required();
   ev->add_option("--manifest", e.manifest, "evaluation corpus manifest CSV (may be a different corpus from training's)")->required();
-  e.count_opt = ev->add_option("--count", e.count, "victim audios per height, and victim-free audios (default: evaluate.count)");
-  ev->add_option("--heights", e.heights, "heights in m (default: the scenario's)");
+  e.count_opt = ev->add_option("--count", e.count,
+                               "victim audios per height (or per SNR), and victim-free audios (default: evaluate.count)");
+  ev->add_option("--heights", e.heights, "heights in m (default: the scenario's); mutually exclusive with --snr-db");
+  ev->add_option("--snr-db", e.snr_db,
+                 "detection against SNR: victim audio at each of these victim-span SNRs in dB (e.g. -15 -10 -5 0 5 10 15), "
+                 "the victim scaled to the SNR instead of attenuated for a height (no propagation law); thresholds stay "
+                 "calibrated; adds snr50_db/snr90_db to summary.json and detection_vs_snr.png; mutually exclusive with "
+                 "--heights");
   ev->add_flag("--no-baselines", e.no_baselines, "skip the band-energy and dense-autoencoder baselines");
   ev->add_option("--out", e.out, "output folder")->required();
   ev->callback([&global] {
+    if (!e.heights.empty() && !e.snr_db.empty())
+      throw CLI::ValidationError("--snr-db", "mutually exclusive with --heights (victims are either attenuated for a "
+                                             "height or scaled to a span SNR); give one of them");
     EvaluateRequest r;
     r.checkpoint = e.checkpoint;
     r.sweep_dir = e.sweep;
@@ -78,12 +88,14 @@ void RegisterCalibrateCommands(CLI::App& app, GlobalOptions& global) {
     r.manifest = e.manifest;
     if (e.count_opt->count()) r.count = e.count;
     r.heights_m = e.heights;
+    r.snr_db = e.snr_db;
     r.baselines = !e.no_baselines;
     r.out = e.out;
     r.threads = global.threads;
     const EvaluateResult res = Evaluate(r);
-    std::cout << "evaluate: " << res.describe << "\n" << res.table << "wrote " << res.out.string()
-              << "/{results.csv,baselines.csv,evaluation_audio.csv,summary.json,accuracy_vs_rho.png,auc_vs_rho.png}\n";
+    std::string files;
+    for (const auto& f : res.files) files += (files.empty() ? "" : ",") + f;
+    std::cout << "evaluate: " << res.describe << "\n" << res.table << "wrote " << res.out.string() << "/{" << files << "}\n";
   });
 }
 
@@ -92,11 +104,19 @@ void RegisterPlotResultsCommand(CLI::App& app, GlobalOptions& global) {
   static std::string out;
   auto* p = app.add_subcommand("plot-results", "redraw the accuracy and AUC vs masking-ratio plots from evaluation folders");
   p->add_option("--in", inputs, "evaluation folder(s) with results.csv and baselines.csv (one panel per scenario)")->required();
-  p->add_option("--out", out, "folder for accuracy_vs_rho.png and auc_vs_rho.png")->required();
+  p->add_option("--out", out,
+                "folder for accuracy_vs_rho.png and auc_vs_rho.png (and detection_vs_snr.png, auc_vs_snr.png for SNR rows)")
+      ->required();
   p->callback([] {
     std::vector<std::filesystem::path> dirs(inputs.begin(), inputs.end());
-    WriteEvaluationPlots(dirs, out);
-    std::cout << "plot-results: wrote " << out << "/{accuracy_vs_rho.png,auc_vs_rho.png}\n";
+    const auto written = WriteEvaluationPlots(dirs, out);
+    if (written.empty()) {
+      std::cout << "plot-results: no plots (gnuplot is not on the PATH)\n";
+      return;
+    }
+    std::string files;
+    for (const auto& f : written) files += (files.empty() ? "" : ",") + f;
+    std::cout << "plot-results: wrote " << out << "/{" << files << "}\n";
   });
 }
 

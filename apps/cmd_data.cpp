@@ -55,6 +55,8 @@ struct FeatureArgs {
 struct MixArgs {
   std::string config, manifest, scenario, out, unseen_by;
   double height = 0.0;
+  std::optional<double> snr_db;  // set from snr_value when --snr-db is given
+  double snr_value = 0.0;
   int count = 0;
   bool victim_free = false;
   bool write_components = false;
@@ -143,6 +145,7 @@ void RunMix(const MixArgs& a, const GlobalOptions& g) {
   r.recordings_note = note;
   r.scenario = a.scenario;
   r.height_m = a.height;
+  r.snr_db = a.snr_db;
   r.count = a.count;
   r.victim_free = a.victim_free;
   r.seed = a.seed;
@@ -208,7 +211,12 @@ void RegisterDataCommands(CLI::App& app, GlobalOptions& global) {
   x->get_option("--config")->required();
   x->add_option("--manifest", mix.manifest, "corpus manifest")->required()->check(CLI::ExistingFile);
   x->add_option("--scenario", mix.scenario, "scenario name (configs/scenarios/<name>.yaml) or YAML path")->required();
-  x->add_option("--height", mix.height, "flight height in m (victim directly below)")->required()->check(CLI::PositiveNumber);
+  auto* height = x->add_option("--height", mix.height, "flight height in m (victim directly below); or --snr-db")
+                     ->check(CLI::PositiveNumber);
+  auto* snr = x->add_option("--snr-db", mix.snr_value,
+                            "instead of --height: the victim scaled so that its victim-span SNR is this many dB (no "
+                            "propagation law; labels.csv leaves distance_m empty)");
+  height->excludes(snr);
   x->add_option("--count", mix.count, "number of test audios")->required()->check(CLI::PositiveNumber);
   x->add_flag("--victim-free", mix.victim_free, "background only, for false-alarm measurement");
   x->add_option("--seed", mix.seed, "random seed")->capture_default_str();
@@ -217,7 +225,12 @@ void RegisterDataCommands(CLI::App& app, GlobalOptions& global) {
                 "calib.json: draw only recordings that neither trained nor calibrated its model (as `skyear evaluate` does)")
       ->check(CLI::ExistingFile);
   x->add_flag("--write-components", mix.write_components, "also write <name>.background.wav and <name>.victim.wav");
-  x->callback([&global] { RunMix(mix, global); });
+  x->callback([&global, height, snr] {
+    if (!height->count() && !snr->count()) throw CLI::RequiredError("--height or --snr-db");
+    if (snr->count() && mix.victim_free) throw CLI::ValidationError("--snr-db", "sets the victim's level; not with --victim-free");
+    if (snr->count()) mix.snr_db = mix.snr_value;
+    RunMix(mix, global);
+  });
 }
 
 }  // namespace skyear

@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 #include <torch/torch.h>
 
+#include <cmath>
 #include <numeric>
 
 #include "core/error.h"
@@ -104,16 +105,86 @@ DenseAutoencoderDetector::DenseAutoencoderDetector(const FrontendOptions& fronte
 
 DenseAutoencoderDetector::~DenseAutoencoderDetector() = default;
 
-std::vector<double> DenseAutoencoderDetector::ScoreWindows(const std::vector<float>& audio, const WindowLayout& layout) {
+void DenseAutoencoderDetector::Errors(const std::vector<float>& audio, const WindowLayout& layout,
+                                      std::vector<double>* scores, std::vector<std::vector<double>>* vectors) {
   torch::NoGradGuard no_grad;
-  const int F = frontend_.options().mel.n_mels, T = frontend_.options().n_frames;
+  const int F = frontend_.options().mel.n_mels, T = frontend_.options().n_frames, C = options_.context_frames;
   const int64_t windows = layout.Count(static_cast<int64_t>(audio.size()));
-  if (windows == 0) return {};
+  if (windows == 0) return;
   torch::Tensor clips = torch::empty({windows, F, T});
   for (int64_t w = 0; w < windows; ++w) frontend_.ComputeClip(audio.data() + layout.Start(w), clips.data_ptr<float>() + w * F * T);
-  const torch::Tensor x = StackFrames((clips - mean_) / std_, options_.context_frames);
-  const torch::Tensor err = (net_->seq->forward(x) - x).pow(2).mean(1).reshape({windows, -1}).mean(1).to(torch::kDouble).contiguous();
-  return std::vector<double>(err.data_ptr<double>(), err.data_ptr<double>() + windows);
+  const torch::Tensor x = StackFrames((clips - mean_) / std_, C);
+  const torch::Tensor sq = (net_->seq->forward(x) - x).pow(2);  // [windows * vectors, C * F]
+  if (scores) {
+    const torch::Tensor err = sq.mean(1).reshape({windows, -1}).mean(1).to(torch::kDouble).contiguous();
+    scores->assign(err.data_ptr<double>(), err.data_ptr<double>() + windows);
+  }
+  if (vectors) {
+    // A stacked vector is C frames of F bands, frame-major.
+    const torch::Tensor bands = sq.reshape({windows, -1, C, F}).mean({1, 2}).to(torch::kDouble).contiguous();
+    const double* p = bands.data_ptr<double>();
+    vectors->clear();
+    for (int64_t w = 0; w < windows; ++w) vectors->emplace_back(p + w * F, p + (w + 1) * F);
+  }
+}
+
+std::vector<double> DenseAutoencoderDetector::ScoreWindows(const std::vector<float>& audio, const WindowLayout& layout) {
+  if (scoring_ == "raw") {
+    std::vector<double> scores;
+    Errors(audio, layout, &scores, nullptr);
+    return scores;
+  }
+  std::vector<std::vector<double>> vectors;
+  Errors(audio, layout, nullptr, &vectors);
+  std::vector<double> out;
+  for (const auto& v : vectors)
+    out.push_back(scoring_ == "zscore" ? ZScoreTopK(LogErrors(v), statistics_, top_k_)
+                                       : MahalanobisPerDim(LogErrors(v), statistics_));
+  return out;
+}
+
+void DenseAutoencoderDetector::ChooseScoring(const std::string& norm) {
+  if (norm != "raw" && norm != "zscore" && norm != "mahalanobis")
+    throw ConfigError("dense-ae scoring '" + norm + "': expected raw, zscore or mahalanobis");
+  if (norm != "raw" && statistics_.empty()) throw Error("dense-ae scoring " + norm + " needs victim-free statistics");
+  scoring_ = norm;
+  choosing_ = false;
+}
+
+std::vector<std::vector<double>> DenseAutoencoderDetector::ErrorVectors(const std::vector<float>& audio,
+                                                                       const WindowLayout& layout) {
+  std::vector<std::vector<double>> vectors;
+  Errors(audio, layout, nullptr, &vectors);
+  return vectors;
+}
+
+void DenseAutoencoderDetector::SetStatistics(const ErrorStatistics& stats, double top_k_percent) {
+  if (stats.dims != frontend_.options().mel.n_mels)
+    throw InputError("dense-ae statistics of " + std::to_string(stats.dims) + " bands, the frontend has " +
+                     std::to_string(frontend_.options().mel.n_mels));
+  statistics_ = stats;
+  top_k_ = std::max(1, static_cast<int>(std::lround(stats.dims * top_k_percent / 100.0)));
+  choosing_ = true;
+}
+
+std::vector<std::string> DenseAutoencoderDetector::outputs() const {
+  if (!choosing_) return {name()};
+  return {name(), name() + "/zscore", name() + "/mahalanobis"};
+}
+
+std::vector<std::vector<double>> DenseAutoencoderDetector::ScoreWindowOutputs(const std::vector<float>& audio,
+                                                                             const WindowLayout& layout) {
+  if (!choosing_) return {ScoreWindows(audio, layout)};
+  std::vector<double> raw;
+  std::vector<std::vector<double>> vectors;
+  Errors(audio, layout, &raw, &vectors);
+  std::vector<std::vector<double>> out = {raw, {}, {}};
+  for (const auto& v : vectors) {
+    const std::vector<double> x = LogErrors(v);
+    out[1].push_back(ZScoreTopK(x, statistics_, top_k_));
+    out[2].push_back(MahalanobisPerDim(x, statistics_));
+  }
+  return out;
 }
 
 }  // namespace skyear

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <memory>
 
+#include "calibrate/error_statistics.h"
 #include "calibrate/window_detector.h"
 #include "datasets/mixer.h"
 #include "frontend/log_mel.h"
@@ -47,8 +48,23 @@ class DenseAutoencoderDetector : public WindowDetector {
                            const TrainingMixer& mixer, int threads);
   ~DenseAutoencoderDetector() override;
   std::string name() const override { return "dense-ae"; }
+  // The DCASE score: the mean squared error over the window's stacked vectors.
   std::vector<double> ScoreWindows(const std::vector<float>& audio, const WindowLayout& layout) override;
   double final_training_loss() const { return final_loss_; }
+
+  // The same normalised scorings the MAE is offered (MaeOptions::score_norm), on the window's
+  // per-mel-band error vector (squared error of each band, averaged over frames and context
+  // positions) against victim-free statistics: with SetStatistics, outputs() are
+  // dense-ae (raw), dense-ae/zscore (top-K% z-score mean, K = top_k_percent) and
+  // dense-ae/mahalanobis, as DCASE 2023's baseline offers a Mahalanobis mode, until
+  // ChooseScoring keeps one (calibration picks by window AUC, as for the MAE); then
+  // ScoreWindows gives that one.
+  std::vector<std::vector<double>> ErrorVectors(const std::vector<float>& audio, const WindowLayout& layout);
+  void SetStatistics(const ErrorStatistics& stats, double top_k_percent);
+  void ChooseScoring(const std::string& norm);  // raw | zscore | mahalanobis
+  const std::string& scoring() const { return scoring_; }
+  std::vector<std::string> outputs() const override;
+  std::vector<std::vector<double>> ScoreWindowOutputs(const std::vector<float>& audio, const WindowLayout& layout) override;
 
  private:
   struct Net;
@@ -56,6 +72,13 @@ class DenseAutoencoderDetector : public WindowDetector {
   DenseAutoencoderOptions options_;
   std::unique_ptr<Net> net_;
   double mean_ = 0, std_ = 1, final_loss_ = 0;
+  ErrorStatistics statistics_;
+  int top_k_ = 1;
+  std::string scoring_ = "raw";
+  bool choosing_ = false;  // statistics set, no scoring chosen yet: every norm is an output
+  // Per window: the DCASE score and the per-band error vector.
+  void Errors(const std::vector<float>& audio, const WindowLayout& layout, std::vector<double>* scores,
+              std::vector<std::vector<double>>* vectors);
 };
 
 }  // namespace skyear

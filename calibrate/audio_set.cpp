@@ -16,6 +16,14 @@ void AudioSetSpec::Validate() const {
   if (victims_per_height < 0) throw ConfigError(purpose + " set: negative victim count");
   for (double h : heights_m)
     if (!(h > 0)) throw ConfigError(purpose + " set: heights must be > 0 m, got " + std::to_string(h));
+  if (!heights_m.empty() && !snr_db.empty())
+    throw ConfigError(purpose + " set: heights and span SNRs are mutually exclusive (victims are attenuated for a height or "
+                      "scaled to an SNR, not both)");
+  for (size_t i = 0; i < snr_db.size(); ++i) {
+    if (!std::isfinite(snr_db[i])) throw ConfigError(purpose + " set: span SNRs must be finite numbers of dB");
+    for (size_t k = 0; k < i; ++k)
+      if (snr_db[k] == snr_db[i]) throw ConfigError(purpose + " set: span SNR " + std::to_string(snr_db[i]) + " dB given twice");
+  }
 }
 
 uint64_t AudioSetSeed(const AudioSetSpec& spec, double height_m, bool victim_free, int index) {
@@ -24,11 +32,29 @@ uint64_t AudioSetSeed(const AudioSetSpec& spec, double height_m, bool victim_fre
   return DeriveSeed(spec.seed, {HashString(spec.purpose), h_bits, victim_free ? 1u : 0u, static_cast<uint64_t>(index)});
 }
 
+uint64_t AudioSetSnrSeed(const AudioSetSpec& spec, double snr_db, int index) {
+  static const uint64_t kSnr = HashString("span-snr");
+  uint64_t s_bits;
+  std::memcpy(&s_bits, &snr_db, sizeof s_bits);
+  return DeriveSeed(spec.seed, {HashString(spec.purpose), kSnr, s_bits, static_cast<uint64_t>(index)});
+}
+
+std::vector<AudioSetItem> AudioSetItems(const AudioSetSpec& spec) {
+  std::vector<AudioSetItem> items;
+  if (spec.snr_mode()) {
+    for (double s : spec.snr_db)
+      for (int i = 0; i < spec.victims_per_height; ++i) items.push_back({AudioSetSnrSeed(spec, s, i), true, 0.0, s, i});
+  } else {
+    for (double h : spec.heights_m)
+      for (int i = 0; i < spec.victims_per_height; ++i) items.push_back({AudioSetSeed(spec, h, false, i), true, h, NAN, i});
+  }
+  for (int i = 0; i < spec.victim_free; ++i) items.push_back({AudioSetSeed(spec, 0.0, true, i), false, 0.0, NAN, i});
+  return items;
+}
+
 std::vector<uint64_t> AudioSetSeeds(const AudioSetSpec& spec) {
   std::vector<uint64_t> seeds;
-  for (double h : spec.heights_m)
-    for (int i = 0; i < spec.victims_per_height; ++i) seeds.push_back(AudioSetSeed(spec, h, false, i));
-  for (int i = 0; i < spec.victim_free; ++i) seeds.push_back(AudioSetSeed(spec, 0.0, true, i));
+  for (const auto& it : AudioSetItems(spec)) seeds.push_back(it.seed);
   return seeds;
 }
 
@@ -113,25 +139,18 @@ std::vector<std::vector<ScoredAudio>> ScoreAudioSet(const TestAudioGenerator& ge
                                                     const std::vector<WindowDetector*>& detectors,
                                                     const WindowLayout& layout) {
   spec.Validate();
-  struct Item {
-    double height;
-    bool victim;
-    int index;
-  };
-  std::vector<Item> items;
-  for (double h : spec.heights_m)
-    for (int i = 0; i < spec.victims_per_height; ++i) items.push_back({h, true, i});
-  for (int i = 0; i < spec.victim_free; ++i) items.push_back({0.0, false, i});
+  const std::vector<AudioSetItem> items = AudioSetItems(spec);
   size_t outputs = 0;
   for (auto* d : detectors) outputs += d->outputs().size();
   std::vector<std::vector<ScoredAudio>> out(outputs);
   Progress progress(spec.purpose + " audio", static_cast<int64_t>(items.size()));
   for (size_t n = 0; n < items.size(); ++n) {
-    const Item& it = items[n];
+    const AudioSetItem& it = items[n];
     ScoredAudio a;
-    a.seed = AudioSetSeed(spec, it.height, !it.victim, it.index);
-    const TestAudio t = generator.Make(a.seed, it.victim ? it.height : 1.0, it.victim);
-    a.height_m = it.height;
+    a.seed = it.seed;
+    const TestAudio t = spec.snr_mode() ? generator.MakeAtSnr(a.seed, it.has_victim ? it.snr_db : 0.0, it.has_victim)
+                                        : generator.Make(a.seed, it.has_victim ? it.height_m : 1.0, it.has_victim);
+    a.height_m = it.height_m;
     a.has_victim = t.has_victim;
     a.victim_start_s = t.victim_start_s;
     a.victim_end_s = t.victim_end_s;

@@ -7,6 +7,7 @@
 // the groups that a seeded split reserves for it, evaluation every other recording.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <set>
@@ -24,15 +25,38 @@ struct AudioSetSpec {
   std::string purpose;  // "calibration" | "evaluation"
   uint64_t seed = 0;
   std::vector<double> heights_m;
-  int victims_per_height = 0;
+  int victims_per_height = 0;  // victim audios per height, or per SNR in SNR mode
   int victim_free = 0;
+  // SNR mode (evaluation's --snr-db): victim audios at these victim-span SNRs (dB), the
+  // victim scaled to the SNR instead of attenuated for a height; heights_m must be empty.
+  std::vector<double> snr_db = {};
 
-  void Validate() const;  // counts >= 1 (victim-free) and >= 0 (victims), heights > 0
-  int total() const { return static_cast<int>(heights_m.size()) * victims_per_height + victim_free; }
+  // counts >= 1 (victim-free) and >= 0 (victims), heights > 0, SNRs finite and distinct,
+  // not both heights and SNRs
+  void Validate() const;
+  bool snr_mode() const { return !snr_db.empty(); }
+  int total() const {
+    return static_cast<int>(snr_mode() ? snr_db.size() : heights_m.size()) * victims_per_height + victim_free;
+  }
 };
 
 // The generator seed of audio `index` of a set (victim-free audio: height 0).
 uint64_t AudioSetSeed(const AudioSetSpec& spec, double height_m, bool victim_free, int index);
+// SNR mode: the seed of victim audio `index` at `snr_db` (a stream of its own, so it is no
+// height's seed; victim-free audio keeps AudioSetSeed's, the same in both modes).
+uint64_t AudioSetSnrSeed(const AudioSetSpec& spec, double snr_db, int index);
+
+// One audio of a set, in generation order: victim audios per height (or per SNR), then the
+// victim-free ones. height_m is 0 for victim-free and SNR-mode audio; snr_db is the target
+// SNR of an SNR-mode victim audio, NaN otherwise.
+struct AudioSetItem {
+  uint64_t seed = 0;
+  bool has_victim = false;
+  double height_m = 0;
+  double snr_db = NAN;
+  int index = 0;
+};
+std::vector<AudioSetItem> AudioSetItems(const AudioSetSpec& spec);
 // Every seed of a set, in generation order.
 std::vector<uint64_t> AudioSetSeeds(const AudioSetSpec& spec);
 
@@ -82,7 +106,8 @@ std::vector<CorpusEntry> CalibrationVictims(const std::vector<CorpusEntry>& vict
                                             const std::string& group_regex);
 
 // Makes every audio of `spec` with `generator` and scores it with each detector: one
-// result per detector output, in order (result[k][i] is audio i scored by output k).
+// result per detector output, in order (result[k][i] is audio i of AudioSetItems(spec)
+// scored by output k). SNR mode makes victim audio with TestAudioGenerator::MakeAtSnr.
 std::vector<std::vector<ScoredAudio>> ScoreAudioSet(const TestAudioGenerator& generator, const AudioSetSpec& spec,
                                                     const std::vector<WindowDetector*>& detectors,
                                                     const WindowLayout& layout);

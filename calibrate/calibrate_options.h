@@ -23,6 +23,11 @@ struct CalibrateOptions {
   // Candidate scorings (every mode x space); the highest window AUC wins.
   std::vector<std::string> score_modes = {"complementary", "fixed"};
   std::vector<std::string> score_spaces = {"normalized", "input"};
+  // Score norms (MaeOptions::score_norm); zscore and mahalanobis only where every patch is
+  // scored, against statistics of `statistics_audios` victim-free test audios of the
+  // calibration recordings at seeds of their own.
+  std::vector<std::string> score_norms = {"raw", "zscore", "mahalanobis"};
+  int statistics_audios = 50;
   int64_t seed = 0;
   int batch_size = 64;               // windows per MAE call
 
@@ -38,6 +43,8 @@ struct CalibrateOptions {
     v("pauc_max_fpr", pauc_max_fpr);
     v("score_modes", score_modes);
     v("score_spaces", score_spaces);
+    v("score_norms", score_norms);
+    v("statistics_audios", statistics_audios);
     v("seed", seed);
     v("batch_size", batch_size);
   }

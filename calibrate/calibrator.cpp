@@ -3,17 +3,22 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cmath>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "calibrate/error_statistics.h"
 #include "calibrate/mae_detector.h"
 #include "calibrate/metrics.h"
 #include "calibrate/set_metrics.h"
 #include "core/error.h"
 #include "core/files.h"
+#include "core/logging.h"
 #include "core/options.h"
 #include "core/plot.h"
+#include "core/rng.h"
 #include "datasets/audio_pool.h"
 #include "datasets/hdf5_util.h"
 #include "skyear/version.h"
@@ -41,6 +46,10 @@ void CalibrateOptions::Validate() const {
   for (const auto& m : score_modes) RequireOneOf(m, {"complementary", "fixed"}, "calibrate.score_modes");
   if (score_spaces.empty()) throw ConfigError("calibrate.score_spaces: expected at least one of normalized, input");
   for (const auto& m : score_spaces) RequireOneOf(m, {"normalized", "input"}, "calibrate.score_spaces");
+  if (score_norms.empty()) throw ConfigError("calibrate.score_norms: expected at least one of raw, zscore, mahalanobis");
+  for (const auto& m : score_norms) RequireOneOf(m, {"raw", "zscore", "mahalanobis"}, "calibrate.score_norms");
+  if (statistics_audios < 1)
+    throw ConfigError("calibrate.statistics_audios: expected >= 1, got " + std::to_string(statistics_audios));
   if (batch_size < 1) throw ConfigError("calibrate.batch_size: expected >= 1");
 }
 
@@ -127,6 +136,29 @@ void WriteScores(const fs::path& path, const std::vector<ScoredAudio>& audios, c
   out.Commit();
 }
 
+// Victim-free statistics of the log error maps of `detector`'s mode in both score spaces,
+// from `statistics_audios` victim-free test audios at seeds of their own.
+std::map<std::string, ErrorStatistics> FitStatistics(const TestAudioGenerator& generator, MaeDetector& detector,
+                                                      const WindowLayout& layout, const CalibrateOptions& o) {
+  std::vector<std::vector<double>> maps[2];
+  Progress progress("calibrate: victim-free statistics", o.statistics_audios);
+  for (int i = 0; i < o.statistics_audios; ++i) {
+    const uint64_t seed = DeriveSeed(static_cast<uint64_t>(o.seed), {HashString("statistics"), static_cast<uint64_t>(i)});
+    const TestAudio t = generator.Make(seed, 0.0, false);
+    auto both = detector.ErrorMaps(t.mix, layout);
+    for (int s = 0; s < 2; ++s)
+      for (auto& m : both[s]) maps[s].push_back(LogErrors(m));
+    progress.Update(i + 1);
+  }
+  progress.Finish();
+  std::map<std::string, ErrorStatistics> out;
+  out["normalized"] = FitErrorStatistics(maps[0]);
+  out["input"] = FitErrorStatistics(maps[1]);
+  spdlog::info("calibrate: statistics of {} victim-free windows; Ledoit-Wolf shrinkage {:.3f} (normalized), {:.3f} (input)",
+               maps[0].size(), out["normalized"].shrinkage, out["input"].shrinkage);
+  return out;
+}
+
 void WriteCalibrationPlot(const fs::path& png, const std::vector<ScoredAudio>& audios, const WindowLayout& layout,
                           double threshold, double overlap, const std::string& title) {
   if (!PlottingAvailable()) return;
@@ -192,17 +224,35 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
   AudioSetSpec spec{"calibration", static_cast<uint64_t>(o.seed), model.scenario.heights_m, o.victims_per_height,
                     o.victim_free};
   const WindowLayout layout{sr, model.frontend.ClipSamples(), std::max<int64_t>(1, std::llround(o.hop_seconds * sr))};
-  // One detector per score mode, each giving every score space from the same passes.
+  // One detector per score mode, each giving every score space x norm from the same passes;
+  // the normalised norms need victim-free statistics of that mode's error maps.
   std::vector<std::unique_ptr<MaeDetector>> detectors;
   std::vector<WindowDetector*> pointers;
-  std::vector<std::pair<std::string, std::string>> candidates;  // (mode, space) per output
+  struct Candidate {
+    std::string mode;
+    MaeScoring scoring;
+  };
+  std::vector<Candidate> candidates;  // one per detector output, in order
+  std::map<std::string, std::map<std::string, ErrorStatistics>> statistics;  // mode -> space -> statistics
   for (const auto& mode : o.score_modes) {
-    detectors.push_back(std::make_unique<MaeDetector>(LoadTrainedMae(model, mode), model.frontend, o.batch_size, o.score_spaces));
-    pointers.push_back(detectors.back().get());
-    for (const auto& space : o.score_spaces) candidates.emplace_back(mode, space);
+    auto mae = LoadTrainedMae(model, mode);
+    const MaeSizes& z = mae->sizes();
+    const bool every_patch = z.len_keep == z.num_patches || mode == "complementary";
+    std::vector<MaeScoring> scorings;
+    for (const auto& space : o.score_spaces)
+      for (const auto& norm : o.score_norms)
+        if (norm == "raw" || every_patch) scorings.push_back({space, norm});
+    detectors.push_back(std::make_unique<MaeDetector>(std::move(mae), model.frontend, o.batch_size, scorings));
+    MaeDetector& d = *detectors.back();
+    if (std::any_of(scorings.begin(), scorings.end(), [](const MaeScoring& s) { return s.norm != "raw"; })) {
+      statistics[mode] = FitStatistics(generator, d, layout, o);
+      for (const auto& [space, st] : statistics[mode]) d.SetStatistics(space, st);
+    }
+    pointers.push_back(&d);
+    for (const auto& s : scorings) candidates.push_back({mode, s});
   }
-  spdlog::info("calibrate: {} test audios x {} score mode(s) x {} score space(s), hop {} s", spec.total(),
-               o.score_modes.size(), o.score_spaces.size(), o.hop_seconds);
+  spdlog::info("calibrate: {} test audios x {} scoring(s) ({} score mode(s)), hop {} s", spec.total(), candidates.size(),
+               o.score_modes.size(), o.hop_seconds);
   const auto sets = ScoreAudioSet(generator, spec, pointers, layout);
 
   // Scoring by window-level AUC.
@@ -214,14 +264,14 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
     std::vector<int> l;
     WindowLabels(sets[d], layout, o.window_overlap, &sc, &l);
     const double auc = RocAuc(sc, l);
-    candidate_auc[candidates[d].first + "/" + candidates[d].second] = auc;
+    candidate_auc[candidates[d].mode + "/" + candidates[d].scoring.name()] = auc;
     if (auc > best_auc) {
       best_auc = auc;
       best = d;
     }
   }
   const auto& set = sets[best];
-  const std::string mode = candidates[best].first, space = candidates[best].second;
+  const std::string mode = candidates[best].mode, space = candidates[best].scoring.space, norm = candidates[best].scoring.norm;
   const ThresholdChoice choice = ChooseThreshold(set, layout, o.threshold);
   const SetMetrics m = MeasureSet(set, layout, choice.threshold, o.window_overlap, o.pauc_max_fpr);
 
@@ -241,7 +291,14 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
   j["top_k_percent"] = model.model.top_k_percent;
   j["score_mode"] = mode;
   j["score_space"] = space;
-  j["scoring_auc"] = candidate_auc;  // window AUC of every (mode/space) candidate
+  j["score_norm"] = norm;
+  j["scoring_auc"] = candidate_auc;  // window AUC of every (mode/space/norm) candidate
+  if (norm != "raw") {
+    const ErrorStatistics& st = statistics.at(mode).at(space);
+    j["score_statistics"] = st.ToJson();
+    j["score_statistics"]["audios"] = o.statistics_audios;
+    j["score_statistics"]["seeds"] = "DeriveSeed(seed, \"statistics\", i), victim-free, calibration recordings";
+  }
   j["threshold"] = choice.threshold;
   j["policy"] = choice.policy;
   j["policy_detail"] = choice.detail;
@@ -309,7 +366,7 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
   WriteScores(scores_file, set, layout, o.window_overlap, prov.str());
   try {
     WriteCalibrationPlot(png, set, layout, choice.threshold, o.window_overlap,
-                         model.scenario.name + ", rho " + Fixed(model.model.mask_ratio, 3) + ", " + mode + " masks, " + space + " space, D_{th} " +
+                         model.scenario.name + ", rho " + Fixed(model.model.mask_ratio, 3) + ", " + mode + " masks, " + space + " space, " + norm + " norm, D_{th} " +
                              Fixed(choice.threshold));
   } catch (const OutputError& e) {
     spdlog::warn("calibrate: no plot ({})", e.what());
@@ -320,7 +377,7 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
   result.record = ReadCalibration(out);
   std::ostringstream s;
   s << prov.str() << "\n"
-    << "scoring " << mode << " masks, " << space << " space (window AUC";
+    << "scoring " << mode << " masks, " << space << " space, " << norm << " norm (window AUC";
   for (auto it = candidate_auc.begin(); it != candidate_auc.end(); ++it) s << " " << it.key() << " " << Fixed(it.value());
   s << "), policy " << choice.policy << ": " << choice.detail << "\n"
     << "D_th " << Fixed(choice.threshold) << "  AUC " << Fixed(m.auc) << "  pAUC(" << o.pauc_max_fpr << ") " << Fixed(m.pauc)
@@ -359,6 +416,11 @@ CalibrationRecord ReadCalibration(const fs::path& file) {
     key = "scenario", r.scenario = j.at(key);
     key = "score_mode", r.score_mode = j.at(key);
     key = "score_space", r.score_space = j.at(key);
+    r.score_norm = j.value("score_norm", "raw");
+    if (r.score_norm != "raw") {
+      key = "score_statistics";
+      r.statistics = ErrorStatistics::FromJson(j.at(key), file.string());
+    }
     key = "policy", r.policy = j.at(key);
     key = "mask_ratio", r.mask_ratio = j.at(key);
     key = "threshold", r.threshold = j.at(key);

@@ -13,6 +13,7 @@
 
 #include "calibrate/audio_set.h"
 #include "calibrate/calibrate_options.h"
+#include "calibrate/error_statistics.h"
 #include "datasets/data_config.h"
 #include "train/checkpoint_state.h"
 
@@ -50,6 +51,8 @@ struct CalibrationRecord {
   std::filesystem::path file;
   std::filesystem::path checkpoint;  // the weights folder it calibrated
   std::string config_hash, scenario, score_mode, score_space, policy;
+  std::string score_norm = "raw";  // raw | zscore | mahalanobis
+  ErrorStatistics statistics;      // of the chosen scoring (empty for raw)
   std::string manifest;  // the corpus the calibration audio was built from
   double mask_ratio = 0, threshold = 0;
   AudioSetSpec set;

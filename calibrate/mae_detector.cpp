@@ -9,13 +9,49 @@
 
 namespace skyear {
 
+Mae::ScoreStatistics ToScoreStatistics(const ErrorStatistics& s) {
+  auto f = [](const std::vector<double>& v) {
+    return torch::tensor(v, torch::dtype(torch::kDouble)).to(torch::kFloat32);
+  };
+  return {f(s.center), f(s.scale), f(s.precision).reshape({s.dims, s.dims})};
+}
+
 MaeDetector::MaeDetector(std::unique_ptr<Mae> mae, const FrontendOptions& frontend, int batch_size,
-                         std::vector<std::string> spaces)
-    : mae_(std::move(mae)), frontend_(frontend), batch_size_(batch_size), spaces_(std::move(spaces)) {
+                         std::vector<MaeScoring> scorings)
+    : mae_(std::move(mae)), frontend_(frontend), batch_size_(batch_size), scorings_(std::move(scorings)) {
   if (batch_size_ < 1) throw ConfigError("calibrate.batch_size: expected >= 1");
-  if (spaces_.empty()) spaces_ = {mae_->options().score_space};
-  for (const auto& s : spaces_)
-    if (s != "normalized" && s != "input") throw ConfigError("score space '" + s + "': expected normalized or input");
+  if (scorings_.empty()) scorings_ = {{mae_->options().score_space, mae_->options().score_norm}};
+  const MaeSizes& z = mae_->sizes();
+  const bool every_patch = z.len_keep == z.num_patches || mae_->options().score_mode == "complementary";
+  for (const auto& s : scorings_) {
+    if (s.space != "normalized" && s.space != "input")
+      throw ConfigError("score space '" + s.space + "': expected normalized or input");
+    if (s.norm != "raw" && s.norm != "zscore" && s.norm != "mahalanobis")
+      throw ConfigError("score norm '" + s.norm + "': expected raw, zscore or mahalanobis");
+    if (s.norm != "raw" && !every_patch)
+      throw ConfigError("score norm " + s.norm + ": needs every patch scored (complementary masks or rho 0)");
+  }
+}
+
+std::vector<std::string> MaeDetector::outputs() const {
+  std::vector<std::string> out;
+  for (const auto& s : scorings_) out.push_back(s.name());
+  return out;
+}
+
+void MaeDetector::SetStatistics(const std::string& space, const ErrorStatistics& stats) {
+  if (stats.dims != mae_->sizes().num_patches)
+    throw InputError("score statistics of " + std::to_string(stats.dims) + " patches, the model has " +
+                     std::to_string(mae_->sizes().num_patches));
+  statistics_[space] = ToScoreStatistics(stats);
+}
+
+torch::Tensor MaeDetector::Clips(const std::vector<float>& audio, const WindowLayout& layout, int64_t first, int64_t count) {
+  const int F = frontend_.options().mel.n_mels, T = frontend_.options().n_frames;
+  torch::Tensor batch = torch::empty({count, F, T});
+  float* data = batch.data_ptr<float>();
+  for (int64_t i = 0; i < count; ++i) frontend_.ComputeClip(audio.data() + layout.Start(first + i), data + i * F * T);
+  return batch;
 }
 
 std::vector<double> MaeDetector::ScoreWindows(const std::vector<float>& audio, const WindowLayout& layout) {
@@ -26,21 +62,48 @@ std::vector<std::vector<double>> MaeDetector::ScoreWindowOutputs(const std::vect
   if (layout.clip_samples != frontend_.options().ClipSamples())
     throw ConfigError("window layout: clip of " + std::to_string(layout.clip_samples) + " samples, the frontend needs " +
                       std::to_string(frontend_.options().ClipSamples()));
+  for (const auto& s : scorings_)
+    if (s.norm != "raw" && !statistics_.count(s.space))
+      throw Error("MaeDetector: scoring " + s.name() + " needs the victim-free statistics of its space");
   const int64_t windows = layout.Count(static_cast<int64_t>(audio.size()));
-  const int F = frontend_.options().mel.n_mels, T = frontend_.options().n_frames;
-  std::vector<std::vector<double>> scores(spaces_.size());
+  const int K = mae_->sizes().top_k;
+  std::vector<std::vector<double>> scores(scorings_.size());
+  auto append = [&](size_t k, const torch::Tensor& t, int64_t count) {
+    const torch::Tensor d = t.to(torch::kDouble).contiguous();
+    scores[k].insert(scores[k].end(), d.data_ptr<double>(), d.data_ptr<double>() + count);
+  };
   for (int64_t first = 0; first < windows; first += batch_size_) {
     const int64_t count = std::min<int64_t>(batch_size_, windows - first);
-    torch::Tensor batch = torch::empty({count, F, T});
-    float* data = batch.data_ptr<float>();
-    for (int64_t i = 0; i < count; ++i) frontend_.ComputeClip(audio.data() + layout.Start(first + i), data + i * F * T);
-    const auto both = mae_->SpaceScores(batch);
-    for (size_t k = 0; k < spaces_.size(); ++k) {
-      const torch::Tensor d = (spaces_[k] == "input" ? both.second : both.first).to(torch::kDouble).contiguous();
-      scores[k].insert(scores[k].end(), d.data_ptr<double>(), d.data_ptr<double>() + count);
+    const auto maps = mae_->SpaceMaps(Clips(audio, layout, first, count));
+    for (size_t k = 0; k < scorings_.size(); ++k) {
+      const MaeScoring& s = scorings_[k];
+      const torch::Tensor& map = s.space == "input" ? maps.second : maps.first;
+      if (s.norm == "raw") {
+        append(k, std::get<0>(torch::topk(map, K, 1)).mean(1), count);
+      } else {
+        const auto n = mae_->NormalizedScores(map, statistics_.at(s.space));
+        append(k, s.norm == "zscore" ? n.first : n.second, count);
+      }
     }
   }
   return scores;
+}
+
+std::vector<std::vector<std::vector<double>>> MaeDetector::ErrorMaps(const std::vector<float>& audio,
+                                                                     const WindowLayout& layout) {
+  const int64_t windows = layout.Count(static_cast<int64_t>(audio.size()));
+  const int N = mae_->sizes().num_patches;
+  std::vector<std::vector<std::vector<double>>> out(2);
+  for (int64_t first = 0; first < windows; first += batch_size_) {
+    const int64_t count = std::min<int64_t>(batch_size_, windows - first);
+    const auto maps = mae_->SpaceMaps(Clips(audio, layout, first, count));
+    for (int space = 0; space < 2; ++space) {
+      const torch::Tensor d = (space == 0 ? maps.first : maps.second).to(torch::kDouble).contiguous();
+      const double* p = d.data_ptr<double>();
+      for (int64_t i = 0; i < count; ++i) out[space].emplace_back(p + i * N, p + (i + 1) * N);
+    }
+  }
+  return out;
 }
 
 }  // namespace skyear

@@ -1,32 +1,56 @@
 // The Sentinel's detector for calibration and evaluation: each window's log-Mel clip
-// (computed exactly as the runtime computes one clip) scored by the MAE's deterministic
-// D_re, in batches; optionally in several score spaces from the same score passes.
+// (computed exactly as the runtime computes one clip) scored by the MAE in batches. One
+// detector gives several scorings from the same score passes: every requested score space
+// (normalized | input) with every requested score norm (raw D_re | zscore | mahalanobis,
+// MaeOptions::score_norm), the normalised ones against victim-free statistics per space.
 #pragma once
 
+#include <map>
 #include <memory>
+#include <string>
+#include <vector>
 
+#include "calibrate/error_statistics.h"
 #include "calibrate/window_detector.h"
 #include "frontend/log_mel.h"
 #include "model/mae.h"
 
 namespace skyear {
 
+// One scoring of a window: its score space and norm.
+struct MaeScoring {
+  std::string space = "normalized";
+  std::string norm = "raw";
+  std::string name() const { return space + "/" + norm; }  // "normalized/zscore"
+};
+
 class MaeDetector : public WindowDetector {
  public:
-  // spaces: the score spaces to output (normalized | input); empty: the model's own.
+  // scorings: the outputs, in order; empty: the model's own space and norm. A normalised
+  // scoring needs the statistics of its space (SetStatistics) before scoring.
   MaeDetector(std::unique_ptr<Mae> mae, const FrontendOptions& frontend, int batch_size = 64,
-              std::vector<std::string> spaces = {});
+              std::vector<MaeScoring> scorings = {});
   std::string name() const override { return "mae"; }
   std::vector<double> ScoreWindows(const std::vector<float>& audio, const WindowLayout& layout) override;
-  std::vector<std::string> outputs() const override { return spaces_; }
+  std::vector<std::string> outputs() const override;
   std::vector<std::vector<double>> ScoreWindowOutputs(const std::vector<float>& audio, const WindowLayout& layout) override;
   Mae& mae() { return *mae_; }
 
+  // Per-window error maps of every window of `audio`, in both score spaces: [space][window][patch].
+  std::vector<std::vector<std::vector<double>>> ErrorMaps(const std::vector<float>& audio, const WindowLayout& layout);
+  void SetStatistics(const std::string& space, const ErrorStatistics& stats);
+
  private:
+  torch::Tensor Clips(const std::vector<float>& audio, const WindowLayout& layout, int64_t first, int64_t count);
+
   std::unique_ptr<Mae> mae_;
   LogMel frontend_;
   int batch_size_;
-  std::vector<std::string> spaces_;
+  std::vector<MaeScoring> scorings_;
+  std::map<std::string, Mae::ScoreStatistics> statistics_;  // by space
 };
+
+// The statistics as the model's buffers take them (float tensors).
+Mae::ScoreStatistics ToScoreStatistics(const ErrorStatistics& stats);
 
 }  // namespace skyear

@@ -71,7 +71,9 @@ calibrate:
   window_overlap: 0.5        # window-level positives: >= half the clip inside the victim span
   pauc_max_fpr: 0.1
   score_modes: [complementary, fixed]   # candidate scorings: every mode x space;
-  score_spaces: [normalized, input]     # the one with the highest window AUC is kept
+  score_spaces: [normalized, input]     # x norm; the one with the highest window AUC is kept
+  score_norms: [raw, zscore, mahalanobis]   # zscore/mahalanobis: complementary masks (or rho 0) only
+  statistics_audios: 50      # victim-free audios of the calibration recordings for the norms' statistics
   seed: 0
   batch_size: 64
 evaluate:

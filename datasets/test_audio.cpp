@@ -76,6 +76,18 @@ std::vector<float> TestAudioGenerator::VictimClip(Rng& rng, size_t recording, in
 }
 
 TestAudio TestAudioGenerator::Make(uint64_t seed, double distance_m, bool with_victim) const {
+  return MakeScaled(seed, with_victim, distance_m, NAN);
+}
+
+TestAudio TestAudioGenerator::MakeAtSnr(uint64_t seed, double snr_db, bool with_victim) const {
+  if (!std::isfinite(snr_db)) throw ConfigError("test audio: the victim-span SNR must be a finite number of dB");
+  return MakeScaled(seed, with_victim, NAN, snr_db);
+}
+
+// Distance mode when target_snr_db is NaN (the victim x PropagationGain(distance)), SNR
+// mode otherwise. Every random draw happens before the victim is scaled, so both modes
+// pick the same background, clips and position for a seed.
+TestAudio TestAudioGenerator::MakeScaled(uint64_t seed, bool with_victim, double distance_m, double target_snr_db) const {
   static const uint64_t kStream = HashString("test-audio");
   Rng rng(DeriveSeed(seed, {kStream}));
   const int sr = uav_.sample_rate();
@@ -83,6 +95,7 @@ TestAudio TestAudioGenerator::Make(uint64_t seed, double distance_m, bool with_v
   TestAudio t;
   t.sample_rate = sr;
   t.distance_m = distance_m;
+  t.target_snr_db = target_snr_db;
   const double j = options_.level_jitter_db;
   const double uav_db = scenario_.levels.uav_db_spl + (j > 0 ? rng.Uniform(-j, j) : 0.0);
   const double amb_db = scenario_.levels.ambience_db_spl + (j > 0 ? rng.Uniform(-j, j) : 0.0);
@@ -97,15 +110,32 @@ TestAudio TestAudioGenerator::Make(uint64_t seed, double distance_m, bool with_v
     const int64_t clip_len = static_cast<int64_t>(std::llround(options_.victim_clip_seconds * sr));
     const int64_t seg_len = clip_len * options_.victim_clips;
     const int64_t start = static_cast<int64_t>(rng.Below(static_cast<uint64_t>(total - seg_len + 1)));
-    const float att = static_cast<float>(PropagationGain(scenario_.propagation, distance_m));
     int64_t previous = -1;
     for (int c = 0; c < options_.victim_clips; ++c) {
       const size_t rec = victims_.DrawRecording(rng, previous);
       previous = static_cast<int64_t>(rec);
       t.victim_files.push_back(victims_.recording(rec).entry.file);
       const auto clip = VictimClip(rng, rec, clip_len);
-      for (int64_t i = 0; i < clip_len; ++i) t.victim[start + c * clip_len + i] = att * clip[i];
+      for (int64_t i = 0; i < clip_len; ++i) t.victim[start + c * clip_len + i] = clip[i];
     }
+    double gain;
+    if (std::isnan(target_snr_db)) {
+      gain = PropagationGain(scenario_.propagation, distance_m);
+    } else {
+      // SpanSnrDb is quadratic in the victim's gain: g = 10^((target - SNR at gain 1) / 20).
+      double pv = 0, pb = 0;
+      for (int64_t i = start; i < start + seg_len; ++i) {
+        pv += static_cast<double>(t.victim[i]) * t.victim[i];
+        pb += static_cast<double>(t.background[i]) * t.background[i];
+      }
+      if (!(pv > 0) || !(pb > 0))
+        throw InputError(std::string("test audio at a span SNR: the ") + (pv > 0 ? "background" : "victim") +
+                         " is silent across the victim span (victim files " + t.victim_files.front() + ", " +
+                         t.victim_files.back() + "), so no victim gain gives " + std::to_string(target_snr_db) + " dB");
+      gain = std::pow(10.0, (target_snr_db - 10.0 * std::log10(pv / pb)) / 20.0);
+    }
+    const float g = static_cast<float>(gain);
+    for (int64_t i = start; i < start + seg_len; ++i) t.victim[i] = g * t.victim[i];
     t.has_victim = true;
     t.victim_start_s = static_cast<double>(start) / sr;
     t.victim_end_s = static_cast<double>(start + seg_len) / sr;

@@ -3,8 +3,14 @@
 // `victim_clip_seconds` from different victim recordings, attenuated for the distance by
 // the scenario's propagation law, at a uniformly random position. Components are returned
 // separately so that labels can be checked against them.
+//
+// SNR mode (MakeAtSnr): the same background, clips and position as Make at that seed, but
+// the victim is scaled so that its victim-span SNR (SpanSnrDb) equals the asked value
+// instead of being attenuated for a distance; no propagation law is involved and
+// distance_m is NaN.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -43,9 +49,12 @@ struct TestAudio {
   bool has_victim = false;
   double victim_start_s = 0.0;
   double victim_end_s = 0.0;
-  double distance_m = 0.0;
-  double snr_db = 0.0;  // victim power over background power across the victim span
+  double distance_m = 0.0;  // NaN in SNR mode
+  double snr_db = 0.0;      // victim power over background power across the victim span
+  double target_snr_db = NAN;  // SNR mode: the asked victim-span SNR; NaN for distance mode
   std::vector<std::string> victim_files;
+
+  bool snr_mode() const { return !std::isnan(target_snr_db); }
 };
 
 // Power ratio in dB of a over b across samples [begin, end).
@@ -61,7 +70,16 @@ class TestAudioGenerator {
   // than two recordings (clips must come from different recordings).
   TestAudio Make(uint64_t seed, double distance_m, bool with_victim) const;
 
+  // SNR mode: as Make(seed, d, with_victim) (same background, clips and victim position),
+  // with the victim scaled so that SpanSnrDb(victim, background, span) == snr_db (to float
+  // rounding); distance_m is NaN, target_snr_db = snr_db. Without a victim it is Make's
+  // victim-free audio. Throws InputError when the victim or the background is silent
+  // across the span (no gain reaches the SNR), ConfigError when snr_db is not finite.
+  TestAudio MakeAtSnr(uint64_t seed, double snr_db, bool with_victim = true) const;
+
  private:
+  // Distance mode when target_snr_db is NaN, SNR mode otherwise.
+  TestAudio MakeScaled(uint64_t seed, bool with_victim, double distance_m, double target_snr_db) const;
   std::vector<float> VictimClip(Rng& rng, size_t recording, int64_t length) const;
 
   const AudioPool& uav_;

@@ -26,9 +26,21 @@ uint64_t TestAudioSeed(uint64_t seed, double height_m, bool victim_free, int ind
   return DeriveSeed(seed, {HashString("mix"), h_bits, victim_free ? 1u : 0u, static_cast<uint64_t>(index)});
 }
 
+uint64_t TestAudioSnrSeed(uint64_t seed, double snr_db, int index) {
+  uint64_t s_bits;
+  std::memcpy(&s_bits, &snr_db, sizeof s_bits);
+  return DeriveSeed(seed, {HashString("mix"), HashString("span-snr"), s_bits, static_cast<uint64_t>(index)});
+}
+
 MixSummary WriteTestAudioSet(const LoadedConfig& config, const Corpus& corpus, const MixRequest& request) {
   if (request.count < 1) throw ConfigError("--count: expected >= 1, got " + std::to_string(request.count));
-  if (!(request.height_m > 0)) throw ConfigError("--height: expected > 0 m, got " + std::to_string(request.height_m));
+  const bool snr_mode = request.snr_db.has_value();
+  if (snr_mode) {
+    if (!std::isfinite(*request.snr_db)) throw ConfigError("--snr-db: expected a finite SNR in dB");
+    if (request.victim_free) throw ConfigError("--snr-db sets the victim's level; --victim-free audio has no victim");
+  } else if (!(request.height_m > 0)) {
+    throw ConfigError("--height: expected > 0 m, got " + std::to_string(request.height_m));
+  }
   const ScenarioConfig scenario = config.LoadScenario(request.scenario);
   const Corpus scoped = corpus.ForScenario(scenario.name);
   const int sr = config.data.frontend.stft.sample_rate;
@@ -51,11 +63,15 @@ MixSummary WriteTestAudioSet(const LoadedConfig& config, const Corpus& corpus, c
   double snr_sum = 0;
   Progress progress("mix", request.count);
   for (int i = 0; i < request.count; ++i) {
-    const TestAudio t = gen.Make(TestAudioSeed(request.seed, request.height_m, request.victim_free, i),
-                                 request.height_m, !request.victim_free);
+    const TestAudio t = snr_mode ? gen.MakeAtSnr(TestAudioSnrSeed(request.seed, *request.snr_db, i), *request.snr_db)
+                                 : gen.Make(TestAudioSeed(request.seed, request.height_m, request.victim_free, i),
+                                            request.height_m, !request.victim_free);
     char stem[128];
-    std::snprintf(stem, sizeof stem, "%s_h%g_%s_%05d", scenario.name.c_str(), request.height_m,
-                  request.victim_free ? "free" : "victim", i);
+    if (snr_mode)
+      std::snprintf(stem, sizeof stem, "%s_snr%g_victim_%05d", scenario.name.c_str(), *request.snr_db, i);
+    else
+      std::snprintf(stem, sizeof stem, "%s_h%g_%s_%05d", scenario.name.c_str(), request.height_m,
+                    request.victim_free ? "free" : "victim", i);
     AudioBuffer out{sr, 1, t.mix};
     WriteAudio(request.out_dir / (std::string(stem) + ".wav"), out);
     if (request.write_components) {
@@ -63,14 +79,18 @@ MixSummary WriteTestAudioSet(const LoadedConfig& config, const Corpus& corpus, c
       WriteAudio(request.out_dir / (std::string(stem) + ".victim.wav"), AudioBuffer{sr, 1, t.victim});
     }
     char row[256];
-    if (t.has_victim) {
+    if (t.has_victim && t.snr_mode()) {  // no distance: the victim is scaled to the SNR
+      std::snprintf(row, sizeof row, "%s.wav,1,%.6f,%.6f,,%.4f\n", stem, t.victim_start_s, t.victim_end_s, t.snr_db);
+    } else if (t.has_victim) {
       std::snprintf(row, sizeof row, "%s.wav,1,%.6f,%.6f,%g,%.4f\n", stem, t.victim_start_s, t.victim_end_s,
                     t.distance_m, t.snr_db);
+    } else {
+      std::snprintf(row, sizeof row, "%s.wav,0,,,%g,\n", stem, t.distance_m);
+    }
+    if (t.has_victim) {
       snr_sum += t.snr_db;
       summary.min_snr_db = std::min(summary.min_snr_db, t.snr_db);
       summary.max_snr_db = std::max(summary.max_snr_db, t.snr_db);
-    } else {
-      std::snprintf(row, sizeof row, "%s.wav,0,,,%g,\n", stem, t.distance_m);
     }
     labels << row;
     summary.files++;
@@ -86,11 +106,16 @@ MixSummary WriteTestAudioSet(const LoadedConfig& config, const Corpus& corpus, c
   j["overrides"] = config.overrides;
   j["corpus"] = corpus.origin;
   j["scenario"] = scenario.name;
-  j["height_m"] = request.height_m;
+  j["mode"] = snr_mode ? "snr" : "height";
+  if (snr_mode)
+    j["snr_db_target"] = *request.snr_db;
+  else
+    j["height_m"] = request.height_m;
   j["count"] = request.count;
   j["victim_free"] = request.victim_free;
   j["seed"] = request.seed;
-  j["propagation"] = scenario.propagation.Describe();
+  j["propagation"] = snr_mode ? std::string("none: victim scaled to span SNR; no propagation law")
+                              : scenario.propagation.Describe();
   j["levels_db_spl"] = {{"uav", scenario.levels.uav_db_spl}, {"ambience", scenario.levels.ambience_db_spl},
                         {"victim_at_1m", scenario.levels.victim_db_spl}};
   j["full_scale_db_spl"] = config.array.full_scale_db_spl;
@@ -100,8 +125,13 @@ MixSummary WriteTestAudioSet(const LoadedConfig& config, const Corpus& corpus, c
   if (!request.victim_free) j["snr_db"] = {{"mean", summary.mean_snr_db}, {"min", summary.min_snr_db}, {"max", summary.max_snr_db}};
   WriteTextFileAtomic(request.out_dir / "mix.json", j.dump(2) + "\n");
   char line[512];
-  std::snprintf(line, sizeof line, "scenario %s, height %g m, %s, seed %llu, corpus %s, config %s",
-                scenario.name.c_str(), request.height_m, scenario.propagation.Describe().c_str(),
+  char level[96];
+  if (snr_mode)
+    std::snprintf(level, sizeof level, "victim-span SNR %g dB", *request.snr_db);
+  else
+    std::snprintf(level, sizeof level, "height %g m", request.height_m);
+  std::snprintf(line, sizeof line, "scenario %s, %s, %s, seed %llu, corpus %s, config %s", scenario.name.c_str(), level,
+                snr_mode ? "victim scaled to span SNR; no propagation law" : scenario.propagation.Describe().c_str(),
                 static_cast<unsigned long long>(request.seed), corpus.origin.c_str(), config.file.string().c_str());
   summary.describe = line;
   if (!request.recordings_note.empty()) summary.describe += "; " + request.recordings_note;

@@ -3,6 +3,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <memory>
@@ -10,13 +11,14 @@
 #include <iostream>
 #include <sstream>
 
-#include "calibrate/audio_set.h"
 #include "baselines/band_energy.h"
-#include "calibrate/calibrator.h"
 #include "baselines/dense_autoencoder.h"
+#include "calibrate/audio_set.h"
+#include "calibrate/calibrator.h"
+#include "calibrate/error_statistics.h"
 #include "calibrate/mae_detector.h"
+#include "calibrate/metrics.h"
 #include "calibrate/set_metrics.h"
-#include "evaluation/evaluate_options.h"
 #include "core/error.h"
 #include "core/files.h"
 #include "core/options.h"
@@ -24,6 +26,8 @@
 #include "core/rng.h"
 #include "datasets/audio_pool.h"
 #include "datasets/mixer.h"
+#include "evaluation/evaluate_options.h"
+#include "evaluation/snr_curve.h"
 #include "skyear/version.h"
 #include "train/checkpoint.h"
 
@@ -38,20 +42,70 @@ struct Model {
   CalibrationRecord calib;
 };
 
+// One line of results.csv / baselines.csv: a detector at one height (snr_db NaN) or, in
+// SNR mode, at one victim-span SNR (height_m NaN).
 struct Row {
   std::string detector;  // "mae" or a baseline name
   std::string scenario;
   double mask_ratio = 0;
   double height_m = 0;
+  double snr_db = NAN;
   double threshold = 0;
   HeightMetrics metrics;
 };
+
+constexpr const char* kSnrModeNote = "victim scaled to span SNR; no propagation law";
 
 std::string Num(double v, int digits = 4) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.*f", digits, v);
   return buf;
 }
+
+// %g, or an empty field for NaN (the CSVs' "not this kind of row").
+std::string Field(double v) {
+  if (std::isnan(v)) return "";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+std::string List(const std::vector<double>& v, const char* unit) {
+  std::string out;
+  for (double x : v) out += (out.empty() ? "" : " ") + Field(x);
+  return out + " " + unit;
+}
+
+// Per SNR of an SNR-mode set: the victim audios made at that SNR with every victim-free
+// audio, measured at the threshold. `items` is AudioSetItems(spec), in the set's order.
+std::map<double, HeightMetrics> MeasureBySnr(const std::vector<ScoredAudio>& audios, const std::vector<AudioSetItem>& items,
+                                             const std::vector<double>& snrs, const WindowLayout& layout, double threshold,
+                                             double window_overlap, double pauc_max_fpr) {
+  std::map<double, HeightMetrics> out;
+  for (double snr : snrs) {
+    std::vector<ScoredAudio> at;
+    double sum = 0;
+    int n = 0;
+    for (size_t i = 0; i < audios.size(); ++i)
+      if (!items[i].has_victim || items[i].snr_db == snr) {
+        at.push_back(audios[i]);
+        if (items[i].has_victim) {
+          sum += audios[i].snr_db;
+          ++n;
+        }
+      }
+    const SetMetrics m = MeasureSet(at, layout, threshold, window_overlap, pauc_max_fpr);
+    HeightMetrics hm;
+    hm.counts = m.counts;
+    hm.auc = m.auc;
+    hm.pauc = m.pauc;
+    hm.mean_snr_db = n ? sum / n : 0.0;
+    out[snr] = hm;
+  }
+  return out;
+}
+
+json CrossingJson(const SnrCrossing& c) { return c.snr_db ? json(*c.snr_db) : json(nullptr); }
 
 std::vector<fs::path> RunFolders(const fs::path& sweep_dir) {
   std::error_code ec;
@@ -94,44 +148,49 @@ Model LoadModel(TrainedModelInfo info, const fs::path& run, const fs::path& cali
 void WriteRows(const fs::path& file, const std::vector<Row>& rows, bool baselines) {
   std::ostringstream csv;
   csv << (baselines ? "detector," : "") << "scenario," << (baselines ? "" : "mask_ratio,")
-      << "height_m,detection_rate,false_alarm_rate,balanced_accuracy,auc,pauc\n";
+      << "height_m,snr_db,detection_rate,false_alarm_rate,balanced_accuracy,auc,pauc\n";
   for (const auto& r : rows) {
     if ((r.detector == "mae") == baselines) continue;
     if (baselines) csv << r.detector << ",";
     csv << r.scenario << ",";
     if (!baselines) csv << Num(r.mask_ratio, 3) << ",";
-    csv << r.height_m << "," << Num(r.metrics.counts.detection_rate()) << "," << Num(r.metrics.counts.false_alarm_rate())
+    csv << Field(r.height_m) << "," << Field(r.snr_db) << "," << Num(r.metrics.counts.detection_rate()) << "," << Num(r.metrics.counts.false_alarm_rate())
         << "," << Num(r.metrics.counts.balanced_accuracy()) << "," << Num(r.metrics.auc) << "," << Num(r.metrics.pauc) << "\n";
   }
   WriteTextFileAtomic(file, csv.str());
 }
 
-// One panel per scenario: detection rate or AUC vs masking ratio, a line per height;
-// baselines dashed (their mean over heights).
+// One panel per scenario: detection rate or AUC vs masking ratio, a line per height (or per
+// SNR for SNR rows); baselines dashed (their mean over heights or SNRs).
 void WritePlot(const fs::path& png, const std::vector<ResultRow>& rows, const std::string& what, const std::string& ylabel,
                bool auc) {
   if (!PlottingAvailable()) return;
   auto value = [auc](const ResultRow& r) { return auc ? r.auc : r.detection_rate; };
-  std::map<std::string, std::map<double, PlotSeries>> lines;  // scenario -> height -> series
+  // scenario -> (0 height | 1 SNR, value) -> series
+  std::map<std::string, std::map<std::pair<int, double>, PlotSeries>> lines;
   std::map<std::string, std::pair<double, double>> range;
+  bool any_snr = false, any_height = false;
   for (const auto& r : rows)
     if (r.detector == "mae") {
-      auto& s = lines[r.scenario][r.height_m];
-      s.name = "h = " + Num(r.height_m, 0) + " m";
+      const bool snr = !std::isnan(r.snr_db);
+      (snr ? any_snr : any_height) = true;
+      auto& s = lines[r.scenario][{snr ? 1 : 0, snr ? r.snr_db : r.height_m}];
+      s.name = snr ? "SNR = " + Field(r.snr_db) + " dB" : "h = " + Num(r.height_m, 0) + " m";
       s.x.push_back(r.mask_ratio);
       s.y.push_back(value(r));
       auto& rg = range.emplace(r.scenario, std::make_pair(r.mask_ratio, r.mask_ratio)).first->second;
       rg.first = std::min(rg.first, r.mask_ratio);
       rg.second = std::max(rg.second, r.mask_ratio);
     }
+  const std::string over = any_snr && any_height ? "heights and SNRs" : any_snr ? "SNRs" : "heights";
   Figure fig;
-  fig.title = what + " vs masking ratio (MAE at its calibrated D_{th}); dashed: baselines, mean over heights";
+  fig.title = what + " vs masking ratio (MAE at its calibrated D_{th}); dashed: baselines, mean over " + over;
   fig.height = 420 * std::max<size_t>(1, lines.size());
-  for (auto& [scenario, by_height] : lines) {
+  for (auto& [scenario, by_level] : lines) {
     PlotPanel p{scenario, "masking ratio rho", ylabel, false, {}};
     p.y_min = auc ? 0.4 : -0.02;
     p.y_max = 1.02;
-    for (auto& [h, s] : by_height) p.series.push_back(s);
+    for (auto& [level, s] : by_level) p.series.push_back(s);
     std::map<std::string, std::pair<double, int>> base;
     for (const auto& r : rows)
       if (r.detector != "mae" && r.scenario == scenario) {
@@ -146,6 +205,58 @@ void WritePlot(const fs::path& png, const std::vector<ResultRow>& rows, const st
     fig.panels.push_back(p);
   }
   WritePlotPng(png, fig);
+}
+
+// SNR mode: one panel per scenario, detection rate (or window AUC) vs victim-span SNR, a
+// line per detector (each model by its masking ratio; baselines dashed); the detection
+// figure marks the 50% and 90% levels. Returns false when there are no SNR rows.
+bool WriteSnrPlot(const fs::path& png, const std::vector<ResultRow>& rows, bool auc) {
+  std::map<std::string, std::map<std::pair<int, std::string>, PlotSeries>> lines;  // scenario -> (baseline?, name)
+  std::map<std::string, std::pair<double, double>> range;
+  for (const auto& r : rows) {
+    if (std::isnan(r.snr_db)) continue;
+    const bool mae = r.detector == "mae";
+    const std::string name = mae ? "MAE rho = " + Field(r.mask_ratio) : r.detector;
+    auto& s = lines[r.scenario][{mae ? 0 : 1, name}];
+    s.name = name;
+    if (!mae) s.style = "linespoints dashtype 2";
+    s.x.push_back(r.snr_db);
+    s.y.push_back(auc ? r.auc : r.detection_rate);
+    auto& rg = range.emplace(r.scenario, std::make_pair(r.snr_db, r.snr_db)).first->second;
+    rg.first = std::min(rg.first, r.snr_db);
+    rg.second = std::max(rg.second, r.snr_db);
+  }
+  if (lines.empty()) return false;
+  if (!PlottingAvailable()) return false;
+  Figure fig;
+  fig.title = auc ? "Window-level ROC AUC vs victim-span SNR (victim scaled to span SNR; no propagation law)"
+                  : "Detection rate vs victim-span SNR at the calibrated D_{th} (victim scaled to span SNR; no propagation law)";
+  fig.height = 420 * std::max<size_t>(1, lines.size());
+  for (auto& [scenario, by_detector] : lines) {
+    PlotPanel p{scenario, "victim-span SNR (dB)", auc ? "AUC" : "detection rate", false, {}};
+    p.y_min = auc ? 0.4 : -0.02;
+    p.y_max = 1.02;
+    for (auto& [key, s] : by_detector) {
+      std::vector<size_t> order(s.x.size());
+      for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+      std::sort(order.begin(), order.end(), [&s](size_t a, size_t b) { return s.x[a] < s.x[b]; });
+      PlotSeries sorted{s.name, {}, {}, s.style};
+      for (size_t i : order) {
+        sorted.x.push_back(s.x[i]);
+        sorted.y.push_back(s.y[i]);
+      }
+      p.series.push_back(sorted);
+    }
+    if (!auc) {
+      const auto rg = range[scenario];
+      const double x1 = rg.second == rg.first ? rg.first + 1 : rg.second;
+      p.series.push_back({"50% detection", {rg.first, x1}, {0.5, 0.5}, "lines dashtype 3 lc rgb '#888888'"});
+      p.series.push_back({"90% detection", {rg.first, x1}, {0.9, 0.9}, "lines dashtype 4 lc rgb '#444444'"});
+    }
+    fig.panels.push_back(p);
+  }
+  WritePlotPng(png, fig);
+  return true;
 }
 
 std::vector<std::string> SplitCsvLine(const std::string& line) {
@@ -170,6 +281,16 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
   eval.Validate(h.config.data.frontend.n_frames);
   for (double hm : request.heights_m)
     if (!(hm > 0)) throw ConfigError("--heights: expected heights > 0 m, got " + std::to_string(hm));
+  if (!request.heights_m.empty() && !request.snr_db.empty())
+    throw ConfigError("--snr-db and --heights are mutually exclusive: --snr-db scales the victim to each span SNR "
+                      "instead of attenuating it for a height; give one of them");
+  std::vector<double> snrs = request.snr_db;
+  std::sort(snrs.begin(), snrs.end());
+  for (size_t i = 0; i < snrs.size(); ++i) {
+    if (!std::isfinite(snrs[i])) throw ConfigError("--snr-db: expected finite SNRs in dB");
+    if (i > 0 && snrs[i] == snrs[i - 1]) throw ConfigError("--snr-db: " + Field(snrs[i]) + " dB given twice");
+  }
+  const bool snr_mode = !snrs.empty();
   if (request.out.empty()) throw ConfigError("--out: expected an output folder");
 
   std::vector<fs::path> runs = request.checkpoint.empty() ? RunFolders(request.sweep_dir) : std::vector<fs::path>{request.checkpoint};
@@ -200,6 +321,12 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
   summary["manifest"] = fs::absolute(request.manifest).lexically_normal().string();
   summary["count"] = eval.count;
   summary["seed"] = eval.seed;
+  summary["mode"] = snr_mode ? "snr" : "height";
+  if (snr_mode) {
+    summary["snr_db"] = snrs;
+    summary["mode_note"] = kSnrModeNote;
+  }
+  std::string heights_used;  // for the description: each scenario's heights
   summary["scenarios"] = json::object();
 
   for (auto& [scenario_name, models] : by_scenario) {
@@ -244,12 +371,16 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
       if (std::llround(m.calib.hop_seconds * sr) != layout.hop_samples)
         throw InputError(m.calib.file.string() + ": calibrated with hop " + Num(m.calib.hop_seconds, 3) + " s, " +
                          cref.file.string() + " with " + Num(cref.hop_seconds, 3) + " s; recalibrate with one hop");
-      detectors.push_back(std::make_unique<MaeDetector>(LoadTrainedMae(m.info, m.calib.score_mode, m.calib.score_space), frontend,
-                                                        h.calibrate.batch_size, std::vector<std::string>{m.calib.score_space}));
+      auto mae = std::make_unique<MaeDetector>(
+          LoadTrainedMae(m.info, m.calib.score_mode, m.calib.score_space, m.calib.score_norm), frontend,
+          h.calibrate.batch_size, std::vector<MaeScoring>{{m.calib.score_space, m.calib.score_norm}});
+      if (m.calib.score_norm != "raw") mae->SetStatistics(m.calib.score_space, m.calib.statistics);
+      detectors.push_back(std::move(mae));
       thresholds.push_back(m.calib.threshold);
     }
     std::vector<std::string> baseline_names = request.baselines ? eval.baselines : std::vector<std::string>{};
     std::vector<WindowDetector*> baseline_ptrs;
+    json baseline_scoring = json::object();  // per baseline: candidate window AUCs on calibration audio, the chosen one
     std::unique_ptr<AudioPool> train_uav, train_amb;
     std::unique_ptr<TrainingMixer> train_mixer;
     for (const auto& name : baseline_names) {
@@ -283,14 +414,50 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
       const AudioPool cu(cuav, sr, copts, request.threads), ca(camb, sr, copts, request.threads);
       const AudioPool cv(cvict, sr, copts, request.threads);
       const TestAudioGenerator cgen(cu, ca, cv, scenario, first.info.full_scale_db_spl, h.config.data.test_audio);
+      // The dense AE is offered the MAE's normalised scorings, against statistics of the same
+      // victim-free statistics audios (calibration recordings, the calibrator's seeds).
+      for (WindowDetector* b : baseline_ptrs)
+        if (auto* dae = dynamic_cast<DenseAutoencoderDetector*>(b)) {
+          std::vector<std::vector<double>> vectors;
+          for (int i = 0; i < h.calibrate.statistics_audios; ++i) {
+            const uint64_t seed = DeriveSeed(cref.set.seed, {HashString("statistics"), static_cast<uint64_t>(i)});
+            for (auto& v : dae->ErrorVectors(cgen.Make(seed, 0.0, false).mix, layout)) vectors.push_back(LogErrors(v));
+          }
+          dae->SetStatistics(FitErrorStatistics(vectors), first.info.model.top_k_percent);
+        }
       spdlog::info("evaluate {}: calibrating {} baseline(s) on {}'s calibration set", scenario_name, baseline_ptrs.size(),
                    cref.file.string());
       const auto csets = ScoreAudioSet(cgen, cref.set, baseline_ptrs, layout);
-      for (const auto& cs : csets) thresholds.push_back(ChooseThreshold(cs, layout, cref.threshold_options).threshold);
+      size_t next_set = 0;
+      for (WindowDetector* b : baseline_ptrs) {
+        const size_t outputs = b->outputs().size();
+        size_t best = next_set;
+        double best_auc = -1;
+        json candidates = json::object();
+        for (size_t k = next_set; k < next_set + outputs; ++k) {
+          std::vector<double> sc;
+          std::vector<int> l;
+          WindowLabels(csets[k], layout, cref.window_overlap, &sc, &l);
+          const double auc = RocAuc(sc, l);
+          candidates[b->outputs()[k - next_set]] = auc;
+          if (auc > best_auc) best_auc = auc, best = k;
+        }
+        const std::string chosen = b->outputs()[best - next_set];
+        baseline_scoring[b->name()] = {{"scoring_auc", candidates}, {"chosen", chosen}};
+        if (auto* dae = dynamic_cast<DenseAutoencoderDetector*>(b)) {
+          const size_t slash = chosen.find('/');
+          dae->ChooseScoring(slash == std::string::npos ? "raw" : chosen.substr(slash + 1));
+        }
+        thresholds.push_back(ChooseThreshold(csets[best], layout, cref.threshold_options).threshold);
+        next_set += outputs;
+      }
     }
 
     AudioSetSpec spec{"evaluation", static_cast<uint64_t>(eval.seed),
-                      request.heights_m.empty() ? scenario.heights_m : request.heights_m, eval.count, eval.count};
+                      snr_mode ? std::vector<double>{} : request.heights_m.empty() ? scenario.heights_m : request.heights_m,
+                      eval.count, eval.count, snrs};
+    if (!snr_mode) heights_used += (heights_used.empty() ? "" : ", ") + scenario_name + " " + List(spec.heights_m, "m");
+    const std::vector<AudioSetItem> items = AudioSetItems(spec);
     std::vector<WindowDetector*> all;
     for (auto& d : detectors) all.push_back(d.get());
     spdlog::info("evaluate {}: {} test audios x {} detectors", scenario_name, spec.total(), all.size());
@@ -301,32 +468,65 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
     for (size_t d = 0; d < sets.size(); ++d) {
       const bool is_mae = d < models.size();
       const SetMetrics m = MeasureSet(sets[d], layout, thresholds[d], cref.window_overlap, cref.pauc_max_fpr);
-      for (const auto& [hgt, hm] : m.by_height) {
-        Row r{is_mae ? "mae" : all[d]->name(), scenario_name, is_mae ? models[d].info.model.mask_ratio : 0.0, hgt, thresholds[d], hm};
-        rows.push_back(r);
-      }
-      json mj = {{"detector", is_mae ? "mae" : all[d]->name()}, {"threshold", thresholds[d]}, {"auc", m.auc}, {"pauc", m.pauc},
+      const std::string detector = is_mae ? "mae" : all[d]->name();
+      const double rho = is_mae ? models[d].info.model.mask_ratio : 0.0;
+      json mj = {{"detector", detector}, {"threshold", thresholds[d]}, {"auc", m.auc}, {"pauc", m.pauc},
                  {"detection_rate", m.counts.detection_rate()}, {"false_alarm_rate", m.counts.false_alarm_rate()},
-                 {"false_alarms_per_hour", m.counts.false_alarms_per_hour()}, {"balanced_accuracy", m.counts.balanced_accuracy()}};
+                 {"false_alarms_per_hour", m.counts.false_alarms_per_hour()}, {"balanced_accuracy", m.counts.balanced_accuracy()},
+                 {"false_alarm_events", m.counts.false_alarm_events},
+                 {"victim_free_hours", m.counts.victim_free_seconds / 3600.0}};
+      if (snr_mode) {
+        const auto by_snr = MeasureBySnr(sets[d], items, snrs, layout, thresholds[d], cref.window_overlap, cref.pauc_max_fpr);
+        std::vector<std::pair<double, double>> curve;
+        json detection = json::array(), aucs = json::array();
+        for (const auto& [snr, hm] : by_snr) {
+          rows.push_back(Row{detector, scenario_name, rho, NAN, snr, thresholds[d], hm});
+          curve.emplace_back(snr, hm.counts.detection_rate());
+          detection.push_back({{"snr_db", snr}, {"detection_rate", hm.counts.detection_rate()}, {"detected", hm.counts.detected},
+                               {"victim_audios", hm.counts.victim_audios}, {"mean_measured_snr_db", hm.mean_snr_db}});
+          aucs.push_back({{"snr_db", snr}, {"auc", hm.auc}, {"pauc", hm.pauc}});
+        }
+        for (const auto& [key, level] : {std::make_pair("snr50", 0.5), std::make_pair("snr90", 0.9)}) {
+          const SnrCrossing c = SnrAtDetectionRate(curve, level);
+          mj[std::string(key) + "_db"] = CrossingJson(c);
+          if (!c.snr_db) mj[std::string(key) + "_note"] = c.note;
+        }
+        mj["detection_by_snr"] = detection;
+        mj["auc_by_snr"] = aucs;
+      } else {
+        for (const auto& [hgt, hm] : m.by_height) rows.push_back(Row{detector, scenario_name, rho, hgt, NAN, thresholds[d], hm});
+      }
       if (is_mae) {
         mj["checkpoint"] = models[d].info.weights_dir.string();
         mj["mask_ratio"] = models[d].info.model.mask_ratio;
         mj["score_mode"] = models[d].calib.score_mode;
         mj["score_space"] = models[d].calib.score_space;
+        mj["score_norm"] = models[d].calib.score_norm;
         mj["calibration"] = models[d].calib.file.string();
         mj["config_hash"] = models[d].info.state.config_hash;
+      } else if (baseline_scoring.contains(detector)) {
+        mj["scoring"] = baseline_scoring[detector];  // candidate window AUCs on the calibration set
       }
       sj["models"].push_back(mj);
     }
     for (const auto& a : sets.front()) {
       std::string files;
       for (const auto& f : a.victim_files) files += (files.empty() ? "" : ";") + canonical.at(f);
-      audio_csv << scenario_name << "," << a.seed << "," << a.height_m << "," << (a.has_victim ? 1 : 0) << ","
+      audio_csv << scenario_name << "," << a.seed << "," << (snr_mode && a.has_victim ? "" : Field(a.height_m)) << ","
+                << (a.has_victim ? 1 : 0) << ","
                 << Num(a.victim_start_s, 4) << "," << Num(a.victim_end_s, 4) << "," << Num(a.snr_db, 2) << ",\"" << files << "\"\n";
     }
-    sj["heights_m"] = spec.heights_m;
+    sj["mode"] = snr_mode ? "snr" : "height";
+    if (snr_mode)
+      sj["snr_db"] = snrs;
+    else
+      sj["heights_m"] = spec.heights_m;
     sj["policy"] = cref.policy;
-    sj["propagation"] = {{"law", scenario.propagation.law}, {"alpha", scenario.propagation.alpha}};
+    if (snr_mode)  // the victim is scaled to each SNR: the scenario's law plays no part
+      sj["propagation"] = {{"law", "none"}, {"note", kSnrModeNote}, {"scenario_law", scenario.propagation.law},
+                           {"scenario_alpha", scenario.propagation.alpha}};
+    else
+      sj["propagation"] = {{"law", scenario.propagation.law}, {"alpha", scenario.propagation.alpha}};
     sj["recordings"] = {{"uav", bg.uav.size()}, {"ambience", bg.ambience.size()}, {"victims", victims.size()},
                         {"training_files_excluded", training.size()}, {"calibration_victims_excluded", calib_victims.size()},
                         {"calibration_background_excluded", calib_background.size()}};
@@ -341,38 +541,66 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
   WriteRows(request.out / "baselines.csv", rows, true);
   WriteTextFileAtomic(request.out / "evaluation_audio.csv", audio_csv.str());
   WriteTextFileAtomic(request.out / "summary.json", summary.dump(2) + "\n");
+  EvaluateResult result;
+  result.out = request.out;
+  result.files = {"results.csv", "baselines.csv", "evaluation_audio.csv", "summary.json"};
   try {
     std::vector<ResultRow> plotted;
     for (const auto& r : rows)
-      plotted.push_back({r.detector, r.scenario, r.mask_ratio, r.height_m, r.metrics.counts.detection_rate(), r.metrics.auc});
-    WritePlot(request.out / "accuracy_vs_rho.png", plotted, "Detection accuracy", "detection rate", false);
-    WritePlot(request.out / "auc_vs_rho.png", plotted, "Window-level ROC AUC", "AUC", true);
+      plotted.push_back({r.detector, r.scenario, r.mask_ratio, r.height_m, r.metrics.counts.detection_rate(), r.metrics.auc, r.snr_db});
+    if (PlottingAvailable()) {
+      WritePlot(request.out / "accuracy_vs_rho.png", plotted, "Detection accuracy", "detection rate", false);
+      WritePlot(request.out / "auc_vs_rho.png", plotted, "Window-level ROC AUC", "AUC", true);
+      result.files.push_back("accuracy_vs_rho.png");
+      result.files.push_back("auc_vs_rho.png");
+      if (WriteSnrPlot(request.out / "detection_vs_snr.png", plotted, false)) result.files.push_back("detection_vs_snr.png");
+      if (WriteSnrPlot(request.out / "auc_vs_snr.png", plotted, true)) result.files.push_back("auc_vs_snr.png");
+    } else {
+      spdlog::warn("evaluate: no plots (gnuplot is not on the PATH)");
+    }
   } catch (const OutputError& e) {
     spdlog::warn("evaluate: no plots ({})", e.what());
   }
 
-  EvaluateResult result;
-  result.out = request.out;
   std::ostringstream t;
   char line[256];
-  std::snprintf(line, sizeof line, "%-12s %-7s %6s %6s %9s %9s %9s %7s %7s %9s\n", "detector", "scenario", "rho", "h_m", "detect",
-                "false_al", "bal_acc", "auc", "pauc", "D_th");
+  std::snprintf(line, sizeof line, "%-12s %-7s %6s %6s %9s %9s %9s %7s %7s %9s\n", "detector", "scenario", "rho",
+                snr_mode ? "snr_dB" : "h_m", "detect", "false_al", "bal_acc", "auc", "pauc", "D_th");
   t << line;
   for (const auto& r : rows) {
     std::snprintf(line, sizeof line, "%-12s %-7s %6s %6g %9.3f %9.3f %9.3f %7.4f %7.4f %9.4f\n", r.detector.c_str(),
-                  r.scenario.c_str(), r.detector == "mae" ? Num(r.mask_ratio, 3).c_str() : "-", r.height_m,
+                  r.scenario.c_str(), r.detector == "mae" ? Num(r.mask_ratio, 3).c_str() : "-", snr_mode ? r.snr_db : r.height_m,
                   r.metrics.counts.detection_rate(), r.metrics.counts.false_alarm_rate(), r.metrics.counts.balanced_accuracy(),
                   r.metrics.auc, r.metrics.pauc, r.threshold);
     t << line;
+  }
+  if (snr_mode) {  // the SNR at 50% and 90% detection, per detector
+    auto crossing = [](const json& mj, const char* key) {
+      const json& v = mj[std::string(key) + "_db"];
+      return v.is_null() ? mj[std::string(key) + "_note"].get<std::string>() : Num(v.get<double>(), 2) + " dB";
+    };
+    std::snprintf(line, sizeof line, "\n%-12s %-7s %6s %10s  %-24s %s\n", "detector", "scenario", "rho", "FA/hour", "SNR50", "SNR90");
+    t << line;
+    for (const auto& [scenario_name, sj] : summary["scenarios"].items())
+      for (const auto& mj : sj["models"]) {
+        const bool mae = mj["detector"] == "mae";
+        std::snprintf(line, sizeof line, "%-12s %-7s %6s %10.2f  %-24s %s\n", mj["detector"].get<std::string>().c_str(),
+                      scenario_name.c_str(), mae ? Num(mj["mask_ratio"].get<double>(), 3).c_str() : "-",
+                      mj["false_alarms_per_hour"].get<double>(), crossing(mj, "snr50").c_str(), crossing(mj, "snr90").c_str());
+        t << line;
+      }
   }
   result.table = t.str();
   std::ostringstream d;
   size_t models = 0;
   for (const auto& [name, ms] : by_scenario) models += ms.size();
-  d << models << " model(s); evaluation corpus " << request.manifest << "; " << eval.count
-    << " victim audios per height and " << eval.count << " victim-free; seed " << eval.seed << "; config "
-    << request.config_file.string() << "; thresholds from each model's calib.json (policy "
-    << by_scenario.begin()->second.front().calib.policy << "); propagation law per scenario in summary.json";
+  const char* per = snr_mode ? "SNR" : "height";
+  d << models << " model(s); mode: "
+    << (snr_mode ? "victim-span SNR " + List(snrs, "dB") + " (" + kSnrModeNote + ")" : "heights (" + heights_used + ")")
+    << "; evaluation corpus " << request.manifest << "; " << eval.count << " victim audios per " << per << " and " << eval.count
+    << " victim-free; seed " << eval.seed << "; config " << request.config_file.string()
+    << "; thresholds from each model's calib.json (policy " << by_scenario.begin()->second.front().calib.policy << ")"
+    << (snr_mode ? "" : "; propagation law per scenario in summary.json");
   result.describe = d.str();
   return result;
 }
@@ -386,43 +614,59 @@ std::vector<ResultRow> ReadResultRows(const fs::path& dir) {
     std::getline(in, line);
     const auto header = SplitCsvLine(line);
     const bool baselines = std::string(name) == "baselines.csv";
-    const std::vector<std::string> expected =
-        baselines ? std::vector<std::string>{"detector", "scenario", "height_m", "detection_rate", "false_alarm_rate",
-                                             "balanced_accuracy", "auc", "pauc"}
-                  : std::vector<std::string>{"scenario", "mask_ratio", "height_m", "detection_rate", "false_alarm_rate",
-                                             "balanced_accuracy", "auc", "pauc"};
-    if (header != expected) throw InputError(file.string() + ": unexpected header '" + line + "'");
+    const std::vector<std::string> tail = {"detection_rate", "false_alarm_rate", "balanced_accuracy", "auc", "pauc"};
+    std::vector<std::string> expected = baselines ? std::vector<std::string>{"detector", "scenario", "height_m"}
+                                                  : std::vector<std::string>{"scenario", "mask_ratio", "height_m"};
+    std::vector<std::string> before_snr = expected;  // folders written before the snr_db column
+    before_snr.insert(before_snr.end(), tail.begin(), tail.end());
+    expected.push_back("snr_db");
+    expected.insert(expected.end(), tail.begin(), tail.end());
+    const bool has_snr = header == expected;
+    if (!has_snr && header != before_snr) throw InputError(file.string() + ": unexpected header '" + line + "'");
+    const size_t columns = has_snr ? expected.size() : before_snr.size();
+    const size_t k = has_snr ? 4 : 3;  // detection_rate
     int n = 1;
     while (std::getline(in, line)) {
       ++n;
-      const auto c = SplitCsvLine(line);
-      if (c.size() != expected.size()) throw InputError(file.string() + ":" + std::to_string(n) + ": expected 8 columns");
+      auto c = SplitCsvLine(line);
+      if (!line.empty() && line.back() == ',') c.push_back("");
+      if (c.size() != columns)
+        throw InputError(file.string() + ":" + std::to_string(n) + ": expected " + std::to_string(columns) + " columns");
+      auto number = [](const std::string& v) { return v.empty() ? NAN : std::stod(v); };
       try {
         ResultRow r;
         r.detector = baselines ? c[0] : "mae";
         r.scenario = baselines ? c[1] : c[0];
         r.mask_ratio = baselines ? 0.0 : std::stod(c[1]);
-        r.height_m = std::stod(c[2]);
-        r.detection_rate = std::stod(c[3]);
-        r.auc = std::stod(c[6]);
+        r.height_m = number(c[2]);
+        if (has_snr) r.snr_db = number(c[3]);
+        if (std::isnan(r.height_m) == std::isnan(r.snr_db)) throw std::invalid_argument("height or SNR");
+        r.detection_rate = std::stod(c[k]);
+        r.auc = std::stod(c[k + 3]);
         rows.push_back(r);
       } catch (const std::exception&) {
-        throw InputError(file.string() + ":" + std::to_string(n) + ": not a number where one is expected");
+        throw InputError(file.string() + ":" + std::to_string(n) + ": not a number where one is expected (a row has either "
+                         "height_m or snr_db)");
       }
     }
   }
   return rows;
 }
 
-void WriteEvaluationPlots(const std::vector<fs::path>& result_dirs, const fs::path& out) {
+std::vector<std::string> WriteEvaluationPlots(const std::vector<fs::path>& result_dirs, const fs::path& out) {
   std::vector<ResultRow> rows;
   for (const auto& d : result_dirs) {
     const auto r = ReadResultRows(d);
     rows.insert(rows.end(), r.begin(), r.end());
   }
   EnsureDirectory(out);
+  if (!PlottingAvailable()) return {};
   WritePlot(out / "accuracy_vs_rho.png", rows, "Detection accuracy", "detection rate", false);
   WritePlot(out / "auc_vs_rho.png", rows, "Window-level ROC AUC", "AUC", true);
+  std::vector<std::string> files = {"accuracy_vs_rho.png", "auc_vs_rho.png"};
+  if (WriteSnrPlot(out / "detection_vs_snr.png", rows, false)) files.push_back("detection_vs_snr.png");
+  if (WriteSnrPlot(out / "auc_vs_snr.png", rows, true)) files.push_back("auc_vs_snr.png");
+  return files;
 }
 
 }  // namespace skyear

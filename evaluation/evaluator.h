@@ -3,13 +3,23 @@
 // victim, built from recordings neither training nor calibration used, scored at the
 // calibrated threshold; the baselines go through the same harness on the same audio.
 //
-// Writes to the output folder: results.csv (scenario,mask_ratio,height_m,detection_rate,
-// false_alarm_rate,balanced_accuracy,auc,pauc), baselines.csv (the same with `detector`
-// in place of mask_ratio), evaluation_audio.csv (one row per test audio: seed, height,
-// victim span, SNR, victim files), summary.json (provenance), accuracy_vs_rho.png and
-// auc_vs_rho.png.
+// SNR mode (--snr-db, exclusive with --heights): the victim audio is made at each asked
+// victim-span SNR instead (TestAudioGenerator::MakeAtSnr: the victim scaled so that its
+// span SNR is exactly that value; no propagation law), at the same calibrated thresholds;
+// summary.json gives each detector's SNR50/SNR90 (evaluation/snr_curve.h).
+//
+// Writes to the output folder: results.csv (scenario,mask_ratio,height_m,snr_db,
+// detection_rate,false_alarm_rate,balanced_accuracy,auc,pauc: one row per model and height,
+// or per model and SNR in SNR mode; height_m is empty on SNR rows and snr_db on height
+// rows), baselines.csv (the same with `detector` in place of mask_ratio),
+// evaluation_audio.csv (one row per test audio: seed, height (empty in SNR mode), victim
+// span, measured span SNR, victim files), summary.json (provenance and per-detector
+// metrics; in SNR mode snr50_db, snr90_db, detection_by_snr, auc_by_snr), accuracy_vs_rho.png
+// and auc_vs_rho.png (a line per height, or per SNR), and in SNR mode detection_vs_snr.png
+// and auc_vs_snr.png.
 #pragma once
 
+#include <cmath>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -27,6 +37,7 @@ struct EvaluateRequest {
   std::string manifest;               // evaluation corpus (may differ from training's)
   std::optional<int> count;           // --count (default: evaluate.count)
   std::vector<double> heights_m;      // empty: each scenario's heights
+  std::vector<double> snr_db;         // SNR mode: victim-span SNRs in dB (exclusive with heights_m)
   bool baselines = true;
   std::filesystem::path out;
   int threads = 0;
@@ -36,19 +47,26 @@ struct EvaluateResult {
   std::string table;     // the results as a text table
   std::string describe;  // how they were obtained
   std::filesystem::path out;
+  std::vector<std::string> files;  // names of the files written into `out`
 };
 
-// One row of results.csv or baselines.csv, as the plots need it.
+// One row of results.csv or baselines.csv, as the plots need it. Height rows have snr_db
+// NaN, SNR rows height_m NaN.
 struct ResultRow {
   std::string detector;  // "mae" or a baseline
   std::string scenario;
   double mask_ratio = 0, height_m = 0, detection_rate = 0, auc = 0;
+  double snr_db = NAN;
 };
+// Reads both the current header and the one before snr_db (no SNR rows).
 std::vector<ResultRow> ReadResultRows(const std::filesystem::path& dir);
 
-// Redraws accuracy_vs_rho.png and auc_vs_rho.png into `out` from the results.csv and
+// Redraws accuracy_vs_rho.png and auc_vs_rho.png (and, when there are SNR rows,
+// detection_vs_snr.png and auc_vs_snr.png) into `out` from the results.csv and
 // baselines.csv of one or more evaluation folders (e.g. one per scenario: one panel each).
-void WriteEvaluationPlots(const std::vector<std::filesystem::path>& result_dirs, const std::filesystem::path& out);
+// Returns the names of the files written (none when gnuplot is not on the PATH).
+std::vector<std::string> WriteEvaluationPlots(const std::vector<std::filesystem::path>& result_dirs,
+                                              const std::filesystem::path& out);
 
 // Runs that lack a calib.json are calibrated first (on their training corpus, with the
 // config's calibrate section), writing <run>/calib.json.

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "calibrate/calibrator.h"
+#include "calibrate/mae_detector.h"
 #include "core/error.h"
 #include "core/files.h"
 #include "core/options.h"
@@ -80,7 +81,8 @@ ExportResult ExportModel(const ExportRequest& request) {
     throw InputError(calib_file.string() + ": calibration of another model (config hash " + calib.config_hash + ", " +
                      info.weights_dir.string() + " has " + info.state.config_hash + ")");
 
-  auto mae = LoadTrainedMae(info, calib.score_mode, calib.score_space);
+  auto mae = LoadTrainedMae(info, calib.score_mode, calib.score_space, calib.score_norm);
+  if (calib.score_norm != "raw") mae->SetScoreStatistics(ToScoreStatistics(calib.statistics));
   torch::jit::Module module = mae->module().clone();
   const LogMel frontend(info.frontend);
   const auto& fb = frontend.filterbank();
@@ -101,6 +103,7 @@ ExportResult ExportModel(const ExportRequest& request) {
   meta["top_k_percent"] = info.model.top_k_percent;
   meta["score_mode"] = calib.score_mode;
   meta["score_space"] = calib.score_space;
+  meta["score_norm"] = calib.score_norm;  // the statistics are the frozen score_center/scale/precision
   meta["threshold"] = calib.threshold;
   meta["config_hash"] = info.state.config_hash;
   meta["norm_mean"] = info.state.norm_mean;
@@ -135,7 +138,9 @@ ExportResult ExportModel(const ExportRequest& request) {
   torch::manual_seed(0);
   const torch::Tensor x =
       info.state.norm_mean + info.state.norm_std * torch::randn({4, info.frontend.mel.n_mels, info.frontend.n_frames});
-  const double diff = (loaded.Score(x) - mae->Score(x)).abs().max().item<double>();
+  const torch::Tensor reference = mae->Score(x);
+  // Relative to the score's size: a normalised score of random input can be large.
+  const double diff = ((loaded.Score(x) - reference).abs() / reference.abs().clamp_min(1.0)).max().item<double>();
   if (!(diff <= 1e-5)) throw OutputError(request.out.string() + ": exported scores differ from the model's by " + std::to_string(diff));
   out.Commit();
 

@@ -180,8 +180,23 @@ std::string MaeSource(const MaeOptions& o, const PatchGrid& g, const MaeSizes& s
   const int space = o.score_space == "input" ? 1 : 0;
   src << "def error_map(self, imgs: Tensor) -> Tensor:\n"
       << "    return self.space_maps(imgs)[" << space << "]\n\n";
-  src << "def forward(self, imgs: Tensor) -> Tensor:\n"
-      << "    return self.space_scores(imgs)[" << space << "]\n";
+  // Normalised scores of error maps (MaeOptions::score_norm) against victim-free statistics
+  // of the log errors: (top-K% mean of the z-scores, Mahalanobis distance / N). One method
+  // for calibration (its candidate statistics as arguments) and the runtime (the buffers).
+  src << "def normalized_scores(self, maps: Tensor, center: Tensor, scale: Tensor, precision: Tensor) -> Tuple[Tensor, "
+         "Tensor]:\n"
+      << "    x = torch.log(maps.clamp_min(1e-08)) - center\n"
+      << "    z = torch.topk(x / scale, " << s.top_k << ", 1)[0].mean(1)\n"
+      << "    m = (torch.matmul(x, precision) * x).sum(1) / " << N << ".0\n"
+      << "    return z, m\n\n";
+  src << "def forward(self, imgs: Tensor) -> Tensor:\n";
+  if (o.score_norm == "raw") {
+    src << "    return self.space_scores(imgs)[" << space << "]\n";
+  } else {
+    src << "    return self.normalized_scores(self.error_map(imgs), self.score_center, self.score_scale, "
+           "self.score_precision)["
+        << (o.score_norm == "zscore" ? 0 : 1) << "]\n";
+  }
   return src.str();
 }
 
@@ -255,6 +270,11 @@ Mae::Mae(const MaeOptions& options, const PatchGrid& grid, double norm_mean, dou
   module_.register_buffer("norm_mean", torch::tensor(static_cast<float>(norm_mean)));
   module_.register_buffer("norm_std", torch::tensor(static_cast<float>(norm_std)));
   module_.register_buffer("score_noise", ScoreNoise(options_, sizes_));
+  // Identity statistics until calibration sets them (SetScoreStatistics).
+  const int N = sizes_.num_patches;
+  module_.register_buffer("score_center", torch::zeros({N}));
+  module_.register_buffer("score_scale", torch::ones({N}));
+  module_.register_buffer("score_precision", torch::eye(N));
   source_ = MaeSource(options_, grid_, sizes_);
   module_.define(source_);
 }
@@ -272,6 +292,36 @@ std::pair<torch::Tensor, torch::Tensor> Mae::SpaceScores(const torch::Tensor& im
   torch::NoGradGuard no_grad;
   const auto t = module_.get_method("space_scores")({imgs}).toTuple();
   return {t->elements()[0].toTensor(), t->elements()[1].toTensor()};
+}
+
+std::pair<torch::Tensor, torch::Tensor> Mae::NormalizedScores(const torch::Tensor& maps, const ScoreStatistics& stats) {
+  torch::NoGradGuard no_grad;
+  const auto t = module_.get_method("normalized_scores")({maps, stats.center, stats.scale, stats.precision}).toTuple();
+  return {t->elements()[0].toTensor(), t->elements()[1].toTensor()};
+}
+
+std::pair<torch::Tensor, torch::Tensor> Mae::SpaceMaps(const torch::Tensor& imgs) {
+  torch::NoGradGuard no_grad;
+  const auto t = module_.get_method("space_maps")({imgs}).toTuple();
+  return {t->elements()[0].toTensor(), t->elements()[1].toTensor()};
+}
+
+void Mae::SetScoreStatistics(const ScoreStatistics& stats) {
+  const int64_t N = sizes_.num_patches;
+  if (stats.center.sizes() != torch::IntArrayRef{N} || stats.scale.sizes() != torch::IntArrayRef{N} ||
+      stats.precision.sizes() != torch::IntArrayRef{N, N})
+    throw InputError("score statistics: expected center [" + std::to_string(N) + "], scale [" + std::to_string(N) +
+                     "] and precision [" + std::to_string(N) + ", " + std::to_string(N) + "] for this patch grid");
+  if (!(stats.scale.min().item<float>() > 0)) throw InputError("score statistics: every scale must be > 0");
+  torch::NoGradGuard no_grad;
+  module_.attr("score_center").toTensor().copy_(stats.center);
+  module_.attr("score_scale").toTensor().copy_(stats.scale);
+  module_.attr("score_precision").toTensor().copy_(stats.precision);
+}
+
+Mae::ScoreStatistics Mae::GetScoreStatistics() const {
+  return {module_.attr("score_center").toTensor().clone(), module_.attr("score_scale").toTensor().clone(),
+          module_.attr("score_precision").toTensor().clone()};
 }
 
 torch::Tensor Mae::Score(const torch::Tensor& imgs) {
@@ -321,9 +371,10 @@ void Mae::LoadStateFrom(const torch::jit::Module& other) {
     mine.copy_(it->second);
   };
   for (const auto& p : module_.named_parameters(true)) copy(p.name, p.value);
-  // The score masks derive from the options (score mode, seed), not from training.
+  // The score masks derive from the options (score mode, seed) and the score statistics
+  // from calibration, not from training.
   for (const auto& b : module_.named_buffers(true))
-    if (b.name != "score_noise") copy(b.name, b.value);
+    if (b.name != "score_noise" && b.name.rfind("score_", 0) != 0) copy(b.name, b.value);
 }
 
 }  // namespace skyear

@@ -13,7 +13,11 @@
 //                                      spaces (input = normalized x (variance + 1e-6))
 //   space_scores(imgs) -> ([B], [B])   D_re in both score spaces
 //   error_map(imgs) -> [B, N]          per-patch errors in the options' score space
-//   forward(imgs) -> [B]               D_re: mean of the top-K% of error_map (options' space)
+//   normalized_scores(maps, center, scale, precision) -> ([B], [B])   top-K% mean of the
+//                                      log errors' z-scores, and their Mahalanobis distance / N
+//   forward(imgs) -> [B]               the window score: D_re (score_norm raw, the top-K% mean
+//                                      of error_map) or the normalised score of error_map
+//                                      against the score_center/scale/precision buffers
 //   patchify / unpatchify              [B, F, T] <-> [B, N, P*P]
 #pragma once
 
@@ -46,6 +50,19 @@ class Mae {
   // D_re in the normalized and the input score space, from one set of score passes.
   std::pair<torch::Tensor, torch::Tensor> SpaceScores(const torch::Tensor& imgs);
   torch::Tensor Score(const torch::Tensor& imgs);
+  // Per-patch errors in the normalized and the input score space.
+  std::pair<torch::Tensor, torch::Tensor> SpaceMaps(const torch::Tensor& imgs);
+
+  // Victim-free statistics of the log error map (MaeOptions::score_norm): per-patch centre
+  // and scale [N], and the precision matrix [N, N]. Identity until set.
+  struct ScoreStatistics {
+    torch::Tensor center, scale, precision;
+  };
+  // (z-score top-K mean, Mahalanobis / N) of error maps [B, N] against `stats`.
+  std::pair<torch::Tensor, torch::Tensor> NormalizedScores(const torch::Tensor& maps, const ScoreStatistics& stats);
+  // Throws InputError when the shapes do not fit the patch grid or a scale is not positive.
+  void SetScoreStatistics(const ScoreStatistics& stats);
+  ScoreStatistics GetScoreStatistics() const;
 
   // Trainable parameters split for AdamW: weight decay on weight matrices only; none on
   // biases and norms (as MAE's main_pretrain.py) and none on the cls and mask tokens (Sky-Ear's

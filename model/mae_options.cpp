@@ -27,6 +27,7 @@ void MaeOptions::Validate() const {
     throw ConfigError("model.top_k_percent: expected 0 < K <= 100, got " + std::to_string(top_k_percent));
   RequireOneOf(score_mode, {"complementary", "fixed"}, "model.score_mode");
   RequireOneOf(score_space, {"normalized", "input"}, "model.score_space");
+  RequireOneOf(score_norm, {"raw", "zscore", "mahalanobis"}, "model.score_norm");
 }
 
 MaeSizes ComputeMaeSizes(const MaeOptions& o, int num_patches, int patch_dim) {
@@ -42,6 +43,9 @@ MaeSizes ComputeMaeSizes(const MaeOptions& o, int num_patches, int patch_dim) {
   s.top_k = std::max(1, static_cast<int>(std::lround(num_patches * o.top_k_percent / 100.0)));
   // A fixed mask scores only its masked patches, so at most that many can rank.
   if (o.score_mode == "fixed" && masked > 0) s.top_k = std::min(s.top_k, masked);
+  if (o.score_norm != "raw" && o.score_mode == "fixed" && masked > 0)
+    throw ConfigError("model.score_norm " + o.score_norm +
+                      ": needs every patch scored (score_mode complementary, or mask_ratio 0), not a fixed mask");
   return s;
 }
 

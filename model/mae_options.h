@@ -23,6 +23,17 @@ struct MaeOptions {
   // variance, i.e. in globally normalised log-Mel units, so flat unpredictable noise
   // counts less than mispredicted structure). Calibration picks by measured AUC.
   std::string score_space = "normalized";
+  // How a window's error map becomes its score (every patch must be scored: complementary
+  // masks, or rho = 0):
+  //   raw: D_re, the mean of the top-K% errors (the paper);
+  //   zscore: each patch's log error standardised against its own position's distribution on
+  //     victim-free audio, then the top-K% mean, so patches that always reconstruct badly
+  //     (rotor tones) stop filling the top K;
+  //   mahalanobis: the log error vector's Mahalanobis distance to its victim-free mean under
+  //     the victim-free covariance (shrunk, Ledoit-Wolf), divided by N.
+  // The statistics are fitted by calibration (calibrate/error_statistics.h) and travel with
+  // calib.json and the exported model.
+  std::string score_norm = "raw";
   int64_t score_seed = 0;       // the fixed permutation behind deterministic score masks
 
   template <class V>
@@ -38,6 +49,7 @@ struct MaeOptions {
     v("top_k_percent", top_k_percent);
     v("score_mode", score_mode);
     v("score_space", score_space);
+    v("score_norm", score_norm);
     v("score_seed", score_seed);
   }
   void Validate() const;

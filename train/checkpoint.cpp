@@ -35,6 +35,10 @@ void WriteCheckpointDir(const fs::path& dir, const std::string& name, Mae& mae, 
   j["epochs_without_improvement"] = state.epochs_without_improvement;
   j["norm_mean"] = state.norm_mean;
   j["norm_std"] = state.norm_std;
+  if (!state.parent_run.empty()) {
+    j["parent_run"] = state.parent_run;
+    j["parent_config_hash"] = state.parent_config_hash;
+  }
   j["history"] = json::array();
   for (const auto& e : state.history) j["history"].push_back(json::parse(EpochRecordJson(e)));
   WriteTextFileAtomic(tmp / "state.json", j.dump(2) + "\n");
@@ -54,10 +58,11 @@ torch::jit::Module LoadModule(const fs::path& file) {
   }
 }
 std::unique_ptr<Mae> LoadTrainedMae(const TrainedModelInfo& info, const std::string& score_mode,
-                                    const std::string& score_space) {
+                                    const std::string& score_space, const std::string& score_norm) {
   MaeOptions options = info.model;
   if (!score_mode.empty()) options.score_mode = score_mode;
   if (!score_space.empty()) options.score_space = score_space;
+  if (!score_norm.empty()) options.score_norm = score_norm;
   const PatchGrid grid = PatchGrid::From(info.frontend, info.patch);
   auto mae = std::make_unique<Mae>(options, grid, info.state.norm_mean, info.state.norm_std, /*init_seed=*/0);
   mae->LoadStateFrom(LoadModule(info.weights_dir / "model.pt"));

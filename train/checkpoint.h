@@ -24,6 +24,6 @@ torch::jit::Module LoadModule(const std::filesystem::path& file);
 // The trained MAE of `info`, scoring with `score_mode` and `score_space` (empty: the
 // trained options').
 std::unique_ptr<Mae> LoadTrainedMae(const TrainedModelInfo& info, const std::string& score_mode = "",
-                                    const std::string& score_space = "");
+                                    const std::string& score_space = "", const std::string& score_norm = "");
 
 }  // namespace skyear

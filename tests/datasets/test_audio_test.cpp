@@ -1,5 +1,7 @@
-// Tests for datasets/test_audio and test_audio_set on the dev corpus: 12.0 s files, labels
-// that agree with the separately rendered components, attenuation by the configured law.
+// Tests for datasets/test_audio and test_audio_set on the dev corpus (or the synthetic one
+// where the dev recordings are absent, test::AnyCorpus): 12.0 s files, labels
+// that agree with the separately rendered components, attenuation by the configured law,
+// and the SNR mode (victim scaled to an asked victim-span SNR, measured from written WAVs).
 #include "datasets/test_audio.h"
 
 #include <gtest/gtest.h>
@@ -18,6 +20,13 @@ namespace skyear {
 namespace {
 namespace fs = std::filesystem;
 
+std::string ReadTextFileForTest(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
 std::vector<std::vector<std::string>> ReadCsv(const fs::path& p) {
   std::ifstream in(p);
   std::vector<std::vector<std::string>> rows;
@@ -34,12 +43,9 @@ std::vector<std::vector<std::string>> ReadCsv(const fs::path& p) {
 class TestAudioTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dev_ = test::DevDataDir();
-    if (dev_.empty()) GTEST_SKIP() << "../shared/data/dev not present";
     config_ = LoadConfig(test::SourceDir() / "configs" / "default.yaml");
-    corpus_ = LoadManifest(dev_ / "manifest.csv");
+    corpus_ = LoadManifest(test::AnyCorpus().manifest);
   }
-  fs::path dev_;
   LoadedConfig config_;
   Corpus corpus_;
 };
@@ -137,6 +143,78 @@ TEST_F(TestAudioTest, VictimSetTooSmallIsAClearError) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("2 different victim recordings"), std::string::npos);
   }
+}
+
+TEST_F(TestAudioTest, MakeAtSnrHitsTheSnrWithMakesClipsAndPosition) {
+  const ScenarioConfig desert = config_.LoadScenario("desert");
+  const Corpus c = corpus_.ForScenario("desert");
+  const auto& co = config_.data.corpus;
+  const AudioPool uav(c.OfRole(Role::kUav), 16000, co), amb(c.OfRole(Role::kAmbience), 16000, co),
+      victims(c.OfRole(Role::kVictim), 16000, co);
+  const TestAudioGenerator gen(uav, amb, victims, desert, 120.0, config_.data.test_audio);
+  for (uint64_t seed : {5u, 77u})
+    for (double snr : {-20.0, -7.5, 0.0, 12.0}) {
+      const TestAudio by_height = gen.Make(seed, 10.0, true), t = gen.MakeAtSnr(seed, snr);
+      ASSERT_TRUE(t.has_victim);
+      EXPECT_TRUE(t.snr_mode());
+      EXPECT_TRUE(std::isnan(t.distance_m));
+      EXPECT_EQ(t.target_snr_db, snr);
+      EXPECT_FALSE(by_height.snr_mode());
+      // Same background, clips and position as Make at that seed; the victim differs by one gain.
+      EXPECT_EQ(t.background, by_height.background);
+      EXPECT_EQ(t.victim_files, by_height.victim_files);
+      EXPECT_EQ(t.victim_start_s, by_height.victim_start_s);
+      EXPECT_EQ(t.victim_end_s, by_height.victim_end_s);
+      const int64_t b = std::llround(t.victim_start_s * 16000), e = std::llround(t.victim_end_s * 16000);
+      EXPECT_NEAR(SpanSnrDb(t.victim, t.background, b, e), snr, 1e-4);
+      EXPECT_NEAR(t.snr_db, snr, 1e-4);
+      // One gain g = 10^((snr - SNR by height) / 20) maps Make's victim onto this one.
+      const double g = std::pow(10.0, (snr - by_height.snr_db) / 20.0);
+      double peak = 0;
+      for (float v : t.victim) peak = std::max(peak, std::fabs(static_cast<double>(v)));
+      for (size_t k = 0; k < t.victim.size(); ++k) ASSERT_NEAR(t.victim[k], g * by_height.victim[k], 1e-5 * peak) << k;
+      for (size_t k = 0; k < t.mix.size(); ++k) ASSERT_EQ(t.mix[k], t.background[k] + t.victim[k]);
+    }
+  // Without a victim it is Make's victim-free audio; a non-finite SNR is refused.
+  EXPECT_EQ(gen.MakeAtSnr(9, 0.0, false).mix, gen.Make(9, 1.0, false).mix);
+  EXPECT_THROW(gen.MakeAtSnr(9, NAN), ConfigError);
+}
+
+TEST_F(TestAudioTest, MixAtSnrWritesComponentsAtTheAskedSnr) {
+  test::TempDir out;
+  MixRequest r;
+  r.scenario = "forest";
+  r.snr_db = -6.0;
+  r.count = 4;
+  r.seed = 11;
+  r.out_dir = out.path();
+  r.write_components = true;
+  const MixSummary s = WriteTestAudioSet(config_, corpus_, r);
+  EXPECT_NE(s.describe.find("victim-span SNR -6 dB"), std::string::npos) << s.describe;
+  EXPECT_NE(s.describe.find("victim scaled to span SNR; no propagation law"), std::string::npos) << s.describe;
+  const auto rows = ReadCsv(out / "labels.csv");
+  ASSERT_EQ(rows.size(), 5u);
+  for (size_t i = 1; i < rows.size(); ++i) {
+    const auto& row = rows[i];
+    ASSERT_EQ(row.size(), 6u);
+    EXPECT_EQ(row[1], "1");
+    EXPECT_EQ(row[4], "") << "no distance in SNR mode";
+    EXPECT_NEAR(std::stod(row[5]), -6.0, 1e-3);
+    const std::string stem = fs::path(row[0]).stem().string();
+    EXPECT_EQ(stem.rfind("forest_snr-6_victim_", 0), 0u) << stem;
+    const AudioBuffer mix = ReadAudio(out / row[0]);
+    const AudioBuffer bg = ReadAudio(out / (stem + ".background.wav"));
+    const AudioBuffer victim = ReadAudio(out / (stem + ".victim.wav"));
+    const int64_t b = std::llround(std::stod(row[2]) * 16000), e = std::llround(std::stod(row[3]) * 16000);
+    std::vector<float> from_mix(mix.samples.size());
+    for (size_t k = 0; k < from_mix.size(); ++k) from_mix[k] = mix.samples[k] - bg.samples[k];
+    EXPECT_NEAR(SpanSnrDb(victim.samples, bg.samples, b, e), -6.0, 0.5) << row[0];
+    EXPECT_NEAR(SpanSnrDb(from_mix, bg.samples, b, e), -6.0, 0.5) << row[0];
+  }
+  const std::string mix_json = ReadTextFileForTest(out / "mix.json");
+  EXPECT_NE(mix_json.find("\"mode\": \"snr\""), std::string::npos) << mix_json;
+  EXPECT_NE(mix_json.find("\"snr_db_target\": -6.0"), std::string::npos) << mix_json;
+  EXPECT_EQ(mix_json.find("\"height_m\""), std::string::npos) << mix_json;
 }
 
 }  // namespace
