@@ -46,26 +46,33 @@
 // tests/runtime/responder_test.cpp (NoiseAwareWeightingAgainstPhat): a band-limited
 // victim 20-80 degrees below the array plane, a rotor source from around the array plane
 // (harmonics of 190 Hz plus as much red broadband noise, 6 dB above the victim; 3% faster
-// in the window than in the noise stretch, so its tones have moved) and white noise;
+// in the window than in the noise stretch, so its tones have moved) and white noise; the
 // median DoA error in degrees over 20 seeded directions per column (with the |u| = 1 DoA
-// of runtime/doa.h):
-//   victim / white noise:        +10 dB   0 dB  -5 dB  -10 dB  all four
+// of runtime/doa.h), as mean +- standard deviation over 20 independent seed sets
+// (DISABLED_WeightingsOverSeedSets there; the test runs set 0):
+//   victim / white noise:     +10 dB       0 dB         -5 dB        -10 dB       all four
 //   circular7 (non-planar)
-//     phat                         1.24   1.67   1.28   3.05   1.75
-//     noise-aware                  1.03   0.76   1.33   1.56   1.10
-//     noise-aware + wiener         0.63   0.52   1.21   2.26   0.92
-//     noise-aware + ml             0.33   0.75   1.69   4.34   1.14
+//     phat                  1.00+-0.15   1.31+-0.18   1.75+-0.25   2.78+-0.39   1.59+-0.11
+//     noise-aware           0.83+-0.15   0.82+-0.14   1.04+-0.18   1.87+-0.30   1.05+-0.10
+//     noise-aware + wiener  0.54+-0.10   0.59+-0.08   1.05+-0.16   2.39+-0.44   0.85+-0.08
+//     noise-aware + ml      0.31+-0.05   0.70+-0.10   1.47+-0.17   4.04+-0.64   1.01+-0.11
 //   flat ring (planar)
-//     phat                         1.93   2.28   1.52   3.29   2.27
-//     noise-aware                  1.42   0.99   1.10   1.90   1.25
-//     noise-aware + wiener         0.80   0.68   1.08   2.08   0.93
-//     noise-aware + ml             0.47   0.87   1.21   5.46   1.03
-// The subtraction helps over the SNRs taken together and most at the lowest (-10 dB, both
-// arrays: 3.22 -> 1.68 degrees). An SNR weight on top halves the error at high SNR but
-// makes the low-SNR end worse (-10 dB: 2.23 wiener, 5.37 ml), presumably because its
-// weights come from noisy per-bin SNR estimates and suppress the faint high-frequency bins
-// that carry most of the delay. A far victim is heard at low SNR and a near one is located
-// well either way, so the default takes the better low end. (The first design tried, an
+//     phat                  1.69+-0.23   1.88+-0.26   2.20+-0.33   3.14+-0.40   2.12+-0.14
+//     noise-aware           1.37+-0.15   1.02+-0.15   1.18+-0.15   2.11+-0.39   1.33+-0.11
+//     noise-aware + wiener  0.76+-0.10   0.64+-0.10   1.31+-0.17   2.53+-0.36   1.04+-0.08
+//     noise-aware + ml      0.39+-0.07   0.83+-0.12   1.59+-0.25   4.45+-0.62   1.12+-0.09
+// The subtraction helps over the SNRs taken together (noise-aware over phat, the ratio of
+// a set's medians: 0.66 +- 0.08 non-planar, 0.63 +- 0.07 planar) and at the low end (-5 and
+// -10 dB together: 0.61 +- 0.09 and 0.60 +- 0.09; noise-aware is the better on 73% of those
+// recordings); no set had a ratio above 0.86. At -10 dB alone a set's 40 directions are too
+// few to tell (ratio 0.50 to 1.10; 0.67 over all 800). An SNR weight on top cuts the error
+// at high SNR (+10 dB: by 35-45% with wiener, 60-70% with ml) but makes the low-SNR end
+// worse: at -10 dB, over all 20 sets, medians of 2.35 / 2.54 degrees with wiener and
+// 3.96 / 4.44 with ml against 1.81 / 2.13 without (non-planar / planar); ml is the worse
+// in every set, wiener in 16 of 20. Presumably their weights come from noisy per-bin SNR
+// estimates and suppress the faint high-frequency bins that carry most of the delay. A far
+// victim is heard at low SNR and a near one is located well either way, so the default
+// takes the better low end. (The first design tried, an
 // SNR weight on PHAT without the subtraction, was worse than plain PHAT from 0 dB down: it
 // favours bins where victim and rotor are comparable, where the coherent rotor biases the
 // phase.) A simulation, not field data: recheck on recorded flights. Cost: one Observe

@@ -6,8 +6,10 @@
 
 #include <atomic>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <stdexcept>
 
@@ -18,6 +20,8 @@ fs::path SourceDir() { return SKYEAR_SOURCE_DIR; }
 fs::path FixtureDir() { return SourceDir() / "tests" / "fixtures"; }
 
 fs::path DevDataDir() {
+  const char* off = std::getenv("SKYEAR_TEST_NO_DEV_DATA");
+  if (off && *off) return fs::path();
   const fs::path p = fs::weakly_canonical(fs::path(SKYEAR_DEV_DATA_DIR));
   std::error_code ec;
   return fs::exists(p / "manifest.csv", ec) ? p : fs::path();
@@ -27,6 +31,26 @@ fs::path SkyearBinary() { return SKYEAR_BINARY; }
 
 namespace {
 std::atomic<int> g_counter{0};
+}
+
+const TestCorpus& AnyCorpus() {
+  static std::mutex mu;
+  static std::unique_ptr<TempDir> dir;  // destroyed at exit, taking the synthetic corpus with it
+  static TestCorpus corpus;
+  std::lock_guard<std::mutex> lock(mu);
+  if (!corpus.manifest.empty()) return corpus;
+  const fs::path dev = DevDataDir();
+  if (!dev.empty()) {
+    corpus.manifest = dev / "manifest.csv";
+    return corpus;
+  }
+  dir = std::make_unique<TempDir>();
+  const std::string cmd = SkyearBinary().string() + " --threads 1 --log-level warn synth-corpus --out " + (dir->path() / "corpus").string();
+  const CommandResult r = RunCommand(cmd);
+  if (r.exit_code != 0) throw std::runtime_error(cmd + "\n" + r.output);
+  corpus.manifest = dir->path() / "corpus" / "manifest.csv";
+  corpus.synthetic = true;
+  return corpus;
 }
 
 TempDir::TempDir() {

@@ -14,8 +14,20 @@ namespace skyear::test {
 
 std::filesystem::path SourceDir();
 std::filesystem::path FixtureDir();  // tests/fixtures
-// ../shared/data/dev beside the checkout; empty if it is not there.
+// ../shared/data/dev beside the checkout; empty if it is not there, or if the environment
+// sets SKYEAR_TEST_NO_DEV_DATA (to run the fallbacks below on a machine that has it).
 std::filesystem::path DevDataDir();
+// For tests that need a corpus but not specifically the real recordings: the development
+// recordings' manifest when DevDataDir() has one, else the built-in synthetic corpus
+// (`skyear synth-corpus`, 40 s per class, seed 0), written once per test process into a
+// temporary folder removed at exit. Tests using it depend on the skyear target. Throws
+// std::runtime_error with the command's output if the corpus cannot be written.
+struct TestCorpus {
+  std::filesystem::path manifest;
+  bool synthetic = false;
+  std::string Describe() const { return (synthetic ? "synthetic corpus " : "development recordings ") + manifest.string(); }
+};
+const TestCorpus& AnyCorpus();
 std::filesystem::path SkyearBinary();
 
 // A fresh, empty folder under the system temp dir, removed when the object dies.

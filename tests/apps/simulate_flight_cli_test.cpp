@@ -1,4 +1,5 @@
-// End-to-end test of `skyear simulate-flight` on the dev corpus: a 20 m route of three
+// End-to-end test of `skyear simulate-flight` on the dev corpus (or the synthetic one where
+// the dev recordings are absent, test::AnyCorpus): a 20 m route of three
 // 1 s hovers, the one-line summary with its provenance, the files it writes, levels at
 // mic 0, and a config error that names file and key with nothing written.
 #include <gtest/gtest.h>
@@ -17,13 +18,10 @@ bool Contains(const std::string& s, const std::string& part) { return s.find(par
 
 class SimulateFlightCliTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dev_ = test::DevDataDir();
-    if (dev_.empty()) GTEST_SKIP() << "../shared/data/dev not present";
-  }
+  void SetUp() override { manifest_ = test::AnyCorpus().manifest; }
   std::string Command(const fs::path& flight, const fs::path& out, const std::string& extra = "") const {
     return test::SkyearBinary().string() + " --log-level warn simulate-flight --config " + flight.string() +
-           " --manifest " + (dev_ / "manifest.csv").string() + " --out " + out.string() + " " + extra;
+           " --manifest " + manifest_.string() + " --out " + out.string() + " " + extra;
   }
   fs::path WriteFlight(const std::string& name, const std::string& trajectory_extra = "") const {
     const fs::path p = dir_ / name;
@@ -35,7 +33,7 @@ class SimulateFlightCliTest : public ::testing::Test {
                                trajectory_extra);
     return p;
   }
-  fs::path dev_;
+  fs::path manifest_;
   test::TempDir dir_;
 };
 
@@ -44,7 +42,7 @@ TEST_F(SimulateFlightCliTest, ShortForestRouteWithComponents) {
   const auto r = test::RunCommand(Command(WriteFlight("short.yaml"), out, "--seed 3 --write-components"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   for (const char* part : {"simulate-flight: wrote 7 ch x 3.00 s at 48000 Hz", "3 hover points", "seed 3",
-                           "scenario forest", "amplitude law, waveform x d^-2.5", "manifest.csv", "short.yaml"})
+                           "scenario forest", "intensity law, waveform x d^-1.25 (intensity x d^-2.5)", "manifest.csv", "short.yaml"})
     EXPECT_TRUE(Contains(r.output, part)) << part << " not in: " << r.output;
   for (const char* f : {"array.wav", "victim.wav", "noise.wav", "poses.csv", "truth.json", "resolved_config.yaml"})
     EXPECT_TRUE(fs::exists(out / f)) << f;

@@ -1,12 +1,17 @@
 // Tests for calibrate/threshold_policy: each policy meets its definition on synthetic
-// scored sets.
+// scored sets, and gives the threshold known by construction on hand-made ones (target-far
+// on planted false-alarm runs, max-balanced-accuracy between two classes, gamma-quantile
+// against SciPy's values for the committed fixture).
 #include "calibrate/threshold_policy.h"
 
 #include <gtest/gtest.h>
 
-#include "calibrate/gamma_fit.h"
+#include <nlohmann/json.hpp>
+
 #include "core/error.h"
+#include "core/files.h"
 #include "core/rng.h"
+#include "tests/test_util.h"
 
 namespace skyear {
 namespace {
@@ -68,15 +73,108 @@ TEST(ThresholdPolicyTest, MaxBalancedAccuracySeparatesSeparableSets) {
   EXPECT_THROW(ChooseThreshold(no_victims, kLayout, o), InputError);
 }
 
-TEST(ThresholdPolicyTest, GammaQuantileIsTheQuantileOfTheFit) {
-  const auto set = MakeSet(100, 10, 1.0, 5);
+// `victim_free` (>= 3) 12 s audios of 22 windows at a background score of 0.1 with planted
+// peaks in the first three, and two victim audios whose span scores 0.3.
+std::vector<ScoredAudio> PlantedSet(int victim_free) {
+  std::vector<ScoredAudio> set;
+  for (int i = 0; i < victim_free + 2; ++i) {
+    ScoredAudio a;
+    a.has_victim = i >= victim_free;
+    a.height_m = a.has_victim ? 5.0 : 0.0;
+    a.victim_start_s = 2.0;
+    a.victim_end_s = 3.5;
+    a.duration_s = 12.0;
+    a.window_scores.assign(22, 0.1);
+    if (a.has_victim)
+      for (int w = 4; w <= 6; ++w) a.window_scores[w] = 0.3;
+    set.push_back(a);
+  }
+  // Audio 0: one window at 0.9. Audio 1: 0.8, 0.6, 0.8, two runs at thresholds in [0.6, 0.8)
+  // and one below 0.6. Audio 2: two windows at 0.59, apart.
+  set[0].window_scores[10] = 0.9;
+  set[1].window_scores[3] = 0.8, set[1].window_scores[4] = 0.6, set[1].window_scores[5] = 0.8;
+  set[2].window_scores[8] = 0.59, set[2].window_scores[12] = 0.59;
+  return set;
+}
+
+TEST(ThresholdPolicyTest, TargetFarOnPlantedRunsGivesTheKnownThreshold) {
+  // False-alarm events (runs of windows above the threshold) at each victim-free score, from
+  // the top: 0.9 -> 0, 0.8 -> 1, 0.6 -> 3 (audio 1 splits), 0.59 -> 2 (it joins), 0.1 -> 4.
+  // The policy walks down while the count is allowed and stops at the first excess: it
+  // does not take the isolated pass at 0.59 when 2 are allowed.
+  struct Case {
+    int victim_free;  // audios of 12 s; the victim audios' 24 s do not count
+    double per_hour;
+    double expected;
+  };
+  const Case cases[] = {
+      {150, 1.0, 0.9},   // 30 min at 1/h: 0.5 allowed, i.e. none: the highest victim-free score
+      {149, 2.0, 0.9},   // 29.8 min at 2/h: 0.993 allowed, still none (1.007 with the victim audio)
+      {150, 2.0, 0.8},   // exactly 1 allowed
+      {300, 2.0, 0.8},   // 2 allowed, but 0.6 raises 3: stop; 0.59 (2) is not reached
+      {900, 1.0, 0.59},  // 3 allowed: 0.6 and 0.59 pass, 0.1 raises 4
+      {1200, 1.0, 0.1},  // 4 allowed: every victim-free score passes, the lowest is taken
+  };
+  for (const Case& c : cases) {
+    ThresholdPolicyOptions o;
+    o.target_far_per_hour = c.per_hour;
+    const ThresholdChoice choice = ChooseThreshold(PlantedSet(c.victim_free), kLayout, o);
+    EXPECT_EQ(choice.threshold, c.expected) << c.victim_free << " audios at " << c.per_hour << " per hour";
+    EXPECT_EQ(choice.policy, "target-far");
+  }
+}
+
+TEST(ThresholdPolicyTest, MaxBalancedAccuracyIsTheMidpointBetweenTheClasses) {
+  // Audio scores (the max over windows; over the victim span [2.0, 3.5) s for victim audio,
+  // i.e. windows 3-6): victim-free 0.5 and 1.0, victims 2.0 and 3.0. A victim audio's 9.0
+  // outside its span does not count. Balanced accuracy is 1 only between 1.0 and 2.0, and
+  // the candidates are the midpoints of consecutive audio scores.
+  std::vector<ScoredAudio> set(4);
+  for (size_t i = 0; i < set.size(); ++i) {
+    set[i].has_victim = i >= 2;
+    set[i].height_m = set[i].has_victim ? 5.0 : 0.0;
+    set[i].victim_start_s = 2.0, set[i].victim_end_s = 3.5, set[i].duration_s = 12.0;
+    set[i].window_scores.assign(22, 0.1);
+  }
+  set[0].window_scores[7] = 0.5;
+  set[1].window_scores[0] = 1.0;
+  set[2].window_scores[5] = 2.0, set[2].window_scores[20] = 9.0;
+  set[3].window_scores[4] = 3.0;
   ThresholdPolicyOptions o;
-  o.policy = "gamma-quantile";
-  o.gamma_quantile = 0.99;
-  std::vector<double> background;
-  for (const auto& a : set)
-    if (!a.has_victim) background.insert(background.end(), a.window_scores.begin(), a.window_scores.end());
-  EXPECT_DOUBLE_EQ(ChooseThreshold(set, kLayout, o).threshold, GammaQuantile(FitGamma(background), 0.99));
+  o.policy = "max-balanced-accuracy";
+  EXPECT_DOUBLE_EQ(ChooseThreshold(set, kLayout, o).threshold, 1.5);
+}
+
+TEST(ThresholdPolicyTest, GammaQuantileEqualsScipysOnTheFixtureScores) {
+  // The fixture's victim-free scores spread over audios of 20 windows, with victim audio of
+  // high scores that must not enter the fit: the threshold is SciPy's gamma.ppf of
+  // gamma.fit(floc=0) (tests/fixtures/metrics/README.md), within 1e-6 relative.
+  const auto fixture =
+      nlohmann::json::parse(ReadTextFile(test::SourceDir() / "tests" / "fixtures" / "metrics" / "metrics_cases.json"));
+  ASSERT_GE(fixture["gamma"].size(), 2u);
+  for (const auto& g : fixture["gamma"]) {
+    const auto values = g["values"].get<std::vector<double>>();
+    std::vector<ScoredAudio> set;
+    for (size_t i = 0; i < values.size(); i += 20) {
+      ScoredAudio a;
+      a.duration_s = 12.0;
+      a.window_scores.assign(values.begin() + i, values.begin() + std::min(values.size(), i + 20));
+      set.push_back(a);
+    }
+    ScoredAudio victim;
+    victim.has_victim = true;
+    victim.height_m = 5;
+    victim.victim_start_s = 2.0, victim.victim_end_s = 3.5, victim.duration_s = 12.0;
+    victim.window_scores.assign(22, 50.0);
+    set.push_back(victim);
+    for (const char* q : {"0.9", "0.99"}) {
+      ThresholdPolicyOptions o;
+      o.policy = "gamma-quantile";
+      o.gamma_quantile = std::stod(q);
+      EXPECT_NEAR(ChooseThreshold(set, kLayout, o).threshold / g["quantiles"][q].get<double>(), 1.0, 1e-6)
+          << values.size() << " scores, q " << q;
+    }
+  }
 }
 
 TEST(ThresholdPolicyTest, BadOptionsAndSetsThrow) {

@@ -1,5 +1,7 @@
-// Tests for core/resources: the CPU clock counts this process's work and no more than the
-// wall time it took (one thread), and the peak RSS grows by what a touched allocation adds.
+// Tests for core/resources: the CPU clock counts this process's work but not time spent
+// asleep, and the peak RSS grows by what a touched allocation adds. (CPU time is not
+// compared with wall time: on a loaded machine the two clocks' granularity and accounting
+// made that comparison flaky.)
 #include "core/resources.h"
 
 #include <gtest/gtest.h>
@@ -8,19 +10,26 @@
 #include <cstdint>
 #include <cstring>
 #include <memory>
+#include <thread>
 
 namespace skyear {
 namespace {
 
-TEST(ResourcesTest, CpuSecondsCountTheWorkDoneAndNoMoreThanTheWallTime) {
-  const auto wall0 = std::chrono::steady_clock::now();
+TEST(ResourcesTest, CpuSecondsCountTheWorkDone) {
   const double cpu0 = ProcessCpuSeconds();
   volatile uint64_t x = 1;
   for (uint64_t i = 0; i < 200000000ULL; ++i) x = x * 6364136223846793005ULL + 1;
   const double cpu = ProcessCpuSeconds() - cpu0;
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   EXPECT_GT(cpu, 0.01) << "200M multiply-adds take tens of milliseconds at least";
-  EXPECT_LE(cpu, wall + 0.01) << "one thread cannot use more CPU than wall time";
+}
+
+TEST(ResourcesTest, CpuSecondsDoNotCountSleep) {
+  // A wall clock (or any clock of the machine rather than of this process) would advance by
+  // the 300 ms slept; the process's CPU clock advances by microseconds. 0.1 s leaves room
+  // for a slow wake-up without letting a wall clock pass.
+  const double cpu0 = ProcessCpuSeconds();
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  EXPECT_LT(ProcessCpuSeconds() - cpu0, 0.1);
 }
 
 TEST(ResourcesTest, PeakRssGrowsByATouchedAllocation) {

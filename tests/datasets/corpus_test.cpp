@@ -184,7 +184,11 @@ TEST(CorpusTest, JoinGroupsOptionDefaultsOnAndReadsFromConfig) {
 
 TEST(CorpusTest, DevManifestLoadsWithEveryRole) {
   const fs::path dev = test::DevDataDir();
-  if (dev.empty()) GTEST_SKIP() << "../shared/data/dev not present";
+  // About the real recordings themselves (their manifest and how many there are of each
+  // role), so the synthetic corpus cannot stand in; SynthCorpusTest covers that one.
+  if (dev.empty())
+    GTEST_SKIP() << "../shared/data/dev/manifest.csv not present: this test checks the development recordings' "
+                    "manifest itself; the other tests fall back to the synthetic corpus";
   const Corpus c = LoadManifest(dev / "manifest.csv");
   EXPECT_GT(c.OfRole(Role::kUav).size(), 100u);
   EXPECT_GT(c.ForScenario("desert").OfRole(Role::kAmbience).size(), 10u);

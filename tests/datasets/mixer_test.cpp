@@ -1,5 +1,6 @@
-// Tests for datasets/mixer (and the audio pool under it) on the dev corpus: deterministic
-// per sample index, sources at their calibrated levels.
+// Tests for datasets/mixer (and the audio pool under it) on the dev corpus, or the
+// synthetic one where the dev recordings are absent (test::AnyCorpus): deterministic per
+// sample index, sources at their calibrated levels.
 #include "datasets/mixer.h"
 
 #include <gtest/gtest.h>
@@ -16,9 +17,7 @@ namespace {
 class MixerTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    const auto dev = test::DevDataDir();
-    if (dev.empty()) GTEST_SKIP() << "../shared/data/dev not present";
-    const Corpus c = LoadManifest(dev / "manifest.csv").ForScenario("desert");
+    const Corpus c = LoadManifest(test::AnyCorpus().manifest).ForScenario("desert");
     uav_ = std::make_unique<AudioPool>(c.OfRole(Role::kUav), 16000, options_);
     amb_ = std::make_unique<AudioPool>(c.OfRole(Role::kAmbience), 16000, options_);
     scenario_.name = "desert";

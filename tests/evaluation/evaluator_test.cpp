@@ -1,10 +1,13 @@
 // End-to-end tests for calibrate/calibrator and evaluation/evaluator through the `skyear`
 // program on a tiny model of the synthetic corpus: calibration and evaluation share no
-// seed, no victim and no background recording; calib.json and results.csv carry what they promise; bad
+// seed, no victim and no background recording; calib.json and results.csv carry what they promise,
+// with window AUCs well above chance (calibration; MAE and band-energy at 5 m); bad
 // input (a checkpoint of another scenario, an empty victim set, a count of 0, a
 // calibration of another model) fails with a clear error.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -47,18 +50,49 @@ class EvaluatorTest : public ::testing::Test {
 };
 test::TempDir* EvaluatorTest::dir_ = nullptr;
 
+// The `column` of the row of a results.csv or baselines.csv whose `key_column` is `key` and
+// whose height_m is `height`, by header name.
+double CsvValue(const std::string& csv, const std::string& key_column, const std::string& key, const std::string& height,
+                const std::string& column) {
+  auto split = [](const std::string& line) {
+    std::vector<std::string> cols;
+    std::string col;
+    std::istringstream ls(line);
+    while (std::getline(ls, col, ',')) cols.push_back(col);
+    return cols;
+  };
+  std::istringstream in(csv);
+  std::string line;
+  std::getline(in, line);
+  const auto header = split(line);
+  auto index = [&](const std::string& name) {
+    return static_cast<size_t>(std::find(header.begin(), header.end(), name) - header.begin());
+  };
+  const size_t k = index(key_column), h = index("height_m"), c = index(column);
+  while (std::getline(in, line)) {
+    const auto cols = split(line);
+    if (std::max({k, h, c}) < cols.size() && cols[k] == key && cols[h] == height) return std::stod(cols[c]);
+  }
+  ADD_FAILURE() << "no " << column << " where " << key_column << " is " << key << " at " << height << " m in:\n" << csv;
+  return std::nan("");
+}
+
 TEST_F(EvaluatorTest, CalibrationFileHasThresholdMetricsAndProvenance) {
   const json j = json::parse(ReadTextFile(Run("desert") / "calib.json"));
   for (const char* key : {"threshold", "policy", "auc", "pauc", "tpr", "fpr", "false_alarms_per_hour",
                           "detection_rate_by_height", "counts", "seeds", "corpus", "propagation", "score_mode", "config_hash"})
     EXPECT_TRUE(j.contains(key)) << key;
   EXPECT_EQ(j["policy"], "target-far");
-  EXPECT_EQ(j["propagation"]["law"], "amplitude");
+  EXPECT_EQ(j["propagation"]["law"], "intensity");
   EXPECT_EQ(j["detection_rate_by_height"].size(), 4u);  // desert: 5, 10, 15, 20 m
   EXPECT_EQ(j["seeds"].size(), 4u * 3 + 6);
   EXPECT_EQ(j["counts"]["victim_free_audios"], 6);
-  EXPECT_GE(j["auc"].get<double>(), 0.0);
-  EXPECT_LE(j["auc"].get<double>(), 1.0);
+  // The calibration set's window AUC and pAUC: a pipeline that misplaces the victim span,
+  // inverts the score or scores noise gives ~0.5 or less. Measured on 16 runs of this setup
+  // (synth-corpus seeds 0-3 x train seeds 3 and 7, amplitude and intensity law): AUC 0.931
+  // to 1.000, pAUC(0.1) 0.920 to 1.000.
+  EXPECT_GE(j["auc"].get<double>(), 0.8);
+  EXPECT_GE(j["pauc"].get<double>(), 0.75);
   // No victim-free window fires at the threshold: 1 false alarm per hour allows none in 72 s.
   EXPECT_EQ(j["counts"]["false_alarm_events"], 0);
   EXPECT_TRUE(fs::is_regular_file(Run("desert") / "calib_scores.h5"));
@@ -113,11 +147,16 @@ TEST_F(EvaluatorTest, CalibrationAndEvaluationShareNoSeedAndNoRecording) {
 
   const std::string results = ReadTextFile(out / "results.csv");
   EXPECT_EQ(results.substr(0, results.find('\n')),
-            "scenario,mask_ratio,height_m,detection_rate,false_alarm_rate,balanced_accuracy,auc,pauc");
+            "scenario,mask_ratio,height_m,snr_db,detection_rate,false_alarm_rate,balanced_accuracy,auc,pauc");
   EXPECT_EQ(std::count(results.begin(), results.end(), '\n'), 1 + 4);
   const std::string baselines = ReadTextFile(out / "baselines.csv");
   EXPECT_NE(baselines.find("band-energy,desert,5,"), std::string::npos);
   EXPECT_NE(baselines.find("dense-ae,desert,20,"), std::string::npos);
+  // At the nearest height the victim is loud on the synthetic corpus, and both the MAE and
+  // the band-energy baseline separate its windows well: measured on the 16 runs above,
+  // window AUC at 5 m 0.942 to 1.000 (MAE) and 0.940 to 1.000 (band-energy).
+  EXPECT_GE(CsvValue(results, "mask_ratio", "0.100", "5", "auc"), 0.8);
+  EXPECT_GE(CsvValue(baselines, "detector", "band-energy", "5", "auc"), 0.8);
   EXPECT_TRUE(fs::exists(out / "summary.json"));
 }
 

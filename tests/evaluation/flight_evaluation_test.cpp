@@ -1,12 +1,14 @@
 // Tests for evaluation/flight_evaluation through `skyear evaluate-flight`: on events of
 // `skyear run` over a short simulated flight, observations.csv has a row per truth
 // observation, summary.json the promised keys with DoA errors recomputed from the events,
-// and events of a known ray geometry give the expected DoA and localisation errors; a
+// and events of a known ray geometry give the expected DoA and localisation errors (exactly
+// 0, 90 and 180 degrees for a ray at the victim, perpendicular to it and reversed); a
 // malformed events file fails naming file and line, writing nothing.
 #include "evaluation/flight_evaluation.h"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -62,9 +64,24 @@ TEST_F(FlightEvaluationTest, RunThenEvaluateGivesARowPerObservationAndTheSummary
   // Every window is anomalous at this threshold, and each gets a DoA but the first (its
   // clip ends at 0.96 s, before a whole 1 s Responder window has been recorded).
   EXPECT_EQ(s["doas"].get<int>(), s["windows"].get<int>() - 1);
-  const double median = s["median_doa_error_deg"];
-  EXPECT_GE(median, 0.0);
-  EXPECT_LE(median, 180.0);
+  // The median DoA error recomputed here from the events and the truth: the angle between
+  // each doa event's world_direction and the direction from its origin to the victim.
+  const std::vector<double> v = truth["victim"]["position_m"].get<std::vector<double>>();
+  std::vector<double> errors;
+  std::istringstream lines(ReadTextFile(events));
+  for (std::string line; std::getline(lines, line);) {
+    const json e = json::parse(line);
+    if (e["type"] != "doa") continue;
+    const auto o = e["origin"].get<std::vector<double>>(), d = e["world_direction"].get<std::vector<double>>();
+    double dot = 0, nd = 0, nt = 0;
+    for (int i = 0; i < 3; ++i) dot += d[i] * (v[i] - o[i]), nd += d[i] * d[i], nt += (v[i] - o[i]) * (v[i] - o[i]);
+    errors.push_back(std::acos(std::clamp(dot / std::sqrt(nd * nt), -1.0, 1.0)) * 180 / M_PI);
+  }
+  ASSERT_EQ(static_cast<int>(errors.size()), s["doas"].get<int>());
+  std::sort(errors.begin(), errors.end());
+  const size_t n = errors.size();
+  const double median = n % 2 ? errors[n / 2] : 0.5 * (errors[n / 2 - 1] + errors[n / 2]);
+  EXPECT_NEAR(s["median_doa_error_deg"].get<double>(), median, 1e-5);
 
   const std::string csv = ReadTextFile(out / "observations.csv");
   EXPECT_EQ(csv.substr(0, csv.find('\n')),
@@ -102,6 +119,46 @@ TEST_F(FlightEvaluationTest, ErrorsOfKnownRaysAndPosition) {
   const json s = json::parse(ReadTextFile(out / "summary.json"));
   EXPECT_NEAR(s["final_error_m"].get<double>(), 5.0, 1e-9);
   EXPECT_NEAR(s["median_doa_error_deg"].get<double>(), expected_turned / 2, 1e-6);  // median of 0 and the turned ray
+}
+
+// One doa event from `origin` along `direction`, evaluated alone: the summary's median DoA
+// error is that ray's error.
+double DoaErrorOfOneRay(const fs::path& dir, const fs::path& truth, const std::vector<double>& origin,
+                        const std::vector<double>& direction) {
+  static int n = 0;
+  const fs::path events = dir / ("ray" + std::to_string(n) + ".jsonl"), out = dir / ("ray" + std::to_string(n) + "_eval");
+  ++n;
+  std::ostringstream ev;
+  ev << json{{"type", "window"}, {"t", 1.0}, {"clip_start_s", 0.04}, {"clip_end_s", 1.0}, {"d_re", 2.0}}.dump() << "\n"
+     << json{{"type", "doa"}, {"t", 1.0}, {"t_trig", 1.0}, {"window_start_s", 0.0}, {"window_end_s", 1.0},
+             {"origin", origin}, {"world_direction", direction}, {"quality", 1.0}, {"usable", true}}
+            .dump()
+     << "\n";
+  WriteTextFileAtomic(events, ev.str());
+  EvaluateFlight(events, truth, out);
+  const json s = json::parse(ReadTextFile(out / "summary.json"));
+  EXPECT_EQ(s["doas"], 1);
+  return s["median_doa_error_deg"].get<double>();
+}
+
+TEST_F(FlightEvaluationTest, RayAtTheVictimIsZeroReversedIs180PerpendicularIs90) {
+  const json truth = json::parse(ReadTextFile(Truth()));
+  const std::vector<double> v = truth["victim"]["position_m"].get<std::vector<double>>();
+  // From 10 m straight above the victim (not a UAV position of the truth: the error must be
+  // measured from the event's own origin): down, up and level are exact in floating point.
+  const std::vector<double> above = {v[0], v[1], v[2] + 10};
+  EXPECT_NEAR(DoaErrorOfOneRay(dir_->path(), Truth(), above, {0, 0, -1}), 0.0, 1e-9);
+  EXPECT_NEAR(DoaErrorOfOneRay(dir_->path(), Truth(), above, {0, 0, 1}), 180.0, 1e-9);
+  EXPECT_NEAR(DoaErrorOfOneRay(dir_->path(), Truth(), above, {1, 0, 0}), 90.0, 1e-9);
+  EXPECT_NEAR(DoaErrorOfOneRay(dir_->path(), Truth(), above, {0, -2, 0}), 90.0, 1e-9);
+  EXPECT_NEAR(DoaErrorOfOneRay(dir_->path(), Truth(), above, {2, 0, -2}), 45.0, 1e-9) << "a direction of length 2.8";
+  // From a 3-4-12 m offset, oblique: the direction to the victim is (-3, -4, -12) / 13, its
+  // reverse, and (4, -3, 0) is perpendicular to both. acos near +-1 turns one rounding of
+  // the dot product into ~1e-6 degrees, hence the looser tolerance there.
+  const std::vector<double> oblique = {v[0] + 3, v[1] + 4, v[2] + 12};
+  EXPECT_NEAR(DoaErrorOfOneRay(dir_->path(), Truth(), oblique, {-3, -4, -12}), 0.0, 1e-5);
+  EXPECT_NEAR(DoaErrorOfOneRay(dir_->path(), Truth(), oblique, {0.3, 0.4, 1.2}), 180.0, 1e-5);
+  EXPECT_NEAR(DoaErrorOfOneRay(dir_->path(), Truth(), oblique, {4, -3, 0}), 90.0, 1e-9);
 }
 
 TEST_F(FlightEvaluationTest, MalformedEventsNameFileAndLineAndWriteNothing) {

@@ -3,7 +3,8 @@
 // the planar and the non-planar array; the attitude turns the DoA into the world frame
 // (yaw 90 degrees; a victim below and ahead of a moving UAV, through a pose log; rays of
 // several observations meet at the victim); the noise-aware weighting is measured against
-// plain PHAT (and against extra SNR weights) with a louder directional rotor source, and a
+// plain PHAT (and against extra SNR weights) with a louder directional rotor source, with
+// bounds set from the spread over 20 seed sets (the disabled *OverSeedSets tests), and a
 // window holding only the rotor is unusable; GccPhat's per-bin weights and cross-spectrum
 // offsets; channel-count, missing-window and option errors.
 #include "runtime/responder.h"
@@ -13,8 +14,10 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <complex>
+#include <cstdlib>
 #include <cstdio>
 #include <functional>
 #include <limits>
@@ -399,48 +402,178 @@ std::vector<std::vector<double>> WeightingErrors(const ArrayConfig& array, doubl
   return errors;
 }
 
-TEST(ResponderTest, NoiseAwareWeightingAgainstPhat) {
-  constexpr int kTrials = 20;
-  const double snrs[4] = {10, 0, -5, -10};
-  enum { kPhat, kNoiseAware, kWiener, kMl };
-  // pooled[array][weighting]: all SNRs; low[...]: -5 and -10 dB; worst[weighting]: -10 dB, both arrays.
-  std::vector<double> pooled[2][4], low[2][4], worst[4];
+// The weightings' DoA errors on one seed set: `trials` directions per SNR of
+// {+10, 0, -5, -10} dB on each array, all four weightings on the same recordings.
+enum { kPhat, kNoiseAware, kWiener, kMl };
+constexpr double kSnrs[4] = {10, 0, -5, -10};
+enum Arrays { kNonPlanar, kPlanar, kBoth };
+struct WeightingRun {
+  std::vector<double> errors[2][4][4];  // [array: non-planar, planar][SNR][weighting][trial]
+
+  // Weighting w's errors on `arrays` at SNRs at or below max_snr_db.
+  std::vector<double> Pool(int w, Arrays arrays, double max_snr_db) const {
+    std::vector<double> v;
+    for (int a = 0; a < 2; ++a)
+      for (int i = 0; i < 4; ++i)
+        if ((arrays == kBoth || arrays == a) && kSnrs[i] <= max_snr_db) v.insert(v.end(), errors[a][i][w].begin(), errors[a][i][w].end());
+    return v;
+  }
+  // Median of noise-aware's errors over weighting w's (< 1: noise-aware does better).
+  double Ratio(int w, Arrays arrays, double max_snr_db) const {
+    return Median(Pool(kNoiseAware, arrays, max_snr_db)) / Median(Pool(w, arrays, max_snr_db));
+  }
+  // Paired, recording by recording: the fraction in which noise-aware's error is not below w's.
+  double Losses(int w, Arrays arrays, double max_snr_db) const {
+    const auto na = Pool(kNoiseAware, arrays, max_snr_db), other = Pool(w, arrays, max_snr_db);
+    int losses = 0;
+    for (size_t t = 0; t < na.size(); ++t) losses += na[t] >= other[t];
+    return static_cast<double>(losses) / na.size();
+  }
+};
+
+WeightingRun MeasureWeightings(int seed_set, int trials = 20) {
+  WeightingRun r;
   for (int a = 0; a < 2; ++a) {
-    const ArrayConfig array = test::Circular7(a == 0 ? 0.02 : 0.0);
-    std::printf("%s array, rotor +6 dB (3%% faster in the window), median DoA error (deg) over %d directions\n",
-                a == 0 ? "non-planar" : "planar", kTrials);
-    std::vector<std::vector<double>> errors[4];
-    for (int i = 0; i < 4; ++i) errors[i] = WeightingErrors(array, snrs[i], kTrials, DeriveSeed(20, {static_cast<uint64_t>(i)}));
+    const ArrayConfig array = test::Circular7(a == kNonPlanar ? 0.02 : 0.0);
+    for (int i = 0; i < 4; ++i) {
+      const uint64_t seed = seed_set == 0 ? DeriveSeed(20, {static_cast<uint64_t>(i)})
+                                          : DeriveSeed(20, {static_cast<uint64_t>(i), static_cast<uint64_t>(seed_set)});
+      const auto errors = WeightingErrors(array, kSnrs[i], trials, seed);
+      for (int w = 0; w < 4; ++w) r.errors[a][i][w] = errors[w];
+    }
+  }
+  return r;
+}
+
+// table[array][column][weighting]: the SNRs, then the four pooled.
+using WeightingTable = std::array<std::array<std::array<double, 4>, 5>, 2>;
+WeightingTable Medians(const WeightingRun& r) {
+  WeightingTable t;
+  for (int a = 0; a < 2; ++a)
+    for (int w = 0; w < 4; ++w) {
+      for (int i = 0; i < 4; ++i) t[a][i][w] = Median(r.errors[a][i][w]);
+      t[a][4][w] = Median(r.Pool(w, static_cast<Arrays>(a), kInf));
+    }
+  return t;
+}
+
+void PrintWeightingTable(const WeightingTable& t, const char* what) {
+  for (int a = 0; a < 2; ++a) {
+    std::printf("%s array, rotor +6 dB (3%% faster in the window), %s DoA error (deg)\n",
+                a == kNonPlanar ? "non-planar" : "planar", what);
     std::printf("  %-22s", "victim / white noise:");
-    for (double snr : snrs) std::printf(" %+5.0f dB", snr);
+    for (double snr : kSnrs) std::printf(" %+5.0f dB", snr);
     std::printf("   pooled\n");
     for (int w = 0; w < 4; ++w) {
       std::printf("  %-22s", kWeightings[w].name);
-      for (int i = 0; i < 4; ++i) {
-        std::printf(" %8.2f", Median(errors[i][w]));
-        auto append = [&](std::vector<double>& to) { to.insert(to.end(), errors[i][w].begin(), errors[i][w].end()); };
-        append(pooled[a][w]);
-        if (snrs[i] <= -5) append(low[a][w]);
-        if (snrs[i] <= -10) append(worst[w]);
-      }
-      std::printf(" %8.2f\n", Median(pooled[a][w]));
+      for (int i = 0; i < 5; ++i) std::printf(" %8.2f", t[a][i][w]);
+      std::printf("\n");
     }
   }
-  for (int a = 0; a < 2; ++a) {
-    std::printf("%s, -5 and -10 dB pooled: median %.2f deg phat, %.2f noise-aware, %.2f + wiener, %.2f + ml\n",
-                a == 0 ? "non-planar" : "planar", Median(low[a][kPhat]), Median(low[a][kNoiseAware]),
-                Median(low[a][kWiener]), Median(low[a][kMl]));
-    // Subtracting the rotor's cross-spectrum helps over the whole range of SNRs.
-    EXPECT_LT(Median(pooled[a][kNoiseAware]), 0.9 * Median(pooled[a][kPhat])) << "array " << a;
-    EXPECT_LT(Median(low[a][kNoiseAware]), 0.9 * Median(low[a][kPhat])) << "array " << a;
+}
+
+// A statistic of one seed set that the test bounds from above. The bounds come from the
+// spread over 20 seed sets (DISABLED_WeightingsOverSeedSets below; mean, standard
+// deviation and range of the statistic over the sets in each comment): every set passed,
+// and each bound is at least 3 standard deviations above the mean, yet below "no better"
+// (a ratio of 1, a paired fraction of 0.5; noise-aware without its subtraction is plain
+// PHAT and gives 1 on both against phat). Not tested, because the seed sets disagree at
+// this size: -10 dB alone against phat (median ratio 0.70 +- 0.16, 0.50 to 1.10) or
+// + wiener (0.82 +- 0.17, 0.55 to 1.19; 0.80 on the 800 directions of all sets together).
+struct WeightingClaim {
+  const char* name;
+  std::function<double(const WeightingRun&)> value;
+  double bound;
+};
+const std::vector<WeightingClaim>& WeightingClaims() {
+  static const std::vector<WeightingClaim> claims = {
+      // 0.662 +- 0.076, 0.560 to 0.859
+      {"all SNRs, non-planar: median NA / phat", [](const WeightingRun& r) { return r.Ratio(kPhat, kNonPlanar, kInf); }, 0.9},
+      // 0.626 +- 0.065, 0.488 to 0.765
+      {"all SNRs, planar: median NA / phat", [](const WeightingRun& r) { return r.Ratio(kPhat, kPlanar, kInf); }, 0.85},
+      // 0.607 +- 0.085, 0.488 to 0.829
+      {"-5/-10 dB, non-planar: median NA / phat", [](const WeightingRun& r) { return r.Ratio(kPhat, kNonPlanar, -5); }, 0.9},
+      // 0.604 +- 0.086, 0.505 to 0.858
+      {"-5/-10 dB, planar: median NA / phat", [](const WeightingRun& r) { return r.Ratio(kPhat, kPlanar, -5); }, 0.9},
+      // 0.266 +- 0.051, 0.200 to 0.425: noise-aware is the better on about 3 recordings in 4
+      {"-5/-10 dB, both: NA not better than phat", [](const WeightingRun& r) { return r.Losses(kPhat, kBoth, -5); }, 0.45},
+      // 0.602 +- 0.096, 0.473 to 0.826
+      {"-5/-10 dB, both: median NA / ml", [](const WeightingRun& r) { return r.Ratio(kMl, kBoth, -5); }, 0.9},
+      // 0.200 +- 0.090, 0.100 to 0.425
+      {"-10 dB, both: NA not better than ml", [](const WeightingRun& r) { return r.Losses(kMl, kBoth, -10); }, 0.5},
+  };
+  return claims;
+}
+
+TEST(ResponderTest, NoiseAwareWeightingAgainstPhat) {
+  const WeightingRun run = MeasureWeightings(0);
+  PrintWeightingTable(Medians(run), "median over 20 directions per column,");
+  for (const auto& c : WeightingClaims()) {
+    const double v = c.value(run);
+    std::printf("  %-46s %.3f (bound %.2f)\n", c.name, v, c.bound);
+    EXPECT_LT(v, c.bound) << c.name;
   }
-  std::printf("-10 dB, both arrays: median %.2f deg phat, %.2f noise-aware, %.2f + wiener, %.2f + ml\n",
-              Median(worst[kPhat]), Median(worst[kNoiseAware]), Median(worst[kWiener]), Median(worst[kMl]));
-  // And most where the victim is faintest.
-  EXPECT_LT(Median(worst[kNoiseAware]), 0.75 * Median(worst[kPhat]));
-  // Why no SNR weight by default: there both do worse than none.
-  EXPECT_LT(Median(worst[kNoiseAware]), 0.85 * Median(worst[kWiener]));
-  EXPECT_LT(Median(worst[kNoiseAware]), 0.6 * Median(worst[kMl]));
+}
+
+double Mean(const std::vector<double>& v) {
+  double m = 0;
+  for (double x : v) m += x / v.size();
+  return m;
+}
+double StandardDeviation(const std::vector<double>& v) {
+  const double m = Mean(v);
+  double s = 0;
+  for (double x : v) s += (x - m) * (x - m) / std::max<size_t>(1, v.size() - 1);
+  return std::sqrt(s);
+}
+
+// How the numbers in runtime/responder.h's table and the bounds above were measured: the
+// same comparison on independent seed sets (set 0 is the test's), ~10 s per set; run with
+//   SKYEAR_RESPONDER_SETS=20 bin/responder_test --gtest_also_run_disabled_tests \
+//     --gtest_filter='*WeightingsOverSeedSets*'
+TEST(ResponderTest, DISABLED_WeightingsOverSeedSets) {
+  const int sets = std::getenv("SKYEAR_RESPONDER_SETS") ? std::atoi(std::getenv("SKYEAR_RESPONDER_SETS")) : 20;
+  std::vector<WeightingClaim> claims = WeightingClaims();
+  // And the statistics left untested (see above), for the record.
+  claims.push_back({"-10 dB, both: median NA / phat", [](const WeightingRun& r) { return r.Ratio(kPhat, kBoth, -10); }, 0});
+  claims.push_back({"-10 dB, both: median NA / wiener", [](const WeightingRun& r) { return r.Ratio(kWiener, kBoth, -10); }, 0});
+  claims.push_back({"-10 dB, both: median NA / ml", [](const WeightingRun& r) { return r.Ratio(kMl, kBoth, -10); }, 0});
+  claims.push_back({"-10 dB, both: NA not better than wiener", [](const WeightingRun& r) { return r.Losses(kWiener, kBoth, -10); }, 0});
+  std::vector<WeightingTable> tables;
+  std::vector<std::vector<double>> values(claims.size());
+  WeightingRun all;  // every set's errors together
+  for (int s = 0; s < sets; ++s) {
+    const WeightingRun run = MeasureWeightings(s);
+    tables.push_back(Medians(run));
+    std::printf("set %2d:", s);
+    for (size_t k = 0; k < claims.size(); ++k) values[k].push_back(claims[k].value(run)), std::printf(" %.3f", values[k].back());
+    std::printf("\n");
+    std::fflush(stdout);
+    for (int a = 0; a < 2; ++a)
+      for (int i = 0; i < 4; ++i)
+        for (int w = 0; w < 4; ++w) all.errors[a][i][w].insert(all.errors[a][i][w].end(), run.errors[a][i][w].begin(), run.errors[a][i][w].end());
+  }
+  WeightingTable mean, sd;
+  for (int a = 0; a < 2; ++a)
+    for (int i = 0; i < 5; ++i)
+      for (int w = 0; w < 4; ++w) {
+        std::vector<double> v;
+        for (const auto& t : tables) v.push_back(t[a][i][w]);
+        mean[a][i][w] = Mean(v), sd[a][i][w] = StandardDeviation(v);
+      }
+  char what[128];
+  std::snprintf(what, sizeof what, "mean over %d seed sets of the median over 20 directions,", sets);
+  PrintWeightingTable(mean, what);
+  std::snprintf(what, sizeof what, "standard deviation over %d seed sets of that median,", sets);
+  PrintWeightingTable(sd, what);
+  std::snprintf(what, sizeof what, "median over all %d x 20 directions per column,", sets);
+  PrintWeightingTable(Medians(all), what);
+  for (size_t k = 0; k < claims.size(); ++k) {
+    const auto& v = values[k];
+    std::printf("  %-46s mean %.3f sd %.3f min %.3f max %.3f; all sets pooled %.3f\n", claims[k].name, Mean(v),
+                StandardDeviation(v), *std::min_element(v.begin(), v.end()), *std::max_element(v.begin(), v.end()),
+                claims[k].value(all));
+  }
 }
 
 TEST(ResponderTest, WindowWithoutAVictimIsUnusable) {
@@ -571,25 +704,29 @@ TEST(ResponderTest, NoteBackgroundJoinsClearedStretchesIntoWholeBlocks) {
   EXPECT_EQ(before.background_seconds(), 0.0);
 }
 
-TEST(ResponderTest, BackgroundNoiseBeatsTheStretchBeforeAVictimWhoCalledEarly) {
-  // The flyover's case: the victim has been calling for 2.1 s when the Sentinel fires, so
-  // the stretch before the window holds the victim too, and subtracting it removes the
-  // victim's own delay. The background learnt from 2.7 s the Sentinel cleared earlier (the
-  // same rotor +6 dB over the victim, white noise at 0 dB) does not.
+// The flyover's case: the victim has been calling for 2.1 s when the Sentinel fires, so
+// the stretch before the window holds the victim too, and subtracting it removes the
+// victim's own delay. The background learnt from 2.7 s the Sentinel cleared earlier (the
+// same rotor +6 dB over the victim, white noise at 0 dB) does not. Median DoA errors
+// (degrees) over `trials` directions of one seed set (set 0 is the test's): background,
+// stretch before the window, phat; and the fraction of recordings in which background's
+// error is not below phat's.
+std::array<double, 4> EarlyCallerErrors(int seed_set, int trials) {
   const ArrayConfig array = test::Circular7(0.02);
   ResponderOptions background_options = SceneOptions();
   background_options.noise_source = "background";
   ResponderOptions phat_options = SceneOptions();
   phat_options.weighting = "phat";
   Responder background(array, background_options), before(array, SceneOptions()), phat(array, phat_options);
-  Rng rng(40);
+  Rng rng(seed_set == 0 ? 40 : DeriveSeed(40, {static_cast<uint64_t>(seed_set)}));
   std::vector<double> errors[3];
-  for (int trial = 0; trial < 12; ++trial) {
+  for (int trial = 0; trial < trials; ++trial) {
     Scene scene;
     scene.victim = RandomVictimDirection(rng);
     scene.rotor = true;
     scene.rotor_direction = DirectionFromAngles(rng.Uniform(-M_PI, M_PI), rng.Uniform(0, 15) * kDeg);
-    scene.seed = DeriveSeed(41, {static_cast<uint64_t>(trial)});
+    scene.seed = seed_set == 0 ? DeriveSeed(41, {static_cast<uint64_t>(trial)})
+                               : DeriveSeed(41, {static_cast<uint64_t>(trial), static_cast<uint64_t>(seed_set)});
     // One period of rotor and white noise alone, then the same sources (periodic, so the
     // noise goes on seamlessly) with the victim from 0.3 s into the second period.
     RingBuffer ring(7, 2 * kPeriod);
@@ -600,7 +737,7 @@ TEST(ResponderTest, BackgroundNoiseBeatsTheStretchBeforeAVictimWhoCalledEarly) {
     Record(array, scene, ring);
     background.ResetBackground();
     background.NoteBackground(ring, 0, kPeriod);
-    ASSERT_EQ(background.background_seconds(), 2.5);
+    EXPECT_EQ(background.background_seconds(), 2.5);
     const int64_t trigger = kPeriod + kTrigger;  // the noise stretch before the window: [0.4, 1.4) s of the second period
     const Observation a = background.Observe(ring, trigger, Pose{}), b = before.Observe(ring, trigger, Pose{}),
                       c = phat.Observe(ring, trigger, Pose{});
@@ -609,12 +746,34 @@ TEST(ResponderTest, BackgroundNoiseBeatsTheStretchBeforeAVictimWhoCalledEarly) {
     errors[1].push_back(AngleDeg(b.body_direction, scene.victim));
     errors[2].push_back(AngleDeg(c.body_direction, scene.victim));
   }
+  int losses = 0;
+  for (int t = 0; t < trials; ++t) losses += errors[0][t] >= errors[2][t];
+  return {Median(errors[0]), Median(errors[1]), Median(errors[2]), static_cast<double>(losses) / trials};
+}
+
+TEST(ResponderTest, BackgroundNoiseBeatsTheStretchBeforeAVictimWhoCalledEarly) {
+  const auto e = EarlyCallerErrors(0, 24);
   std::printf("victim calling 2.1 s before the trigger, rotor +6 dB, white noise 0 dB: median DoA error %.2f deg "
-              "(background), %.2f (stretch before the window), %.2f (phat)\n",
-              Median(errors[0]), Median(errors[1]), Median(errors[2]));
-  EXPECT_LE(Median(errors[0]), 2.0);
-  EXPECT_LT(Median(errors[0]), 0.5 * Median(errors[1]));
-  EXPECT_LT(Median(errors[0]), Median(errors[2]));
+              "(background), %.2f (stretch before the window), %.2f (phat); background not better than phat on %.0f%%\n",
+              e[0], e[1], e[2], 100 * e[3]);
+  // Over 20 seed sets of 24 directions (DISABLED_EarlyCallerOverSeedSets): background
+  // 0.56 to 1.19 deg; background / before 0.006 to 0.012; background / phat 0.65 +- 0.11,
+  // 0.43 to 0.93; not better than phat on 0.22 +- 0.06 of the recordings, 0.13 to 0.38.
+  EXPECT_LE(e[0], 2.0);
+  EXPECT_LT(e[0], 0.5 * e[1]);
+  EXPECT_LT(e[0], e[2]);
+  EXPECT_LT(e[3], 0.5);
+}
+
+TEST(ResponderTest, DISABLED_EarlyCallerOverSeedSets) {
+  const int sets = std::getenv("SKYEAR_RESPONDER_SETS") ? std::atoi(std::getenv("SKYEAR_RESPONDER_SETS")) : 20;
+  const int trials = std::getenv("SKYEAR_RESPONDER_TRIALS") ? std::atoi(std::getenv("SKYEAR_RESPONDER_TRIALS")) : 24;
+  for (int s = 0; s < sets; ++s) {
+    const auto e = EarlyCallerErrors(s, trials);
+    std::printf("set %2d: background %.3f before %.3f phat %.3f  background/phat %.3f background/before %.3f losses %.3f\n",
+                s, e[0], e[1], e[2], e[0] / e[2], e[0] / e[1], e[3]);
+    std::fflush(stdout);
+  }
 }
 
 TEST(ResponderTest, GccPhatBinWeightsAndCrossOffsetsRemoveAnInterferer) {
