@@ -137,7 +137,25 @@ void WriteScores(const fs::path& path, const std::vector<ScoredAudio>& audios, c
 }
 
 // Victim-free statistics of the log error maps of `detector`'s mode in both score spaces,
-// from `statistics_audios` victim-free test audios at seeds of their own.
+// from `statistics_audios` victim-free test audios of the model's training recordings at
+// seeds of their own. Not of the calibration recordings: fitted there, the statistics would
+// hold only on the recordings the threshold is set on (measured: the dense AE's Mahalanobis
+// score then raised 1185 false alarms per hour on the evaluation recordings), while from the
+// training recordings every step crosses recordings (statistics -> threshold -> evaluation),
+// so the candidate AUCs and the threshold see the shift the evaluation will see.
+// The model's training recordings as a victim-free test-audio generator.
+struct StatisticsSource {
+  StatisticsSource(const TrainedModelInfo& model, const TestAudioOptions& protocol, int threads)
+      : split(SplitByRecording(LoadManifest(model.manifest).ForScenario(model.scenario.name).entries, model.corpus.split)),
+        uav(EntriesOfRole(split.train, Role::kUav), model.frontend.stft.sample_rate, model.corpus, threads),
+        amb(EntriesOfRole(split.train, Role::kAmbience), model.frontend.stft.sample_rate, model.corpus, threads),
+        none({}, model.frontend.stft.sample_rate, model.corpus, threads),
+        generator(uav, amb, none, model.scenario, model.full_scale_db_spl, protocol) {}
+  CorpusSplit split;
+  AudioPool uav, amb, none;
+  TestAudioGenerator generator;
+};
+
 std::map<std::string, ErrorStatistics> FitStatistics(const TestAudioGenerator& generator, MaeDetector& detector,
                                                       const WindowLayout& layout, const CalibrateOptions& o) {
   std::vector<std::vector<double>> maps[2];
@@ -234,6 +252,7 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
   };
   std::vector<Candidate> candidates;  // one per detector output, in order
   std::map<std::string, std::map<std::string, ErrorStatistics>> statistics;  // mode -> space -> statistics
+  std::unique_ptr<StatisticsSource> stats_source;  // the training recordings, loaded when a norm needs them
   for (const auto& mode : o.score_modes) {
     auto mae = LoadTrainedMae(model, mode);
     const MaeSizes& z = mae->sizes();
@@ -245,7 +264,8 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
     detectors.push_back(std::make_unique<MaeDetector>(std::move(mae), model.frontend, o.batch_size, scorings));
     MaeDetector& d = *detectors.back();
     if (std::any_of(scorings.begin(), scorings.end(), [](const MaeScoring& s) { return s.norm != "raw"; })) {
-      statistics[mode] = FitStatistics(generator, d, layout, o);
+      if (!stats_source) stats_source = std::make_unique<StatisticsSource>(model, h.config.data.test_audio, request.threads);
+      statistics[mode] = FitStatistics(stats_source->generator, d, layout, o);
       for (const auto& [space, st] : statistics[mode]) d.SetStatistics(space, st);
     }
     pointers.push_back(&d);
@@ -297,7 +317,7 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
     const ErrorStatistics& st = statistics.at(mode).at(space);
     j["score_statistics"] = st.ToJson();
     j["score_statistics"]["audios"] = o.statistics_audios;
-    j["score_statistics"]["seeds"] = "DeriveSeed(seed, \"statistics\", i), victim-free, calibration recordings";
+    j["score_statistics"]["seeds"] = "DeriveSeed(seed, \"statistics\", i), victim-free, the model's training recordings";
   }
   j["threshold"] = choice.threshold;
   j["policy"] = choice.policy;

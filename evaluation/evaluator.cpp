@@ -414,14 +414,17 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
       const AudioPool cu(cuav, sr, copts, request.threads), ca(camb, sr, copts, request.threads);
       const AudioPool cv(cvict, sr, copts, request.threads);
       const TestAudioGenerator cgen(cu, ca, cv, scenario, first.info.full_scale_db_spl, h.config.data.test_audio);
-      // The dense AE is offered the MAE's normalised scorings, against statistics of the same
-      // victim-free statistics audios (calibration recordings, the calibrator's seeds).
+      // The dense AE is offered the MAE's normalised scorings, against statistics of victim-free
+      // audio of its (and the MAE's) training recordings at the calibrator's statistics seeds.
       for (WindowDetector* b : baseline_ptrs)
         if (auto* dae = dynamic_cast<DenseAutoencoderDetector*>(b)) {
+          const AudioPool none({}, sr, copts, request.threads);
+          const TestAudioGenerator sgen(*train_uav, *train_amb, none, scenario, first.info.full_scale_db_spl,
+                                        h.config.data.test_audio);
           std::vector<std::vector<double>> vectors;
           for (int i = 0; i < h.calibrate.statistics_audios; ++i) {
             const uint64_t seed = DeriveSeed(cref.set.seed, {HashString("statistics"), static_cast<uint64_t>(i)});
-            for (auto& v : dae->ErrorVectors(cgen.Make(seed, 0.0, false).mix, layout)) vectors.push_back(LogErrors(v));
+            for (auto& v : dae->ErrorVectors(sgen.Make(seed, 0.0, false).mix, layout)) vectors.push_back(LogErrors(v));
           }
           dae->SetStatistics(FitErrorStatistics(vectors), first.info.model.top_k_percent);
         }

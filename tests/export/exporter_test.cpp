@@ -7,10 +7,14 @@
 #include <gtest/gtest.h>
 #include <torch/script.h>
 
+#include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "audio/audio_file.h"
+#include "calibrate/calibrator.h"
+#include "calibrate/mae_detector.h"
 #include "core/error.h"
 #include "core/files.h"
 #include "core/rng.h"
@@ -45,10 +49,17 @@ class ExporterTest : public ::testing::Test {
   static fs::path Run() { return dir_->path() / "run"; }
   static fs::path Model() { return dir_->path() / "models" / "desert.pt"; }
 
-  // The in-memory model the archive was made from, with the calibrated scoring.
+  // The in-memory model the archive was made from, with the calibrated scoring (mode, space,
+  // norm and its victim-free statistics).
   static std::unique_ptr<Mae> InMemory() {
-    const auto calib = nlohmann::json::parse(ReadTextFile(Run() / "calib.json"));
-    return LoadTrainedMae(ReadTrainedModelInfo(Run()), calib["score_mode"], calib["score_space"]);
+    const CalibrationRecord c = ReadCalibration(Run() / "calib.json");
+    auto mae = LoadTrainedMae(ReadTrainedModelInfo(Run()), c.score_mode, c.score_space, c.score_norm);
+    if (c.score_norm != "raw") mae->SetScoreStatistics(ToScoreStatistics(c.statistics));
+    return mae;
+  }
+  // Largest difference relative to the score's size (normalised scores of random input are large).
+  static double RelativeDiff(const torch::Tensor& a, const torch::Tensor& b) {
+    return ((a - b).abs() / b.abs().clamp_min(1.0)).max().item<double>();
   }
   // Real input: the first clips of a synthetic UAV recording.
   static torch::Tensor RealLogMel(const LogMel& frontend, std::vector<float>* waves) {
@@ -75,12 +86,12 @@ TEST_F(ExporterTest, ArchiveEqualsTheInMemoryModelOnRandomAndRealInput) {
   const auto calib = nlohmann::json::parse(ReadTextFile(Run() / "calib.json"));
   EXPECT_DOUBLE_EQ(meta.threshold, calib["threshold"].get<double>());
   const torch::Tensor random = meta.norm_mean + meta.norm_std * torch::randn({5, 64, 96});
-  EXPECT_LE((model.Score(random) - mae->Score(random)).abs().max().item<double>(), 1e-5);
+  EXPECT_LE(RelativeDiff(model.Score(random), mae->Score(random)), 1e-5);
   EXPECT_LE((model.ErrorMap(random) - mae->ErrorMap(random)).abs().max().item<double>(), 1e-5);
   const LogMel frontend(meta.frontend);
   std::vector<float> waves;
   const torch::Tensor real = RealLogMel(frontend, &waves);
-  EXPECT_LE((model.Score(real) - mae->Score(real)).abs().max().item<double>(), 1e-5);
+  EXPECT_LE(RelativeDiff(model.Score(real), mae->Score(real)), 1e-5);
   // The archive's own frontend (torch.stft) against the C++ one: log-Mel within 0.01 dB of
   // torchaudio on both sides, so scores agree to ~1e-3 relative, not to 1e-5.
   const torch::Tensor wave = torch::from_blob(waves.data(), {2, frontend.options().ClipSamples()}).clone();
@@ -113,10 +124,11 @@ TEST_F(ExporterTest, PythonLoadsTheArchiveAndGetsTheSameScores) {
   const torch::Tensor cpp_wave = model.module().get_method("score_waveform")(
       {torch::from_blob(waves.data(), {2, frontend.options().ClipSamples()}).clone()}).toTensor();
   ASSERT_EQ(forward.size(), 5u);
-  for (int i = 0; i < 5; ++i) EXPECT_NEAR(forward[i], cpp[i].item<float>(), 1e-5) << i;
+  for (int i = 0; i < 5; ++i) EXPECT_NEAR(forward[i], cpp[i].item<float>(), 1e-5 * std::max(1.0f, std::abs(cpp[i].item<float>()))) << i;
   ASSERT_EQ(error_map.size(), static_cast<size_t>(cpp_map.numel()));
   for (size_t i = 0; i < error_map.size(); ++i) ASSERT_NEAR(error_map[i], cpp_map.data_ptr<float>()[i], 1e-5) << i;
-  for (int i = 0; i < 2; ++i) EXPECT_NEAR(from_wave[i], cpp_wave[i].item<float>(), 1e-5) << i;
+  for (int i = 0; i < 2; ++i)
+    EXPECT_NEAR(from_wave[i], cpp_wave[i].item<float>(), 1e-5 * std::max(1.0f, std::abs(cpp_wave[i].item<float>()))) << i;
   EXPECT_NE(r.output.find("desert"), std::string::npos) << r.output;
 }
 
