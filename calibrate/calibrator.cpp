@@ -254,7 +254,8 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
   std::map<std::string, std::map<std::string, ErrorStatistics>> statistics;  // mode -> space -> statistics
   std::unique_ptr<StatisticsSource> stats_source;  // the training recordings, loaded when a norm needs them
   for (const auto& mode : o.score_modes) {
-    auto mae = LoadTrainedMae(model, mode);
+    // raw: the norms are the scorings below, whatever the model config names
+    auto mae = LoadTrainedMae(model, mode, "", "raw");
     const MaeSizes& z = mae->sizes();
     const bool every_patch = z.len_keep == z.num_patches || mode == "complementary";
     std::vector<MaeScoring> scorings;

@@ -148,9 +148,10 @@ ExportResult ExportModel(const ExportRequest& request) {
   result.out = request.out;
   result.metadata_json = meta.dump(2);
   char buf[512];
-  std::snprintf(buf, sizeof buf, "%s (scenario %s, rho %.3f, %s masks, %s space, D_th %.4f from %s; max score difference %.2g)",
+  std::snprintf(buf, sizeof buf,
+                "%s (scenario %s, rho %.3f, %s masks, %s space, %s norm, D_th %.4f from %s; max relative score difference %.2g)",
                 request.out.string().c_str(), info.scenario.name.c_str(), info.model.mask_ratio, calib.score_mode.c_str(),
-                calib.score_space.c_str(), calib.threshold, calib_file.string().c_str(), diff);
+                calib.score_space.c_str(), calib.score_norm.c_str(), calib.threshold, calib_file.string().c_str(), diff);
   result.describe = buf;
   return result;
 }
