@@ -276,7 +276,10 @@ def main(argv):
     inputs = torch.load(inputs_path)
 
     model = MaskedAutoencoder(cfg)
-    skip = {"pos_embed", "decoder_pos_embed", "norm_mean", "norm_std", "score_noise"}
+    # Buffers that are not weights: fixed embeddings and statistics the reference computes or
+    # takes itself, and the score statistics of MaeOptions::score_norm (identity here; raw D_re).
+    skip = {"pos_embed", "decoder_pos_embed", "norm_mean", "norm_std", "score_noise", "score_center", "score_scale",
+            "score_precision"}
     mapped = dict(cpp_to_reference(k, v, cfg) for k, v in state.items() if k not in skip)
     model.load_state_dict(mapped, strict=True)
 
