@@ -104,7 +104,7 @@ TEST_F(CliDataTest, MixThenFeaturesEndToEnd) {
   auto r = test::RunCommand(Skyear() + " mix --config " + Config() + " --manifest " + manifest_ +
                             " --scenario desert --height 5 --count 3 --seed 2 --out " + mix.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_TRUE(Contains(r.output, "amplitude law")) << "results say which law made them: " << r.output;
+  EXPECT_TRUE(Contains(r.output, "intensity law")) << "results say which law made them (the default): " << r.output;
   EXPECT_TRUE(Contains(r.output, "seed 2")) << r.output;
   EXPECT_TRUE(fs::exists(mix / "labels.csv"));
   r = test::RunCommand(Skyear() + " features --config " + Config() + " --input " + (mix / "desert_h5_victim_00000.wav").string() +
