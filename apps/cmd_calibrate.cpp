@@ -25,7 +25,10 @@ struct EvaluateArgs {
 
 void RegisterCalibrateCommands(CLI::App& app, GlobalOptions& global) {
   static CalibrateArgs c;
-  auto* cal = app.add_subcommand("calibrate", "choose the detection threshold D_th of a trained MAE on held-out test audio");
+  auto* cal = app.add_subcommand(
+      "calibrate",
+      "choose the scoring and the detection threshold D_th of a trained MAE on held-out test audio (victims at the "
+      "span SNRs of calibrate.snr_db, default -10 -5 0 5 dB, or at the scenario heights with calibrate.snr_db=[])");
   cal->add_option("--checkpoint", c.checkpoint, "training run folder (its best/ is used), or a best/ or last/ folder")->required();
   AddConfigOptions(cal, &c.config, &global);
   cal->get_option("--config")->required();

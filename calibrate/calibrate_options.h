@@ -13,7 +13,13 @@ namespace skyear {
 
 struct CalibrateOptions {
   ThresholdPolicyOptions threshold;  // policy, target_far_per_hour, gamma_quantile
-  int victims_per_height = 50;       // test audios with a victim, per scenario height
+  int victims_per_height = 50;       // test audios with a victim, per scenario height (or per SNR)
+  // SNR mode (the default): the victim audios at these victim-span SNRs (dB) instead of the
+  // scenario's heights, the victim scaled to each SNR (no propagation law); empty: at the
+  // heights. The scoring is then chosen where detection is hard: at the desert heights under
+  // the intensity law (span SNR 18 to 30 dB) every candidate reached a window AUC of 0.97 to
+  // 0.99, so the choice said nothing about range (docs/calibration.md has the measurement).
+  std::vector<double> snr_db = {-10, -5, 0, 5};
   int victim_free = 100;             // test audios without
   double hop_seconds = 0.5;          // sliding-clip hop when scoring a test audio
   double victim_fraction = 0.5;      // share of victim recording groups reserved for calibration
@@ -27,6 +33,11 @@ struct CalibrateOptions {
   // scored, against statistics of `statistics_audios` victim-free test audios of the
   // calibration recordings at seeds of their own.
   std::vector<std::string> score_norms = {"raw", "zscore", "mahalanobis"};
+  // Masking ratios to score with (candidates, each x mode x space x norm); empty: the
+  // model's training rho only. The weights do not depend on rho, so a model trained at one
+  // ratio can score at another: more patches hidden per pass means less of a victim's own
+  // sound left visible to reconstruct it from.
+  std::vector<double> score_mask_ratios = {};
   int statistics_audios = 50;
   int64_t seed = 0;
   int batch_size = 64;               // windows per MAE call
@@ -35,6 +46,7 @@ struct CalibrateOptions {
   void Visit(V& v) {
     threshold.Visit(v);
     v("victims_per_height", victims_per_height);
+    v("snr_db", snr_db);
     v("victim_free", victim_free);
     v("hop_seconds", hop_seconds);
     v("victim_fraction", victim_fraction);
@@ -44,6 +56,7 @@ struct CalibrateOptions {
     v("score_modes", score_modes);
     v("score_spaces", score_spaces);
     v("score_norms", score_norms);
+    v("score_mask_ratios", score_mask_ratios);
     v("statistics_audios", statistics_audios);
     v("seed", seed);
     v("batch_size", batch_size);

@@ -47,7 +47,12 @@ void CalibrateOptions::Validate() const {
   if (score_spaces.empty()) throw ConfigError("calibrate.score_spaces: expected at least one of normalized, input");
   for (const auto& m : score_spaces) RequireOneOf(m, {"normalized", "input"}, "calibrate.score_spaces");
   if (score_norms.empty()) throw ConfigError("calibrate.score_norms: expected at least one of raw, zscore, mahalanobis");
-  for (const auto& m : score_norms) RequireOneOf(m, {"raw", "zscore", "mahalanobis"}, "calibrate.score_norms");
+  for (const auto& m : score_norms)
+    RequireOneOf(m, {"raw", "zscore", "mahalanobis", "band-zscore", "band-mahalanobis"}, "calibrate.score_norms");
+  for (double r : score_mask_ratios)
+    if (!(r >= 0 && r < 1)) throw ConfigError("calibrate.score_mask_ratios: expected values in [0, 1), got " + std::to_string(r));
+  for (double v : snr_db)
+    if (!std::isfinite(v)) throw ConfigError("calibrate.snr_db: expected finite SNRs in dB");
   if (statistics_audios < 1)
     throw ConfigError("calibrate.statistics_audios: expected >= 1, got " + std::to_string(statistics_audios));
   if (batch_size < 1) throw ConfigError("calibrate.batch_size: expected >= 1");
@@ -77,7 +82,17 @@ std::set<std::string> TrainingFiles(const TrainedModelInfo& model) {
     throw InputError(model.run_dir.string() + "/config.yaml: training manifest '" + model.manifest +
                      "' not found; it is needed to keep the model's training files out of calibration and evaluation");
   const Corpus corpus = LoadManifest(model.manifest).ForScenario(model.scenario.name);
-  return CanonicalFiles(SplitByRecording(corpus.entries, model.corpus.split).train);
+  std::set<std::string> files = CanonicalFiles(SplitByRecording(corpus.entries, model.corpus.split).train);
+  // A fine-tuned model has also heard its parent's training recordings (and theirs).
+  if (!model.state.parent_run.empty()) {
+    if (!fs::exists(model.state.parent_run, ec))
+      throw InputError(model.weights_dir.string() + ": parent run '" + model.state.parent_run +
+                       "' (--init-from) not found; it is needed to keep the recordings it trained on out of calibration "
+                       "and evaluation");
+    const auto parent = TrainingFiles(ReadTrainedModelInfo(model.state.parent_run));
+    files.insert(parent.begin(), parent.end());
+  }
+  return files;
 }
 
 namespace {
@@ -136,42 +151,29 @@ void WriteScores(const fs::path& path, const std::vector<ScoredAudio>& audios, c
   out.Commit();
 }
 
-// Victim-free statistics of the log error maps of `detector`'s mode in both score spaces,
-// from `statistics_audios` victim-free test audios of the model's training recordings at
-// seeds of their own. Not of the calibration recordings: fitted there, the statistics would
-// hold only on the recordings the threshold is set on (measured: the dense AE's Mahalanobis
-// score then raised 1185 false alarms per hour on the evaluation recordings), while from the
-// training recordings every step crosses recordings (statistics -> threshold -> evaluation),
-// so the candidate AUCs and the threshold see the shift the evaluation will see.
-// The model's training recordings as a victim-free test-audio generator.
-struct StatisticsSource {
-  StatisticsSource(const TrainedModelInfo& model, const TestAudioOptions& protocol, int threads)
-      : split(SplitByRecording(LoadManifest(model.manifest).ForScenario(model.scenario.name).entries, model.corpus.split)),
-        uav(EntriesOfRole(split.train, Role::kUav), model.frontend.stft.sample_rate, model.corpus, threads),
-        amb(EntriesOfRole(split.train, Role::kAmbience), model.frontend.stft.sample_rate, model.corpus, threads),
-        none({}, model.frontend.stft.sample_rate, model.corpus, threads),
-        generator(uav, amb, none, model.scenario, model.full_scale_db_spl, protocol) {}
-  CorpusSplit split;
-  AudioPool uav, amb, none;
-  TestAudioGenerator generator;
-};
-
-std::map<std::string, ErrorStatistics> FitStatistics(const TestAudioGenerator& generator, MaeDetector& detector,
+// Victim-free statistics of the log error maps of `detector` in both score spaces
+// (StatisticsAudio says where the audio comes from).
+std::map<std::string, ErrorStatistics> FitStatistics(const StatisticsAudio& audio, MaeDetector& detector,
                                                       const WindowLayout& layout, const CalibrateOptions& o) {
-  std::vector<std::vector<double>> maps[2];
+  std::vector<std::vector<double>> maps[2], bands[2];
+  const int Fp = detector.mae().grid().freq_patches, Tp = detector.mae().grid().time_patches;
   Progress progress("calibrate: victim-free statistics", o.statistics_audios);
   for (int i = 0; i < o.statistics_audios; ++i) {
-    const uint64_t seed = DeriveSeed(static_cast<uint64_t>(o.seed), {HashString("statistics"), static_cast<uint64_t>(i)});
-    const TestAudio t = generator.Make(seed, 0.0, false);
+    const TestAudio t = audio.Make(o.seed, i);
     auto both = detector.ErrorMaps(t.mix, layout);
     for (int s = 0; s < 2; ++s)
-      for (auto& m : both[s]) maps[s].push_back(LogErrors(m));
+      for (auto& m : both[s]) {
+        bands[s].push_back(LogErrors(BandMeans(m, Fp, Tp)));
+        maps[s].push_back(LogErrors(m));
+      }
     progress.Update(i + 1);
   }
   progress.Finish();
   std::map<std::string, ErrorStatistics> out;
   out["normalized"] = FitErrorStatistics(maps[0]);
   out["input"] = FitErrorStatistics(maps[1]);
+  out["normalized/band"] = FitErrorStatistics(bands[0]);
+  out["input/band"] = FitErrorStatistics(bands[1]);
   spdlog::info("calibrate: statistics of {} victim-free windows; Ledoit-Wolf shrinkage {:.3f} (normalized), {:.3f} (input)",
                maps[0].size(), out["normalized"].shrinkage, out["input"].shrinkage);
   return out;
@@ -201,6 +203,18 @@ void WriteCalibrationPlot(const fs::path& png, const std::vector<ScoredAudio>& a
 }
 
 }  // namespace
+
+StatisticsAudio::StatisticsAudio(const TrainedModelInfo& model, const TestAudioOptions& protocol, int threads)
+    : split_(SplitByRecording(LoadManifest(model.manifest).ForScenario(model.scenario.name).entries, model.corpus.split)),
+      uav_(EntriesOfRole(split_.train, Role::kUav), model.frontend.stft.sample_rate, model.corpus, threads),
+      amb_(EntriesOfRole(split_.train, Role::kAmbience), model.frontend.stft.sample_rate, model.corpus, threads),
+      none_({}, model.frontend.stft.sample_rate, model.corpus, threads),
+      generator_(uav_, amb_, none_, model.scenario, model.full_scale_db_spl, protocol) {}
+
+TestAudio StatisticsAudio::Make(int64_t seed, int index) const {
+  return generator_.Make(DeriveSeed(static_cast<uint64_t>(seed), {HashString("statistics"), static_cast<uint64_t>(index)}),
+                         0.0, false);
+}
 
 constexpr const char* kCalibrationFormat = "skyear-calibration-2";
 
@@ -239,41 +253,56 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
   const TestAudioGenerator generator(uav_pool, amb_pool, victim_pool, model.scenario, model.full_scale_db_spl,
                                      h.config.data.test_audio);
 
-  AudioSetSpec spec{"calibration", static_cast<uint64_t>(o.seed), model.scenario.heights_m, o.victims_per_height,
-                    o.victim_free};
+  const bool snr_mode = !o.snr_db.empty();
+  AudioSetSpec spec{"calibration", static_cast<uint64_t>(o.seed), snr_mode ? std::vector<double>{} : model.scenario.heights_m,
+                    o.victims_per_height, o.victim_free, o.snr_db};
+  spec.Validate();
   const WindowLayout layout{sr, model.frontend.ClipSamples(), std::max<int64_t>(1, std::llround(o.hop_seconds * sr))};
-  // One detector per score mode, each giving every score space x norm from the same passes;
-  // the normalised norms need victim-free statistics of that mode's error maps.
+  // One detector per score masking ratio x mode, each giving every score space x norm from
+  // the same passes; the normalised norms need victim-free statistics of its error maps.
   std::vector<std::unique_ptr<MaeDetector>> detectors;
   std::vector<WindowDetector*> pointers;
   struct Candidate {
+    double ratio;
     std::string mode;
     MaeScoring scoring;
+    size_t detector;
   };
   std::vector<Candidate> candidates;  // one per detector output, in order
-  std::map<std::string, std::map<std::string, ErrorStatistics>> statistics;  // mode -> space -> statistics
-  std::unique_ptr<StatisticsSource> stats_source;  // the training recordings, loaded when a norm needs them
-  for (const auto& mode : o.score_modes) {
-    // raw: the norms are the scorings below, whatever the model config names
-    auto mae = LoadTrainedMae(model, mode, "", "raw");
-    const MaeSizes& z = mae->sizes();
-    const bool every_patch = z.len_keep == z.num_patches || mode == "complementary";
-    std::vector<MaeScoring> scorings;
-    for (const auto& space : o.score_spaces)
-      for (const auto& norm : o.score_norms)
-        if (norm == "raw" || every_patch) scorings.push_back({space, norm});
-    detectors.push_back(std::make_unique<MaeDetector>(std::move(mae), model.frontend, o.batch_size, scorings));
-    MaeDetector& d = *detectors.back();
-    if (std::any_of(scorings.begin(), scorings.end(), [](const MaeScoring& s) { return s.norm != "raw"; })) {
-      if (!stats_source) stats_source = std::make_unique<StatisticsSource>(model, h.config.data.test_audio, request.threads);
-      statistics[mode] = FitStatistics(stats_source->generator, d, layout, o);
-      for (const auto& [space, st] : statistics[mode]) d.SetStatistics(space, st);
+  const bool ratio_candidates = !o.score_mask_ratios.empty();
+  const std::vector<double> ratios = ratio_candidates ? o.score_mask_ratios : std::vector<double>{model.model.mask_ratio};
+  auto candidate_name = [&](const Candidate& c) {
+    return (ratio_candidates ? "rho" + Fixed(c.ratio, 2) + "/" : std::string()) + c.mode + "/" + c.scoring.name();
+  };
+  std::map<size_t, std::map<std::string, ErrorStatistics>> statistics;  // detector -> space -> statistics
+  std::unique_ptr<StatisticsAudio> stats_audio;  // the training recordings, loaded when a norm needs them
+  for (double ratio : ratios)
+    for (const auto& mode : o.score_modes) {
+      // raw: the norms are the scorings below, whatever the model config names
+      auto mae = LoadTrainedMae(model, mode, "", "raw", ratio);
+      const MaeSizes& z = mae->sizes();
+      const bool all_visible = z.len_keep == z.num_patches;
+      // rho 0: every mode is the same single pass of all patches
+      if (all_visible && mode != o.score_modes.front()) continue;
+      const bool every_patch = all_visible || mode == "complementary";
+      std::vector<MaeScoring> scorings;
+      for (const auto& space : o.score_spaces)
+        for (const auto& norm : o.score_norms)
+          if (norm == "raw" || every_patch) scorings.push_back({space, norm});
+      const size_t index = detectors.size();
+      detectors.push_back(std::make_unique<MaeDetector>(std::move(mae), model.frontend, o.batch_size, scorings));
+      MaeDetector& d = *detectors.back();
+      if (std::any_of(scorings.begin(), scorings.end(), [](const MaeScoring& s) { return s.norm != "raw"; })) {
+        if (!stats_audio) stats_audio = std::make_unique<StatisticsAudio>(model, h.config.data.test_audio, request.threads);
+        statistics[index] = FitStatistics(*stats_audio, d, layout, o);
+        for (const auto& [space, st] : statistics[index]) d.SetStatistics(space, st);
+      }
+      pointers.push_back(&d);
+      for (const auto& s : scorings) candidates.push_back({ratio, mode, s, index});
     }
-    pointers.push_back(&d);
-    for (const auto& s : scorings) candidates.push_back({mode, s});
-  }
-  spdlog::info("calibrate: {} test audios x {} scoring(s) ({} score mode(s)), hop {} s", spec.total(), candidates.size(),
-               o.score_modes.size(), o.hop_seconds);
+  spdlog::info("calibrate: {} test audios ({}) x {} scoring(s) ({} score masking ratio(s) x {} mode(s)), hop {} s",
+               spec.total(), snr_mode ? "victims at span SNRs" : "victims at the scenario heights", candidates.size(),
+               ratios.size(), o.score_modes.size(), o.hop_seconds);
   const auto sets = ScoreAudioSet(generator, spec, pointers, layout);
 
   // Scoring by window-level AUC.
@@ -285,7 +314,7 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
     std::vector<int> l;
     WindowLabels(sets[d], layout, o.window_overlap, &sc, &l);
     const double auc = RocAuc(sc, l);
-    candidate_auc[candidates[d].mode + "/" + candidates[d].scoring.name()] = auc;
+    candidate_auc[candidate_name(candidates[d])] = auc;
     if (auc > best_auc) {
       best_auc = auc;
       best = d;
@@ -293,9 +322,13 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
   }
   const auto& set = sets[best];
   const std::string mode = candidates[best].mode, space = candidates[best].scoring.space, norm = candidates[best].scoring.norm;
+  const double score_ratio = candidates[best].ratio;
   const ThresholdChoice choice = ChooseThreshold(set, layout, o.threshold);
   const SetMetrics m = MeasureSet(set, layout, choice.threshold, o.window_overlap, o.pauc_max_fpr);
-
+  // Per height, or per SNR in SNR mode (every victim-free audio with each).
+  const std::map<double, HeightMetrics> by_group =
+      snr_mode ? MeasureBySnr(set, AudioSetItems(spec), spec.snr_db, layout, choice.threshold, o.window_overlap, o.pauc_max_fpr)
+               : m.by_height;
   const fs::path out = request.out.empty() ? model.run_dir / "calib.json" : request.out;
   const fs::path scores_file = out.parent_path() / (out.stem().string() + "_scores.h5");
   const fs::path png = out.parent_path() / (out.stem().string() + ".png");
@@ -309,16 +342,17 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
   j["scenario"] = model.scenario.name;
   j["model_preset"] = model.model_preset;
   j["mask_ratio"] = model.model.mask_ratio;
+  j["score_mask_ratio"] = score_ratio;
   j["top_k_percent"] = model.model.top_k_percent;
   j["score_mode"] = mode;
   j["score_space"] = space;
   j["score_norm"] = norm;
-  j["scoring_auc"] = candidate_auc;  // window AUC of every (mode/space/norm) candidate
+  j["scoring_auc"] = candidate_auc;  // window AUC of every ([rho/]mode/space/norm) candidate
   if (norm != "raw") {
-    const ErrorStatistics& st = statistics.at(mode).at(space);
+    const ErrorStatistics& st = statistics.at(candidates[best].detector).at(candidates[best].scoring.statistics_key());
     j["score_statistics"] = st.ToJson();
     j["score_statistics"]["audios"] = o.statistics_audios;
-    j["score_statistics"]["seeds"] = "DeriveSeed(seed, \"statistics\", i), victim-free, the model's training recordings";
+    j["score_statistics"]["seeds"] = StatisticsAudio::kSeedRule;
   }
   j["threshold"] = choice.threshold;
   j["policy"] = choice.policy;
@@ -332,11 +366,14 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
   j["fpr"] = m.counts.false_alarm_rate();
   j["balanced_accuracy"] = m.counts.balanced_accuracy();
   j["false_alarms_per_hour"] = m.counts.false_alarms_per_hour();
-  j["detection_rate_by_height"] = json::object();
-  j["mean_snr_db_by_height"] = json::object();
-  for (const auto& [hgt, hm] : m.by_height) {
-    j["detection_rate_by_height"][HeightKey(hgt)] = hm.counts.detection_rate();
-    j["mean_snr_db_by_height"][HeightKey(hgt)] = hm.mean_snr_db;
+  const std::string by = snr_mode ? "snr_db" : "height";
+  j["detection_rate_by_" + by] = json::object();
+  j["mean_snr_db_by_" + by] = json::object();
+  j["window_auc_by_" + by] = json::object();
+  for (const auto& [key, hm] : by_group) {
+    j["detection_rate_by_" + by][HeightKey(key)] = hm.counts.detection_rate();
+    j["mean_snr_db_by_" + by][HeightKey(key)] = hm.mean_snr_db;
+    j["window_auc_by_" + by][HeightKey(key)] = hm.auc;
   }
   j["counts"] = {{"victim_audios", m.counts.victim_audios},
                  {"detected", m.counts.detected},
@@ -347,7 +384,8 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
                  {"positive_windows", m.positive_windows},
                  {"negative_windows", m.negative_windows}};
   j["set"] = {{"purpose", spec.purpose},        {"seed", o.seed},
-              {"heights_m", spec.heights_m},     {"victims_per_height", spec.victims_per_height},
+              {"heights_m", spec.heights_m},     {"snr_db", spec.snr_db},
+              {"victims_per_height", spec.victims_per_height},
               {"victim_free", spec.victim_free}, {"hop_seconds", o.hop_seconds},
               {"window_overlap", o.window_overlap}, {"victim_fraction", o.victim_fraction},
               {"background_fraction", o.background_fraction},
@@ -382,12 +420,14 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
 
   std::ostringstream prov;
   prov << "calibration of " << model.Describe() << "; corpus " << request.manifest << "; config "
-       << request.config_file.string() << "; seed " << o.seed << "; " << model.scenario.propagation.law
-       << " law, alpha " << model.scenario.propagation.alpha;
+       << request.config_file.string() << "; seed " << o.seed << "; ";
+  if (snr_mode) prov << "victims scaled to span SNRs (no propagation law)";
+  else prov << model.scenario.propagation.law << " law, alpha " << model.scenario.propagation.alpha;
   WriteScores(scores_file, set, layout, o.window_overlap, prov.str());
   try {
     WriteCalibrationPlot(png, set, layout, choice.threshold, o.window_overlap,
-                         model.scenario.name + ", rho " + Fixed(model.model.mask_ratio, 3) + ", " + mode + " masks, " + space + " space, " + norm + " norm, D_{th} " +
+                         model.scenario.name + ", rho " + Fixed(model.model.mask_ratio, 3) + " (scored at " + Fixed(score_ratio, 2) +
+                             "), " + mode + " masks, " + space + " space, " + norm + " norm, D_{th} " +
                              Fixed(choice.threshold));
   } catch (const OutputError& e) {
     spdlog::warn("calibrate: no plot ({})", e.what());
@@ -398,15 +438,17 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
   result.record = ReadCalibration(out);
   std::ostringstream s;
   s << prov.str() << "\n"
-    << "scoring " << mode << " masks, " << space << " space, " << norm << " norm (window AUC";
+    << "scoring " << mode << " masks at rho " << Fixed(score_ratio, 2) << ", " << space << " space, " << norm
+    << " norm (window AUC";
   for (auto it = candidate_auc.begin(); it != candidate_auc.end(); ++it) s << " " << it.key() << " " << Fixed(it.value());
   s << "), policy " << choice.policy << ": " << choice.detail << "\n"
     << "D_th " << Fixed(choice.threshold) << "  AUC " << Fixed(m.auc) << "  pAUC(" << o.pauc_max_fpr << ") " << Fixed(m.pauc)
     << "  detection " << Fixed(m.counts.detection_rate(), 3) << "  false alarms " << Fixed(m.counts.false_alarm_rate(), 3)
     << " per audio, " << Fixed(m.counts.false_alarms_per_hour(), 2) << " per hour\n";
-  for (const auto& [hgt, hm] : m.by_height)
-    s << "  h " << HeightKey(hgt) << " m: detection " << Fixed(hm.counts.detection_rate(), 3) << ", mean SNR "
-      << Fixed(hm.mean_snr_db, 1) << " dB, window AUC " << Fixed(hm.auc) << "\n";
+  for (const auto& [key, hm] : by_group)
+    s << "  " << (snr_mode ? "SNR " + HeightKey(key) + " dB" : "h " + HeightKey(key) + " m") << ": detection "
+      << Fixed(hm.counts.detection_rate(), 3) << ", mean SNR " << Fixed(hm.mean_snr_db, 1) << " dB, window AUC "
+      << Fixed(hm.auc) << "\n";
   s << "wrote " << out.string() << ", " << scores_file.string();
   result.summary = s.str();
   return result;
@@ -444,6 +486,7 @@ CalibrationRecord ReadCalibration(const fs::path& file) {
     }
     key = "policy", r.policy = j.at(key);
     key = "mask_ratio", r.mask_ratio = j.at(key);
+    key = "score_mask_ratio", r.score_mask_ratio = j.value(key, r.mask_ratio);
     key = "threshold", r.threshold = j.at(key);
     key = "pauc_max_fpr", r.pauc_max_fpr = j.at(key);
     key = "policy_options", r.threshold_options.target_far_per_hour = j.at(key).at("target_far_per_hour");
@@ -454,6 +497,7 @@ CalibrationRecord ReadCalibration(const fs::path& file) {
     r.set.purpose = s.at("purpose");
     r.set.seed = s.at("seed").get<int64_t>();
     r.set.heights_m = s.at("heights_m").get<std::vector<double>>();
+    r.set.snr_db = s.value("snr_db", std::vector<double>{});
     r.set.victims_per_height = s.at("victims_per_height");
     r.set.victim_free = s.at("victim_free");
     r.hop_seconds = s.at("hop_seconds");

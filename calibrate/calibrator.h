@@ -1,7 +1,8 @@
 // Threshold calibration (`skyear calibrate`): a seeded calibration set of test audio with
-// and without victims at the scenario's heights, built from recordings the model never
-// trained on, scored window by window with each candidate scoring (score mode x score
-// space); the one with the highest window-level AUC is kept and D_th chosen by the policy. Writes calib.json, the
+// and without victims at the scenario's heights (or at victim-span SNRs), built from
+// recordings the model never trained on, scored window by window with each candidate
+// scoring (score masking ratio x mode x space x norm); the one with the highest window-level
+// AUC is kept and D_th chosen by the policy. Writes calib.json, the
 // window scores and labels as HDF5 (calib_scores.h5) and calib.png, all atomically.
 #pragma once
 
@@ -14,7 +15,10 @@
 #include "calibrate/audio_set.h"
 #include "calibrate/calibrate_options.h"
 #include "calibrate/error_statistics.h"
+#include "datasets/audio_pool.h"
+#include "datasets/corpus.h"
 #include "datasets/data_config.h"
+#include "datasets/test_audio.h"
 #include "train/checkpoint_state.h"
 
 namespace skyear {
@@ -29,10 +33,32 @@ HarnessConfig LoadHarnessConfig(const std::filesystem::path& file, const std::ve
 // Throws ConfigError when the model's frontend or patch grid differ from the config's.
 void CheckModelMatchesConfig(const TrainedModelInfo& model, const LoadedConfig& config);
 
-// Canonical paths of the files the model trained on (its manifest, scenario and split).
+// Canonical paths of the files the model trained on (its manifest, scenario and split), and
+// for a fine-tuned model those its parent runs trained on.
 // Throws InputError when the training manifest cannot be read: without it nothing proves
 // that calibration audio is held out.
 std::set<std::string> TrainingFiles(const TrainedModelInfo& model);
+
+// Victim-free test audio of a model's training recordings, from which the normalised
+// scores' statistics are fitted (MAE and dense AE alike). Not of the calibration recordings:
+// fitted there, the statistics would hold only on the recordings the threshold is set on
+// (measured: the dense AE's Mahalanobis score then raised 1185 false alarms per hour on the
+// evaluation recordings), while from the training recordings every step crosses recordings
+// (statistics -> threshold -> evaluation), so the candidate AUCs and the threshold see the
+// shift the evaluation will see.
+class StatisticsAudio {
+ public:
+  StatisticsAudio(const TrainedModelInfo& model, const TestAudioOptions& protocol, int threads);
+  // Audio `index` of the statistics set of calibration seed `seed`:
+  // DeriveSeed(seed, "statistics", index).
+  TestAudio Make(int64_t seed, int index) const;
+  static constexpr const char* kSeedRule = "DeriveSeed(seed, \"statistics\", i), victim-free, the model's training recordings";
+
+ private:
+  CorpusSplit split_;
+  AudioPool uav_, amb_, none_;
+  TestAudioGenerator generator_;
+};
 
 struct CalibrateRequest {
   std::filesystem::path checkpoint;
@@ -54,7 +80,8 @@ struct CalibrationRecord {
   std::string score_norm = "raw";  // raw | zscore | mahalanobis
   ErrorStatistics statistics;      // of the chosen scoring (empty for raw)
   std::string manifest;  // the corpus the calibration audio was built from
-  double mask_ratio = 0, threshold = 0;
+  double mask_ratio = 0, threshold = 0;  // the training rho
+  double score_mask_ratio = 0;           // the rho of the score masks (the training rho unless a candidate won)
   AudioSetSpec set;
   double hop_seconds = 0.5, window_overlap = 0.5, pauc_max_fpr = 0.1;
   ThresholdPolicyOptions threshold_options;

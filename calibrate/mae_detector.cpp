@@ -4,6 +4,7 @@
 #include <torch/torch.h>
 
 #include <algorithm>
+#include <cmath>
 
 #include "core/error.h"
 
@@ -26,8 +27,9 @@ MaeDetector::MaeDetector(std::unique_ptr<Mae> mae, const FrontendOptions& fronte
   for (const auto& s : scorings_) {
     if (s.space != "normalized" && s.space != "input")
       throw ConfigError("score space '" + s.space + "': expected normalized or input");
-    if (s.norm != "raw" && s.norm != "zscore" && s.norm != "mahalanobis")
-      throw ConfigError("score norm '" + s.norm + "': expected raw, zscore or mahalanobis");
+    if (s.norm != "raw" && s.norm != "zscore" && s.norm != "mahalanobis" && s.norm != "band-zscore" &&
+        s.norm != "band-mahalanobis")
+      throw ConfigError("score norm '" + s.norm + "': expected raw, zscore, mahalanobis, band-zscore or band-mahalanobis");
     if (s.norm != "raw" && !every_patch)
       throw ConfigError("score norm " + s.norm + ": needs every patch scored (complementary masks or rho 0)");
   }
@@ -39,11 +41,25 @@ std::vector<std::string> MaeDetector::outputs() const {
   return out;
 }
 
-void MaeDetector::SetStatistics(const std::string& space, const ErrorStatistics& stats) {
-  if (stats.dims != mae_->sizes().num_patches)
-    throw InputError("score statistics of " + std::to_string(stats.dims) + " patches, the model has " +
-                     std::to_string(mae_->sizes().num_patches));
-  statistics_[space] = ToScoreStatistics(stats);
+std::vector<double> BandMeans(const std::vector<double>& map, int freq_patches, int time_patches) {
+  if (static_cast<int>(map.size()) != freq_patches * time_patches)
+    throw Error("BandMeans: a map of " + std::to_string(map.size()) + " patches, expected " +
+                std::to_string(freq_patches * time_patches));
+  std::vector<double> out(freq_patches, 0.0);
+  for (int f = 0; f < freq_patches; ++f) {
+    for (int t = 0; t < time_patches; ++t) out[f] += map[f * time_patches + t];
+    out[f] /= time_patches;
+  }
+  return out;
+}
+
+void MaeDetector::SetStatistics(const std::string& key, const ErrorStatistics& stats) {
+  const bool band = key.size() > 5 && key.compare(key.size() - 5, 5, "/band") == 0;
+  const int dims = band ? mae_->grid().freq_patches : mae_->sizes().num_patches;
+  if (stats.dims != dims)
+    throw InputError("score statistics (" + key + ") of " + std::to_string(stats.dims) + " dimensions, the model has " +
+                     std::to_string(dims) + (band ? " frequency rows" : " patches"));
+  statistics_[key] = ToScoreStatistics(stats);
 }
 
 torch::Tensor MaeDetector::Clips(const std::vector<float>& audio, const WindowLayout& layout, int64_t first, int64_t count) {
@@ -63,8 +79,8 @@ std::vector<std::vector<double>> MaeDetector::ScoreWindowOutputs(const std::vect
     throw ConfigError("window layout: clip of " + std::to_string(layout.clip_samples) + " samples, the frontend needs " +
                       std::to_string(frontend_.options().ClipSamples()));
   for (const auto& s : scorings_)
-    if (s.norm != "raw" && !statistics_.count(s.space))
-      throw Error("MaeDetector: scoring " + s.name() + " needs the victim-free statistics of its space");
+    if (s.norm != "raw" && !statistics_.count(s.statistics_key()))
+      throw Error("MaeDetector: scoring " + s.name() + " needs the victim-free statistics " + s.statistics_key());
   const int64_t windows = layout.Count(static_cast<int64_t>(audio.size()));
   const int K = mae_->sizes().top_k;
   std::vector<std::vector<double>> scores(scorings_.size());
@@ -80,8 +96,11 @@ std::vector<std::vector<double>> MaeDetector::ScoreWindowOutputs(const std::vect
       const torch::Tensor& map = s.space == "input" ? maps.second : maps.first;
       if (s.norm == "raw") {
         append(k, std::get<0>(torch::topk(map, K, 1)).mean(1), count);
+      } else if (s.band()) {
+        const auto n = mae_->BandScores(map, statistics_.at(s.statistics_key()));
+        append(k, s.norm == "band-zscore" ? n.first : n.second, count);
       } else {
-        const auto n = mae_->NormalizedScores(map, statistics_.at(s.space));
+        const auto n = mae_->NormalizedScores(map, statistics_.at(s.statistics_key()));
         append(k, s.norm == "zscore" ? n.first : n.second, count);
       }
     }

@@ -22,7 +22,15 @@ struct MaeScoring {
   std::string space = "normalized";
   std::string norm = "raw";
   std::string name() const { return space + "/" + norm; }  // "normalized/zscore"
+  // band-zscore | band-mahalanobis: the error map first averaged over time, one value per
+  // frequency row of patches, as the dense AE's per-band error vector.
+  bool band() const { return norm.rfind("band-", 0) == 0; }
+  // The statistics it is scored against: "normalized", "input", "normalized/band", "input/band".
+  std::string statistics_key() const { return band() ? space + "/band" : space; }
 };
+
+// A patch error map [N] (n = freq_row * time_patches + time_col) averaged over time: [freq_rows].
+std::vector<double> BandMeans(const std::vector<double>& map, int freq_patches, int time_patches);
 
 class MaeDetector : public WindowDetector {
  public:
@@ -38,7 +46,8 @@ class MaeDetector : public WindowDetector {
 
   // Per-window error maps of every window of `audio`, in both score spaces: [space][window][patch].
   std::vector<std::vector<std::vector<double>>> ErrorMaps(const std::vector<float>& audio, const WindowLayout& layout);
-  void SetStatistics(const std::string& space, const ErrorStatistics& stats);
+  // key: MaeScoring::statistics_key(); the statistics of N patches, or of the freq rows for "/band".
+  void SetStatistics(const std::string& key, const ErrorStatistics& stats);
 
  private:
   torch::Tensor Clips(const std::vector<float>& audio, const WindowLayout& layout, int64_t first, int64_t count);
@@ -47,7 +56,7 @@ class MaeDetector : public WindowDetector {
   LogMel frontend_;
   int batch_size_;
   std::vector<MaeScoring> scorings_;
-  std::map<std::string, Mae::ScoreStatistics> statistics_;  // by space
+  std::map<std::string, Mae::ScoreStatistics> statistics_;  // by MaeScoring::statistics_key()
 };
 
 // The statistics as the model's buffers take them (float tensors).

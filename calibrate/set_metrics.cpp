@@ -47,4 +47,33 @@ SetMetrics MeasureSet(const std::vector<ScoredAudio>& audios, const WindowLayout
   return m;
 }
 
+// Per SNR of an SNR-mode set: the victim audios made at that SNR with every victim-free
+// audio, measured at the threshold. `items` is AudioSetItems(spec), in the set's order.
+std::map<double, HeightMetrics> MeasureBySnr(const std::vector<ScoredAudio>& audios, const std::vector<AudioSetItem>& items,
+                                             const std::vector<double>& snrs, const WindowLayout& layout, double threshold,
+                                             double window_overlap, double pauc_max_fpr) {
+  std::map<double, HeightMetrics> out;
+  for (double snr : snrs) {
+    std::vector<ScoredAudio> at;
+    double sum = 0;
+    int n = 0;
+    for (size_t i = 0; i < audios.size(); ++i)
+      if (!items[i].has_victim || items[i].snr_db == snr) {
+        at.push_back(audios[i]);
+        if (items[i].has_victim) {
+          sum += audios[i].snr_db;
+          ++n;
+        }
+      }
+    const SetMetrics m = MeasureSet(at, layout, threshold, window_overlap, pauc_max_fpr);
+    HeightMetrics hm;
+    hm.counts = m.counts;
+    hm.auc = m.auc;
+    hm.pauc = m.pauc;
+    hm.mean_snr_db = n ? sum / n : 0.0;
+    out[snr] = hm;
+  }
+  return out;
+}
+
 }  // namespace skyear

@@ -6,6 +6,7 @@
 #include <map>
 #include <vector>
 
+#include "calibrate/audio_set.h"
 #include "calibrate/scored_audio.h"
 
 namespace skyear {
@@ -28,5 +29,11 @@ struct SetMetrics {
 // Throws InputError when the set lacks victim or victim-free audio.
 SetMetrics MeasureSet(const std::vector<ScoredAudio>& audios, const WindowLayout& layout, double threshold,
                       double window_overlap, double pauc_max_fpr);
+
+// Per SNR of an SNR-mode set: the victim audios made at that SNR with every victim-free
+// audio, measured at the threshold. `items` is AudioSetItems(spec), in the set's order.
+std::map<double, HeightMetrics> MeasureBySnr(const std::vector<ScoredAudio>& audios, const std::vector<AudioSetItem>& items,
+                                             const std::vector<double>& snrs, const WindowLayout& layout, double threshold,
+                                             double window_overlap, double pauc_max_fpr);
 
 }  // namespace skyear

@@ -63,7 +63,8 @@ calibrate:
   policy: target-far         # target-far | max-balanced-accuracy | gamma-quantile
   target_far_per_hour: 1     # target-far: false alarms per hour of victim-free audio
   gamma_quantile: 0.9        # gamma-quantile: DCASE baselines' q
-  victims_per_height: 50     # calibration audios with a victim at each scenario height
+  victims_per_height: 50     # calibration audios with a victim at each scenario height (or each SNR)
+  snr_db: [-10, -5, 0, 5]    # victims scaled to these span SNRs (dB); []: at the scenario heights
   victim_free: 100           # calibration audios without
   hop_seconds: 0.5           # sliding 0.96 s clips every 0.5 s
   victim_fraction: 0.5       # share of victim recording groups reserved for calibration
@@ -73,6 +74,7 @@ calibrate:
   score_modes: [complementary, fixed]   # candidate scorings: every mode x space;
   score_spaces: [normalized, input]     # x norm; the one with the highest window AUC is kept
   score_norms: [raw, zscore, mahalanobis]   # zscore/mahalanobis: complementary masks (or rho 0) only
+  score_mask_ratios: []      # candidate rho of the score masks (each x mode x space x norm); []: the training rho
   statistics_audios: 50      # victim-free audios of the calibration recordings for the norms' statistics
   seed: 0
   batch_size: 64

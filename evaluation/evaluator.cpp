@@ -76,35 +76,6 @@ std::string List(const std::vector<double>& v, const char* unit) {
   return out + " " + unit;
 }
 
-// Per SNR of an SNR-mode set: the victim audios made at that SNR with every victim-free
-// audio, measured at the threshold. `items` is AudioSetItems(spec), in the set's order.
-std::map<double, HeightMetrics> MeasureBySnr(const std::vector<ScoredAudio>& audios, const std::vector<AudioSetItem>& items,
-                                             const std::vector<double>& snrs, const WindowLayout& layout, double threshold,
-                                             double window_overlap, double pauc_max_fpr) {
-  std::map<double, HeightMetrics> out;
-  for (double snr : snrs) {
-    std::vector<ScoredAudio> at;
-    double sum = 0;
-    int n = 0;
-    for (size_t i = 0; i < audios.size(); ++i)
-      if (!items[i].has_victim || items[i].snr_db == snr) {
-        at.push_back(audios[i]);
-        if (items[i].has_victim) {
-          sum += audios[i].snr_db;
-          ++n;
-        }
-      }
-    const SetMetrics m = MeasureSet(at, layout, threshold, window_overlap, pauc_max_fpr);
-    HeightMetrics hm;
-    hm.counts = m.counts;
-    hm.auc = m.auc;
-    hm.pauc = m.pauc;
-    hm.mean_snr_db = n ? sum / n : 0.0;
-    out[snr] = hm;
-  }
-  return out;
-}
-
 json CrossingJson(const SnrCrossing& c) { return c.snr_db ? json(*c.snr_db) : json(nullptr); }
 
 std::vector<fs::path> RunFolders(const fs::path& sweep_dir) {
@@ -372,9 +343,10 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
         throw InputError(m.calib.file.string() + ": calibrated with hop " + Num(m.calib.hop_seconds, 3) + " s, " +
                          cref.file.string() + " with " + Num(cref.hop_seconds, 3) + " s; recalibrate with one hop");
       auto mae = std::make_unique<MaeDetector>(
-          LoadTrainedMae(m.info, m.calib.score_mode, m.calib.score_space, m.calib.score_norm), frontend,
+          LoadTrainedMae(m.info, m.calib.score_mode, m.calib.score_space, m.calib.score_norm, m.calib.score_mask_ratio), frontend,
           h.calibrate.batch_size, std::vector<MaeScoring>{{m.calib.score_space, m.calib.score_norm}});
-      if (m.calib.score_norm != "raw") mae->SetStatistics(m.calib.score_space, m.calib.statistics);
+      if (m.calib.score_norm != "raw")
+        mae->SetStatistics(MaeScoring{m.calib.score_space, m.calib.score_norm}.statistics_key(), m.calib.statistics);
       detectors.push_back(std::move(mae));
       thresholds.push_back(m.calib.threshold);
     }
@@ -418,14 +390,11 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
       // audio of its (and the MAE's) training recordings at the calibrator's statistics seeds.
       for (WindowDetector* b : baseline_ptrs)
         if (auto* dae = dynamic_cast<DenseAutoencoderDetector*>(b)) {
-          const AudioPool none({}, sr, copts, request.threads);
-          const TestAudioGenerator sgen(*train_uav, *train_amb, none, scenario, first.info.full_scale_db_spl,
-                                        h.config.data.test_audio);
+          const StatisticsAudio stats_audio(first.info, h.config.data.test_audio, request.threads);
           std::vector<std::vector<double>> vectors;
-          for (int i = 0; i < h.calibrate.statistics_audios; ++i) {
-            const uint64_t seed = DeriveSeed(cref.set.seed, {HashString("statistics"), static_cast<uint64_t>(i)});
-            for (auto& v : dae->ErrorVectors(sgen.Make(seed, 0.0, false).mix, layout)) vectors.push_back(LogErrors(v));
-          }
+          for (int i = 0; i < h.calibrate.statistics_audios; ++i)
+            for (auto& v : dae->ErrorVectors(stats_audio.Make(static_cast<int64_t>(cref.set.seed), i).mix, layout))
+              vectors.push_back(LogErrors(v));
           dae->SetStatistics(FitErrorStatistics(vectors), first.info.model.top_k_percent);
         }
       spdlog::info("evaluate {}: calibrating {} baseline(s) on {}'s calibration set", scenario_name, baseline_ptrs.size(),
@@ -502,6 +471,7 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
       if (is_mae) {
         mj["checkpoint"] = models[d].info.weights_dir.string();
         mj["mask_ratio"] = models[d].info.model.mask_ratio;
+        mj["score_mask_ratio"] = models[d].calib.score_mask_ratio;
         mj["score_mode"] = models[d].calib.score_mode;
         mj["score_space"] = models[d].calib.score_space;
         mj["score_norm"] = models[d].calib.score_norm;

@@ -28,8 +28,9 @@ namespace {
 // + AmplitudeToDB): the window is already centred in n_fft, so win_length = n_fft here.
 // The reconstruction the score passes make, in dB like the input: each patch from the pass
 // that masks it (every patch when rho = 0), de-normalised with the target patch's own mean
-// and variance (the model predicts per-patch-normalised pixels), then the input scaling.
-std::string ReconstructSource(const MaeSizes& z) {
+// and variance when the model predicts per-patch-normalised pixels (norm_pix_loss), then the
+// input scaling.
+std::string ReconstructSource(const MaeSizes& z, bool norm_pix_loss) {
   std::ostringstream s;
   const bool all_visible = z.len_keep == z.num_patches;
   s << "def reconstruct(self, imgs: Tensor) -> Tensor:\n"
@@ -44,7 +45,8 @@ std::string ReconstructSource(const MaeSizes& z) {
   if (all_visible) s << "        mask = torch.ones_like(mask)\n";
   s << "        total = total + pred * mask.unsqueeze(-1)\n"
     << "        count = count + mask.unsqueeze(-1)\n"
-    << "    pixels = total / count.clamp_min(1.0) * torch.sqrt(var + 1e-06) + mean\n"
+    << (norm_pix_loss ? "    pixels = total / count.clamp_min(1.0) * torch.sqrt(var + 1e-06) + mean\n"
+                      : "    pixels = total / count.clamp_min(1.0)\n")
     << "    return self.unpatchify(pixels) * self.norm_std + self.norm_mean\n\n";
   return s.str();
 }
@@ -81,14 +83,14 @@ ExportResult ExportModel(const ExportRequest& request) {
     throw InputError(calib_file.string() + ": calibration of another model (config hash " + calib.config_hash + ", " +
                      info.weights_dir.string() + " has " + info.state.config_hash + ")");
 
-  auto mae = LoadTrainedMae(info, calib.score_mode, calib.score_space, calib.score_norm);
+  auto mae = LoadTrainedMae(info, calib.score_mode, calib.score_space, calib.score_norm, calib.score_mask_ratio);
   if (calib.score_norm != "raw") mae->SetScoreStatistics(ToScoreStatistics(calib.statistics));
   torch::jit::Module module = mae->module().clone();
   const LogMel frontend(info.frontend);
   const auto& fb = frontend.filterbank();
   module.register_buffer("stft_window", torch::tensor(frontend.window()));
   module.register_buffer("mel_fb", torch::tensor(fb.Dense()).reshape({fb.num_bins(), fb.num_mels()}));
-  module.define(FrontendSource(info.frontend) + "\n" + ReconstructSource(mae->sizes()));
+  module.define(FrontendSource(info.frontend) + "\n" + ReconstructSource(mae->sizes(), mae->options().norm_pix_loss));
   module.eval();
   torch::jit::Module frozen =
       torch::jit::freeze(module, std::vector<std::string>{"error_map", "logmel", "score_waveform", "reconstruct"}, /*optimize_numerics=*/false);
@@ -100,6 +102,7 @@ ExportResult ExportModel(const ExportRequest& request) {
   meta["scenario"] = info.scenario.name;
   meta["model_preset"] = info.model_preset;
   meta["mask_ratio"] = info.model.mask_ratio;
+  meta["score_mask_ratio"] = calib.score_mask_ratio;  // the score masks' rho (the training rho unless calibration chose another)
   meta["top_k_percent"] = info.model.top_k_percent;
   meta["score_mode"] = calib.score_mode;
   meta["score_space"] = calib.score_space;
@@ -149,8 +152,10 @@ ExportResult ExportModel(const ExportRequest& request) {
   result.metadata_json = meta.dump(2);
   char buf[512];
   std::snprintf(buf, sizeof buf,
-                "%s (scenario %s, rho %.3f, %s masks, %s space, %s norm, D_th %.4f from %s; max relative score difference %.2g)",
+                "%s (scenario %s, rho %.3f, %s masks at rho %.2f, %s space, %s norm, D_th %.4f from %s; max relative score "
+                "difference %.2g)",
                 request.out.string().c_str(), info.scenario.name.c_str(), info.model.mask_ratio, calib.score_mode.c_str(),
+                calib.score_mask_ratio,
                 calib.score_space.c_str(), calib.score_norm.c_str(), calib.threshold, calib_file.string().c_str(), diff);
   result.describe = buf;
   return result;

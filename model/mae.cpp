@@ -126,13 +126,15 @@ std::string MaeSource(const MaeOptions& o, const PatchGrid& g, const MaeSizes& s
   for (int i = 0; i < o.decoder_depth; ++i) src << "    x = self.dec" << i << ".forward(x)\n";
   src << "    x = torch.layer_norm(x, [" << Dd << "], self.decoder_norm_weight, self.decoder_norm_bias, 1e-06, False)\n"
       << "    return torch.linear(x, self.decoder_pred_weight, self.decoder_pred_bias)[:, 1:, :]\n\n";
-  // Per-patch MSE against the per-patch-normalised target (x - mean) / sqrt(var + 1e-6).
+  // Per-patch MSE against the per-patch-normalised target (x - mean) / sqrt(var + 1e-6)
+  // (norm_pix_loss), or against the globally normalised pixels.
   src << "def patch_errors(self, imgs: Tensor, pred: Tensor) -> Tensor:\n"
-      << "    target = self.patchify((imgs - self.norm_mean) / self.norm_std)\n"
-      << "    mean = target.mean(-1, True)\n"
-      << "    var = target.var(-1, True, True)\n"
-      << "    target = (target - mean) / torch.sqrt(var + 1e-06)\n"
-      << "    return ((pred - target) ** 2).mean(-1)\n\n";
+      << "    target = self.patchify((imgs - self.norm_mean) / self.norm_std)\n";
+  if (o.norm_pix_loss)
+    src << "    mean = target.mean(-1, True)\n"
+        << "    var = target.var(-1, True, True)\n"
+        << "    target = (target - mean) / torch.sqrt(var + 1e-06)\n";
+  src << "    return ((pred - target) ** 2).mean(-1)\n\n";
   // Masking by argsort of noise: the len_keep smallest are visible. The mask is made on the
   // input's device and in its dtype.
   src << "def run(self, imgs: Tensor, noise: Tensor) -> Tuple[Tensor, Tensor, Tensor]:\n"
@@ -170,8 +172,9 @@ std::string MaeSource(const MaeOptions& o, const PatchGrid& g, const MaeSizes& s
   // The error map and D_re in both score spaces (MaeOptions::score_space): normalized, and
   // input (scaled back by the target patch's variance).
   src << "def space_maps(self, imgs: Tensor) -> Tuple[Tensor, Tensor]:\n"
-      << "    errors, var = self.error_parts(imgs)\n"
-      << "    return errors, torch.where(errors >= 0, errors * (var + 1e-06), errors)\n\n";
+      << "    errors, var = self.error_parts(imgs)\n";
+  if (o.norm_pix_loss) src << "    return errors, torch.where(errors >= 0, errors * (var + 1e-06), errors)\n\n";
+  else src << "    return torch.where(errors >= 0, errors / (var + 1e-06), errors), errors\n\n";
   // D_re: mean of the top-K% per-patch errors (patches never masked rank last at -1).
   src << "def space_scores(self, imgs: Tensor) -> Tuple[Tensor, Tensor]:\n"
       << "    normalized, input = self.space_maps(imgs)\n"
@@ -189,9 +192,19 @@ std::string MaeSource(const MaeOptions& o, const PatchGrid& g, const MaeSizes& s
       << "    z = torch.topk(x / scale, " << s.top_k << ", 1)[0].mean(1)\n"
       << "    m = (torch.matmul(x, precision) * x).sum(1) / " << N << ".0\n"
       << "    return z, m\n\n";
+  // The band norms: the same of the error map averaged over time, [B, N] -> [B, freq rows].
+  src << "def band_scores(self, maps: Tensor, center: Tensor, scale: Tensor, precision: Tensor) -> Tuple[Tensor, Tensor]:\n"
+      << "    bands = maps.reshape(maps.size(0), " << g.freq_patches << ", " << g.time_patches << ").mean(2)\n"
+      << "    x = torch.log(bands.clamp_min(1e-08)) - center\n"
+      << "    z = torch.topk(x / scale, " << s.band_top_k << ", 1)[0].mean(1)\n"
+      << "    m = (torch.matmul(x, precision) * x).sum(1) / " << g.freq_patches << ".0\n"
+      << "    return z, m\n\n";
   src << "def forward(self, imgs: Tensor) -> Tensor:\n";
   if (o.score_norm == "raw") {
     src << "    return self.space_scores(imgs)[" << space << "]\n";
+  } else if (o.score_norm.rfind("band-", 0) == 0) {
+    src << "    return self.band_scores(self.error_map(imgs), self.score_center, self.score_scale, self.score_precision)["
+        << (o.score_norm == "band-zscore" ? 0 : 1) << "]\n";
   } else {
     src << "    return self.normalized_scores(self.error_map(imgs), self.score_center, self.score_scale, "
            "self.score_precision)["
@@ -240,7 +253,7 @@ torch::Tensor ScoreNoise(const MaeOptions& o, const MaeSizes& s) {
 Mae::Mae(const MaeOptions& options, const PatchGrid& grid, double norm_mean, double norm_std, uint64_t init_seed)
     : options_(options),
       grid_(grid),
-      sizes_(ComputeMaeSizes(options, grid.num_patches(), grid.patch_dim())),
+      sizes_(ComputeMaeSizes(options, grid.num_patches(), grid.patch_dim(), grid.freq_patches)),
       module_("skyear.Mae") {
   if (!(norm_std > 0)) throw ConfigError("model: input normalisation std must be > 0, got " + std::to_string(norm_std));
   Init init(init_seed);
@@ -271,10 +284,10 @@ Mae::Mae(const MaeOptions& options, const PatchGrid& grid, double norm_mean, dou
   module_.register_buffer("norm_std", torch::tensor(static_cast<float>(norm_std)));
   module_.register_buffer("score_noise", ScoreNoise(options_, sizes_));
   // Identity statistics until calibration sets them (SetScoreStatistics).
-  const int N = sizes_.num_patches;
-  module_.register_buffer("score_center", torch::zeros({N}));
-  module_.register_buffer("score_scale", torch::ones({N}));
-  module_.register_buffer("score_precision", torch::eye(N));
+  const int S = sizes_.score_dims;
+  module_.register_buffer("score_center", torch::zeros({S}));
+  module_.register_buffer("score_scale", torch::ones({S}));
+  module_.register_buffer("score_precision", torch::eye(S));
   source_ = MaeSource(options_, grid_, sizes_);
   module_.define(source_);
 }
@@ -294,6 +307,12 @@ std::pair<torch::Tensor, torch::Tensor> Mae::SpaceScores(const torch::Tensor& im
   return {t->elements()[0].toTensor(), t->elements()[1].toTensor()};
 }
 
+std::pair<torch::Tensor, torch::Tensor> Mae::BandScores(const torch::Tensor& maps, const ScoreStatistics& stats) {
+  torch::NoGradGuard no_grad;
+  const auto t = module_.get_method("band_scores")({maps, stats.center, stats.scale, stats.precision}).toTuple();
+  return {t->elements()[0].toTensor(), t->elements()[1].toTensor()};
+}
+
 std::pair<torch::Tensor, torch::Tensor> Mae::NormalizedScores(const torch::Tensor& maps, const ScoreStatistics& stats) {
   torch::NoGradGuard no_grad;
   const auto t = module_.get_method("normalized_scores")({maps, stats.center, stats.scale, stats.precision}).toTuple();
@@ -307,11 +326,11 @@ std::pair<torch::Tensor, torch::Tensor> Mae::SpaceMaps(const torch::Tensor& imgs
 }
 
 void Mae::SetScoreStatistics(const ScoreStatistics& stats) {
-  const int64_t N = sizes_.num_patches;
+  const int64_t N = sizes_.score_dims;
   if (stats.center.sizes() != torch::IntArrayRef{N} || stats.scale.sizes() != torch::IntArrayRef{N} ||
       stats.precision.sizes() != torch::IntArrayRef{N, N})
     throw InputError("score statistics: expected center [" + std::to_string(N) + "], scale [" + std::to_string(N) +
-                     "] and precision [" + std::to_string(N) + ", " + std::to_string(N) + "] for this patch grid");
+                     "] and precision [" + std::to_string(N) + ", " + std::to_string(N) + "] for this patch grid and score norm");
   if (!(stats.scale.min().item<float>() > 0)) throw InputError("score statistics: every scale must be > 0");
   torch::NoGradGuard no_grad;
   module_.attr("score_center").toTensor().copy_(stats.center);

@@ -18,6 +18,8 @@
 //   forward(imgs) -> [B]               the window score: D_re (score_norm raw, the top-K% mean
 //                                      of error_map) or the normalised score of error_map
 //                                      against the score_center/scale/precision buffers
+//   band_scores(maps, center, scale, precision) -> ([B], [B])   the same of the band profile:
+//                                      maps averaged over time, one value per frequency row
 //   patchify / unpatchify              [B, F, T] <-> [B, N, P*P]
 #pragma once
 
@@ -60,6 +62,9 @@ class Mae {
   };
   // (z-score top-K mean, Mahalanobis / N) of error maps [B, N] against `stats`.
   std::pair<torch::Tensor, torch::Tensor> NormalizedScores(const torch::Tensor& maps, const ScoreStatistics& stats);
+  // The same of the band profile (maps averaged over time, [B, freq_patches]) against
+  // statistics of freq_patches dimensions (MaeOptions::score_norm band-*).
+  std::pair<torch::Tensor, torch::Tensor> BandScores(const torch::Tensor& maps, const ScoreStatistics& stats);
   // Throws InputError when the shapes do not fit the patch grid or a scale is not positive.
   void SetScoreStatistics(const ScoreStatistics& stats);
   ScoreStatistics GetScoreStatistics() const;

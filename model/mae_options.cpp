@@ -27,11 +27,14 @@ void MaeOptions::Validate() const {
     throw ConfigError("model.top_k_percent: expected 0 < K <= 100, got " + std::to_string(top_k_percent));
   RequireOneOf(score_mode, {"complementary", "fixed"}, "model.score_mode");
   RequireOneOf(score_space, {"normalized", "input"}, "model.score_space");
-  RequireOneOf(score_norm, {"raw", "zscore", "mahalanobis"}, "model.score_norm");
+  RequireOneOf(score_norm, {"raw", "zscore", "mahalanobis", "band-zscore", "band-mahalanobis"}, "model.score_norm");
 }
 
-MaeSizes ComputeMaeSizes(const MaeOptions& o, int num_patches, int patch_dim) {
+MaeSizes ComputeMaeSizes(const MaeOptions& o, int num_patches, int patch_dim, int freq_patches) {
   o.Validate();
+  if (freq_patches < 1 || num_patches % freq_patches != 0)
+    throw ConfigError("patch grid: " + std::to_string(num_patches) + " patches do not fill " + std::to_string(freq_patches) +
+                      " frequency rows");
   MaeSizes s;
   s.num_patches = num_patches;
   s.patch_dim = patch_dim;
@@ -43,6 +46,8 @@ MaeSizes ComputeMaeSizes(const MaeOptions& o, int num_patches, int patch_dim) {
   s.top_k = std::max(1, static_cast<int>(std::lround(num_patches * o.top_k_percent / 100.0)));
   // A fixed mask scores only its masked patches, so at most that many can rank.
   if (o.score_mode == "fixed" && masked > 0) s.top_k = std::min(s.top_k, masked);
+  s.band_top_k = std::max(1, static_cast<int>(std::lround(freq_patches * o.top_k_percent / 100.0)));
+  s.score_dims = o.score_norm.rfind("band-", 0) == 0 ? freq_patches : num_patches;
   if (o.score_norm != "raw" && o.score_mode == "fixed" && masked > 0)
     throw ConfigError("model.score_norm " + o.score_norm +
                       ": needs every patch scored (score_mode complementary, or mask_ratio 0), not a fixed mask");

@@ -16,12 +16,19 @@ struct MaeOptions {
   int decoder_num_heads = 4;
   double mlp_ratio = 4.0;
   double mask_ratio = 0.1;      // rho: fraction of patches hidden from the encoder
+  // MAE's norm_pix_loss. true: the decoder predicts each patch normalised by its own mean and
+  // variance (the paper's D_re target), so a patch's level is never predicted and a sound that
+  // mostly raises a band's level changes little; false: it predicts the globally normalised
+  // log-Mel pixels themselves, level included.
+  bool norm_pix_loss = true;
   double top_k_percent = 10.0;  // D_re = mean of the top K% per-patch errors
   std::string score_mode = "complementary";  // complementary | fixed
   // Where per-patch errors are measured: normalized (against the per-patch-normalised
   // target, the paper's D_re) or input (the same error scaled back by the target patch's
   // variance, i.e. in globally normalised log-Mel units, so flat unpredictable noise
-  // counts less than mispredicted structure). Calibration picks by measured AUC.
+  // counts less than mispredicted structure). Calibration picks by measured AUC. With
+  // norm_pix_loss false the error is measured in input units and `normalized` divides it by
+  // the target patch's variance.
   std::string score_space = "normalized";
   // How a window's error map becomes its score (every patch must be scored: complementary
   // masks, or rho = 0):
@@ -30,7 +37,10 @@ struct MaeOptions {
   //     victim-free audio, then the top-K% mean, so patches that always reconstruct badly
   //     (rotor tones) stop filling the top K;
   //   mahalanobis: the log error vector's Mahalanobis distance to its victim-free mean under
-  //     the victim-free covariance (shrunk, Ledoit-Wolf), divided by N.
+  //     the victim-free covariance (shrunk, Ledoit-Wolf), divided by N;
+  //   band-zscore, band-mahalanobis: the same of the band profile, the error map averaged over
+  //     time to one value per frequency row of patches (as the dense AE's per-band errors), so
+  //     a victim's sustained sound adds up over the window instead of competing patch by patch.
   // The statistics are fitted by calibration (calibrate/error_statistics.h) and travel with
   // calib.json and the exported model.
   std::string score_norm = "raw";
@@ -46,6 +56,7 @@ struct MaeOptions {
     v("decoder_num_heads", decoder_num_heads);
     v("mlp_ratio", mlp_ratio);
     v("mask_ratio", mask_ratio);
+    v("norm_pix_loss", norm_pix_loss);
     v("top_k_percent", top_k_percent);
     v("score_mode", score_mode);
     v("score_space", score_space);
@@ -64,8 +75,11 @@ struct MaeSizes {
   int decoder_mlp_hidden = 0;
   int score_passes = 0;  // complementary: ceil(N / masked); fixed: 1; rho = 0: 1
   int top_k = 0;         // max(1, round(N * K / 100)); fixed mode: at most the masked count
+  int band_top_k = 0;    // max(1, round(freq_patches * K / 100)): the band norms' top K
+  int score_dims = 0;    // length of the vector the score statistics describe: N, or freq_patches (band norms)
 };
 
-MaeSizes ComputeMaeSizes(const MaeOptions& options, int num_patches, int patch_dim);
+// freq_patches: rows of the patch grid (num_patches must be a multiple).
+MaeSizes ComputeMaeSizes(const MaeOptions& options, int num_patches, int patch_dim, int freq_patches);
 
 }  // namespace skyear

@@ -3,13 +3,14 @@
 # evaluate-flight for each, then one table of triggers, usable DoAs, DoA error and final
 # localisation error. The spacing is the one thing the paper leaves open about its flyover;
 # this measures how the result depends on it instead of picking one.
+# Environment: MANIFEST (the corpus; default the dev corpus), SKYEAR (the program; default build/bin/skyear).
 # Usage: scripts/flyover_sweep.sh MODEL FLIGHT_CONFIG OUT_DIR "SPACINGS" "SEEDS" [run options...]
 #   e.g. scripts/flyover_sweep.sh models/desert_small_rho0.1.pt configs/flights/desert.yaml \
 #        runs/flyover_sweep_desert "10 5 2.5" "0 1 2"
 set -euo pipefail
 model="$1"; flight="$2"; out="$3"; spacings="$4"; seeds="$5"; shift 5
 root="$(cd "$(dirname "$0")/.." && pwd)"
-skyear="$root/build/bin/skyear"
+skyear="${SKYEAR:-$root/build/bin/skyear}"  # SKYEAR: another build of the program
 manifest="${MANIFEST:-$root/../shared/data/dev/manifest.csv}"
 array=$(/usr/bin/python3 -c "import sys,yaml,os; c=yaml.safe_load(open(sys.argv[1])); print(os.path.normpath(os.path.join(os.path.dirname(sys.argv[1]), c['array'])))" "$flight")
 mkdir -p "$out"

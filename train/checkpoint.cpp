@@ -58,8 +58,10 @@ torch::jit::Module LoadModule(const fs::path& file) {
   }
 }
 std::unique_ptr<Mae> LoadTrainedMae(const TrainedModelInfo& info, const std::string& score_mode,
-                                    const std::string& score_space, const std::string& score_norm) {
+                                    const std::string& score_space, const std::string& score_norm,
+                                    double score_mask_ratio) {
   MaeOptions options = info.model;
+  if (score_mask_ratio >= 0) options.mask_ratio = score_mask_ratio;
   if (!score_mode.empty()) options.score_mode = score_mode;
   if (!score_space.empty()) options.score_space = score_space;
   if (!score_norm.empty()) options.score_norm = score_norm;

@@ -39,11 +39,14 @@ std::vector<float> Noise(int64_t n, uint64_t seed) {
 }
 
 // Statistics of the model's own error maps on noise: a realistic, non-identity precision.
-ErrorStatistics FitOn(MaeDetector& d, const WindowLayout& layout, int space) {
+// band: of the maps' band profiles (BandMeans) instead.
+ErrorStatistics FitOn(MaeDetector& d, const WindowLayout& layout, int space, bool band = false) {
   std::vector<std::vector<double>> maps;
+  const PatchGrid& g = d.mae().grid();
   for (uint64_t s = 0; s < 6; ++s) {
     const auto both = d.ErrorMaps(Noise(layout.sample_rate * 3, 100 + s), layout);
-    for (const auto& m : both[space]) maps.push_back(LogErrors(m));
+    for (const auto& m : both[space])
+      maps.push_back(LogErrors(band ? BandMeans(m, g.freq_patches, g.time_patches) : m));
   }
   return FitErrorStatistics(maps);
 }
@@ -54,11 +57,19 @@ TEST(MaeDetectorTest, EveryScoringIsItsFormulaOnTheErrorMap) {
   const WindowLayout layout{f.stft.sample_rate, f.ClipSamples(), f.stft.sample_rate / 2};
   std::vector<MaeScoring> scorings;
   for (const char* space : {"normalized", "input"})
-    for (const char* norm : {"raw", "zscore", "mahalanobis"}) scorings.push_back({space, norm});
+    for (const char* norm : {"raw", "zscore", "mahalanobis", "band-zscore", "band-mahalanobis"})
+      scorings.push_back({space, norm});
   MaeDetector d(std::make_unique<Mae>(Tiny(), grid, -40.0, 10.0, 3), f, 4, scorings);
   const ErrorStatistics stats[2] = {FitOn(d, layout, 0), FitOn(d, layout, 1)};
+  const ErrorStatistics band_stats[2] = {FitOn(d, layout, 0, true), FitOn(d, layout, 1, true)};
   d.SetStatistics("normalized", stats[0]);
   d.SetStatistics("input", stats[1]);
+  d.SetStatistics("normalized/band", band_stats[0]);
+  d.SetStatistics("input/band", band_stats[1]);
+  // band statistics are of the 8 frequency rows, not of the 96 patches
+  test::ExpectThrowNaming<InputError>([&] { d.SetStatistics("input/band", stats[1]); }, "8 frequency rows");
+  const int band_k = d.mae().sizes().band_top_k;
+  EXPECT_EQ(band_k, 1);  // 10% of 8 rows rounds to 1: the most anomalous band
   const auto audio = Noise(layout.sample_rate * 2, 7);
   const auto scores = d.ScoreWindowOutputs(audio, layout);
   const auto maps = d.ErrorMaps(audio, layout);
@@ -76,6 +87,10 @@ TEST(MaeDetectorTest, EveryScoringIsItsFormulaOnTheErrorMap) {
         for (int i = 0; i < k; ++i) expected += sorted[i] / k;
       } else if (scorings[c].norm == "zscore") {
         expected = ZScoreTopK(LogErrors(m), stats[space], k);
+      } else if (scorings[c].norm == "band-zscore") {
+        expected = ZScoreTopK(LogErrors(BandMeans(m, grid.freq_patches, grid.time_patches)), band_stats[space], band_k);
+      } else if (scorings[c].norm == "band-mahalanobis") {
+        expected = MahalanobisPerDim(LogErrors(BandMeans(m, grid.freq_patches, grid.time_patches)), band_stats[space]);
       } else {
         expected = MahalanobisPerDim(LogErrors(m), stats[space]);
       }
@@ -89,11 +104,11 @@ TEST(MaeDetectorTest, CalibrationScoresEqualTheScoresOfTheModelBuiltForThatScori
   const FrontendOptions f = Frontend();
   const PatchGrid grid = PatchGrid::From(f, PatchOptions{});
   const WindowLayout layout{f.stft.sample_rate, f.ClipSamples(), f.stft.sample_rate / 2};
-  for (const char* norm : {"raw", "zscore", "mahalanobis"}) {
-    MaeDetector calib(std::make_unique<Mae>(Tiny(), grid, -40.0, 10.0, 3), f, 3,
-                      std::vector<MaeScoring>{{"input", norm}});
-    const ErrorStatistics stats = FitOn(calib, layout, 1);
-    calib.SetStatistics("input", stats);
+  for (const char* norm : {"raw", "zscore", "mahalanobis", "band-zscore", "band-mahalanobis"}) {
+    const MaeScoring scoring{"input", norm};
+    MaeDetector calib(std::make_unique<Mae>(Tiny(), grid, -40.0, 10.0, 3), f, 3, std::vector<MaeScoring>{scoring});
+    const ErrorStatistics stats = FitOn(calib, layout, 1, scoring.band());
+    calib.SetStatistics(scoring.statistics_key(), stats);
     MaeOptions o = Tiny(norm);
     o.score_space = "input";
     auto runtime_mae = std::make_unique<Mae>(o, grid, -40.0, 10.0, 3);
@@ -109,8 +124,11 @@ TEST(MaeDetectorTest, CalibrationScoresEqualTheScoresOfTheModelBuiltForThatScori
       frontend.ComputeClip(audio.data() + layout.Start(w), clips.data_ptr<float>() + w * f.mel.n_mels * f.n_frames);
     const torch::Tensor forward = runtime.mae().Score(clips).to(torch::kDouble).contiguous();
     ASSERT_EQ(static_cast<int64_t>(a.size()), windows);
+    // float32, batches of 3 against the whole: reductions round differently (measured up to
+    // 3e-6 relative for the band norms, whose log of a mean amplifies it); a wrong formula or
+    // statistic is off by far more.
     for (int64_t w = 0; w < windows; ++w)
-      EXPECT_NEAR(a[w], forward.data_ptr<double>()[w], 1e-6 * std::max(1.0, std::abs(a[w]))) << norm << " window " << w;
+      EXPECT_NEAR(a[w], forward.data_ptr<double>()[w], 1e-5 * std::max(1.0, std::abs(a[w]))) << norm << " window " << w;
   }
 }
 

@@ -43,7 +43,9 @@ class EvaluatorTest : public ::testing::Test {
   static std::string Config() { return (test::SourceDir() / "configs" / "default.yaml").string(); }
   static fs::path Corpus() { return dir_->path() / "corpus" / "manifest.csv"; }
   static fs::path Run(const std::string& scenario) { return dir_->path() / ("run_" + scenario); }
-  static constexpr const char* kSmall = " --set calibrate.victims_per_height=3 --set calibrate.victim_free=6";
+  // Height mode (the bounds below were measured at the scenario heights).
+  static constexpr const char* kSmall =
+      " --set calibrate.victims_per_height=3 --set calibrate.victim_free=6 --set calibrate.snr_db=[]";
   static constexpr const char* kFastBaselines = " --set evaluate.dense_ae.training_mixes=32 --set evaluate.dense_ae.epochs=1";
 
   static test::TempDir* dir_;
@@ -96,6 +98,82 @@ TEST_F(EvaluatorTest, CalibrationFileHasThresholdMetricsAndProvenance) {
   // No victim-free window fires at the threshold: 1 false alarm per hour allows none in 72 s.
   EXPECT_EQ(j["counts"]["false_alarm_events"], 0);
   EXPECT_TRUE(fs::is_regular_file(Run("desert") / "calib_scores.h5"));
+}
+
+// The default calibration scales its victims to span SNRs and reports each; candidate score
+// masking ratios and the band norms are scored and named, and evaluation scores with the
+// chosen ratio.
+TEST_F(EvaluatorTest, CalibrationAtSnrsChoosesAmongScoreMaskRatiosAndReportsEachSnr) {
+  const fs::path out = dir_->path() / "snr_calib" / "calib.json";
+  const auto r = test::RunCommand(
+      Skyear() + " calibrate --checkpoint " + Run("desert").string() + " --config " + Config() + " --manifest " +
+      Corpus().string() + " --out " + out.string() +
+      " --set calibrate.victims_per_height=3 --set calibrate.victim_free=6 --set calibrate.score_modes=[complementary]"
+      " --set calibrate.score_mask_ratios=[0.1,0.5] --set calibrate.score_norms=[raw,zscore,band-zscore]");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("victims scaled to span SNRs"), std::string::npos) << r.output;
+  const json j = json::parse(ReadTextFile(out));
+  EXPECT_EQ(j["set"]["snr_db"], json({-10, -5, 0, 5}));
+  EXPECT_TRUE(j["set"]["heights_m"].empty());
+  EXPECT_EQ(j["detection_rate_by_snr_db"].size(), 4u);
+  EXPECT_EQ(j["window_auc_by_snr_db"].size(), 4u);
+  EXPECT_FALSE(j.contains("detection_rate_by_height"));
+  EXPECT_EQ(j["seeds"].size(), 4u * 3 + 6);
+  // 2 ratios x 1 mode x 2 spaces x 3 norms, each named with its ratio
+  EXPECT_EQ(j["scoring_auc"].size(), 12u);
+  for (const char* key : {"rho0.10/complementary/input/band-zscore", "rho0.50/complementary/normalized/zscore"})
+    EXPECT_TRUE(j["scoring_auc"].contains(key)) << key << " in " << j["scoring_auc"].dump();
+  const double chosen = j["score_mask_ratio"].get<double>();
+  EXPECT_TRUE(chosen == 0.1 || chosen == 0.5) << chosen;
+  // Seeds of SNR-mode victims are no height's: none equals a height-mode calibration seed.
+  const json heights = json::parse(ReadTextFile(Run("desert") / "calib.json"));
+  std::set<uint64_t> height_victim_seeds;
+  for (size_t i = 0; i < 4u * 3; ++i) height_victim_seeds.insert(heights["seeds"][i].get<uint64_t>());
+  for (size_t i = 0; i < 4u * 3; ++i) EXPECT_EQ(height_victim_seeds.count(j["seeds"][i].get<uint64_t>()), 0u);
+
+  const fs::path eval = dir_->path() / "snr_calib_eval";
+  const auto e = test::RunCommand(Skyear() + " evaluate --checkpoint " + Run("desert").string() + " --calibration " +
+                                  out.string() + " --config " + Config() + " --manifest " + Corpus().string() +
+                                  " --count 2 --no-baselines --snr-db 0 --out " + eval.string());
+  ASSERT_EQ(e.exit_code, 0) << e.output;
+  const json summary = json::parse(ReadTextFile(eval / "summary.json"));
+  EXPECT_EQ(summary["scenarios"]["desert"]["models"][0]["score_mask_ratio"].get<double>(), chosen);
+}
+
+// A fine-tuned model has heard its parent's training recordings too: calibration keeps them
+// out, and refuses when the parent run is gone (nothing then proves the audio held out).
+TEST_F(EvaluatorTest, CalibrationOfAFineTunedModelExcludesItsParentsTrainingFiles) {
+  // The child trains on the corpus less two UAV recordings: 3 of its 4 UAV groups train (the
+  // split holds out 30%), against 4 of the parent's 6.
+  std::istringstream in(ReadTextFile(Corpus()));
+  std::string line, kept;
+  int uav = 0;
+  while (std::getline(in, line))
+    if (line.find(",uav,") == std::string::npos || ++uav > 2) kept += line + "\n";
+  const fs::path manifest = Corpus().parent_path() / "fewer_uav.csv";
+  WriteTextFileAtomic(manifest, kept);
+  const fs::path parent = dir_->path() / "parent_copy", child = dir_->path() / "child";
+  fs::copy(Run("desert"), parent, fs::copy_options::recursive);
+  auto r = test::RunCommand(Skyear() + " train --config " + Config() + " --manifest " + manifest.string() +
+                            " --scenario desert --model tiny --epochs 1 --set train.samples_per_epoch=32 --set "
+                            "train.batch_size=32 --set train.validation_samples=32 --set train.warmup_epochs=1 --seed 4"
+                            " --init-from " + parent.string() + " --out " + child.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = test::RunCommand(Skyear() + " calibrate --checkpoint " + child.string() + " --config " + Config() + " --manifest " +
+                       Corpus().string() + kSmall);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const json parent_calib = json::parse(ReadTextFile(Run("desert") / "calib.json"));
+  const json child_calib = json::parse(ReadTextFile(child / "calib.json"));
+  EXPECT_GE(child_calib["corpus"]["training_files_excluded"].get<int>(),
+            parent_calib["corpus"]["training_files_excluded"].get<int>());
+
+  fs::remove_all(parent);
+  r = test::RunCommand(Skyear() + " calibrate --checkpoint " + child.string() + " --config " + Config() + " --manifest " +
+                       Corpus().string() + " --out " + (dir_->path() / "orphan.json").string() + kSmall);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("parent run"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("not found"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir_->path() / "orphan.json"));
 }
 
 TEST_F(EvaluatorTest, CalibrationAndEvaluationShareNoSeedAndNoRecording) {

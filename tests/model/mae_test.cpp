@@ -125,6 +125,34 @@ TEST(MaeTest, PerPatchErrorIsAgainstTheNormalisedTarget) {
   EXPECT_NEAR(errors.max().item<float>(), 63.0 / 64, 1e-3);
 }
 
+TEST(MaeTest, WithoutNormPixLossTheErrorIsAgainstTheGloballyNormalisedPixels) {
+  // pred = 0 again: each error is the mean square of the globally normalised pixels, so a
+  // patch's level counts; the score spaces swap roles (input = that error, normalized = it
+  // divided by the target patch's variance).
+  MaeOptions o = Tiny(0.25);
+  o.norm_pix_loss = false;
+  Mae mae(o, kGrid, -30.0, 6.0, 3);
+  {
+    torch::NoGradGuard g;
+    mae.module().attr("decoder_pred_weight").toTensor().zero_();
+    mae.module().attr("decoder_pred_bias").toTensor().zero_();
+  }
+  const auto x = Images(2);
+  const auto target = mae.module().get_method("patchify")({(x + 30.0) / 6.0}).toTensor();
+  auto out = mae.module().get_method("run")({x, torch::rand({2, 96})}).toTuple()->elements();
+  EXPECT_TRUE(torch::allclose(out[0].toTensor(), (target * target).mean(-1), 1e-5, 1e-6));
+  const auto maps = mae.SpaceMaps(x);
+  EXPECT_TRUE(torch::allclose(maps.second, (target * target).mean(-1), 1e-5, 1e-6));
+  EXPECT_TRUE(torch::allclose(maps.first, maps.second / (target.var(-1, true) + 1e-6), 1e-5, 1e-6));
+  // A level shift of one patch changes its error here, and not at all with norm_pix_loss.
+  MaeOptions normed = Tiny(0.25);
+  Mae pix_mae(normed, kGrid, -30.0, 6.0, 3);
+  auto shifted = x.clone();
+  shifted.index({0, torch::indexing::Slice(0, 8), torch::indexing::Slice(0, 8)}) += 12.0;
+  EXPECT_GT((mae.SpaceMaps(shifted).second - maps.second).abs().max().item<float>(), 1.0f);
+  EXPECT_NEAR((pix_mae.ErrorMap(shifted) - pix_mae.ErrorMap(x))[0][0].item<float>(), 0.0f, 1e-4);
+}
+
 TEST(MaeTest, ScoringIsDeterministicAndIndependentOfTheBatch) {
   for (const char* mode : {"complementary", "fixed"}) {
     MaeOptions o = Tiny(0.25);
@@ -163,7 +191,7 @@ TEST(MaeTest, InputScoreSpaceScalesErrorsByTargetVariance) {
 
 TEST(MaeTest, ComplementaryMasksCoverEveryPatch) {
   MaeOptions o = Tiny(0.3);
-  const MaeSizes s = ComputeMaeSizes(o, 96, 64);
+  const MaeSizes s = ComputeMaeSizes(o, 96, 64, 8);
   const auto noise = ScoreNoise(o, s);
   ASSERT_EQ(noise.size(0), s.score_passes);
   std::set<int64_t> covered;
