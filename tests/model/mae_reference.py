@@ -11,7 +11,9 @@ docs state them (docs/training.md, ../shared/DESIGN.md "Sentinel"):
 
   * one channel, non-square input: imgs is [B, F, T] log-Mel in dB, normalised with the
     training corpus mean/std, P x P patches on an (F/P) x (T/P) grid;
-  * norm-pix target (x - mean) / sqrt(var + 1e-6) with the unbiased per-patch variance;
+  * norm-pix target (x - mean) / sqrt(var + 1e-6) with the unbiased per-patch variance, or
+    (norm_pix_loss false) the normalised pixels themselves; then the errors are in input units
+    and the "normalized" score space divides them by the target patch's variance + 1e-6;
   * rho = 0 is a plain autoencoder: the loss averages every patch;
   * deterministic score: for each given score mask, a pass of the MAE; each patch's error is
     the mean of its per-patch MSE over the passes that mask it (all patches when rho = 0,
@@ -140,7 +142,8 @@ class MaskedAutoencoder(nn.Module):
             [Block(Dd, cfg["decoder_num_heads"], cfg["mlp_ratio"], scale) for _ in range(cfg["decoder_depth"])])
         self.decoder_norm = nn.LayerNorm(Dd, eps=1e-6)
         self.decoder_pred = nn.Linear(Dd, p * p * 1, bias=True)
-        self.norm_pix_loss = fault != "norm_pix"
+        # norm_pix: a fault when the model under test uses per-patch normalised targets
+        self.norm_pix_loss = cfg.get("norm_pix_loss", True) != (fault == "norm_pix")
 
     def normalise(self, imgs):
         """[B, F, T] dB -> [B, 1, F, T] with the training corpus statistics."""
@@ -232,6 +235,8 @@ class MaskedAutoencoder(nn.Module):
         hit = count > 0
         normalized[hit] = total[hit] / count[hit]
         var = self.patchify(self.normalise(imgs)).var(dim=-1)  # unbiased, as the norm-pix target
+        if not self.norm_pix_loss:  # the errors are already in input units
+            return torch.where(hit, normalized / (var + 1e-6), normalized), normalized
         scaled = normalized * (var + 1e-6)
         return normalized, torch.where(hit, scaled, normalized)
 

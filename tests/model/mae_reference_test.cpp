@@ -32,6 +32,7 @@ struct Case {
   const char* score_mode;
   double top_k_percent;
   int batch;
+  bool norm_pix_loss = true;
 };
 
 // Non-square grids both ways, rho from 0 (plain autoencoder) to 0.75, both score modes, and a
@@ -42,6 +43,7 @@ const Case kCases[] = {
     {"grid8x12_rho0.1_complementary", 8, 8, 12, 0.1, "complementary", 10.0, 1},
     {"grid5x3_rho0.75_wraparound", 4, 5, 3, 0.75, "complementary", 20.0, 3},
     {"grid4x6_rho0.5_fixed", 4, 4, 6, 0.5, "fixed", 25.0, 2},
+    {"grid8x12_rho0.75_pixel_targets", 8, 8, 12, 0.75, "complementary", 10.0, 2, false},
 };
 
 void PrintTo(const Case& c, std::ostream* os) { *os << c.name; }
@@ -59,6 +61,7 @@ MaeOptions Small(const Case& c) {
   o.top_k_percent = c.top_k_percent;
   o.score_mode = c.score_mode;
   o.score_seed = 3;
+  o.norm_pix_loss = c.norm_pix_loss;
   return o;
 }
 
@@ -140,7 +143,8 @@ Parity RunParity(const Case& c, const std::string& python, const std::string& fa
         << ", \"decoder_depth\": " << o.decoder_depth << ", \"decoder_num_heads\": " << o.decoder_num_heads
         << ", \"mlp_ratio\": " << o.mlp_ratio << ", \"mask_ratio\": " << o.mask_ratio
         << ", \"top_k_percent\": " << o.top_k_percent << ", \"score_mode\": \"" << o.score_mode
-        << "\", \"norm_mean\": " << norm_mean << ", \"norm_std\": " << norm_std << ", \"fault\": \"" << fault << "\"}\n";
+        << "\", \"norm_mean\": " << norm_mean << ", \"norm_std\": " << norm_std << ", \"norm_pix_loss\": "
+        << (o.norm_pix_loss ? "true" : "false") << ", \"fault\": \"" << fault << "\"}\n";
   }
   std::ostringstream cmd;
   cmd << python << " " << (test::SourceDir() / "tests" / "model" / "mae_reference.py") << " " << (dir / "config.json")
