@@ -356,6 +356,12 @@ std::optional<TrainedModelInfo> ReadParentRun(const TrainRequest& request, const
   a.top_k_percent = b.top_k_percent;
   a.score_mode = b.score_mode;
   a.score_space = b.score_space;
+  a.score_norm = b.score_norm;
+  if (a.norm_pix_loss != b.norm_pix_loss)
+    throw ConfigError(where + ": the run predicts " + (a.norm_pix_loss ? "per-patch-normalised targets" : "pixel targets") +
+                      " (model.norm_pix_loss " + (a.norm_pix_loss ? "true" : "false") + "), this run " +
+                      (b.norm_pix_loss ? "per-patch-normalised" : "pixel") + " targets; fine-tune with --set model.norm_pix_loss=" +
+                      (a.norm_pix_loss ? "true" : "false"));
   if (OptionsToString(a) != OptionsToString(b))
     throw ConfigError(where + ": model preset " + parent.model_preset + " has another architecture than " +
                       s.train.model_preset + ":\n" + OptionsToString(parent.model) + "this run's:\n" +

@@ -172,6 +172,12 @@ TEST_F(TrainerTest, InitFromRefusesAnotherFrontendPatchGridOrArchitecture) {
   r = test::RunCommand(Train(dir_ / "z", "--epochs 1 --init-from " + parent.string() + " --set model.embed_dim=64"));
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.output.find("has another architecture"), std::string::npos) << r.output;
+  // Another target is another task for the decoder: said as such, with the setting to use.
+  r = test::RunCommand(Train(dir_ / "w", "--epochs 1 --init-from " + parent.string() + " --set model.norm_pix_loss=true"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("predicts pixel targets (model.norm_pix_loss false)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("--set model.norm_pix_loss=false"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir_ / "w" / "last"));
   EXPECT_FALSE(fs::exists(dir_ / "x" / "last"));
   EXPECT_FALSE(fs::exists(dir_ / "z" / "last"));
 }
