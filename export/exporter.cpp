@@ -126,7 +126,8 @@ ExportResult ExportModel(const ExportRequest& request) {
                       {"n_frames", info.frontend.n_frames}};
   json summary = json::object();
   for (const char* key : {"policy", "policy_detail", "auc", "pauc", "pauc_max_fpr", "tpr", "fpr", "balanced_accuracy",
-                          "false_alarms_per_hour", "detection_rate_by_height", "propagation", "counts", "scoring_auc"})
+                          "false_alarms_per_hour", "detection_rate_by_height", "detection_rate_by_snr_db",
+                          "window_auc_by_snr_db", "propagation", "counts", "scoring_auc"})
     if (calib_json.contains(key)) summary[key] = calib_json[key];
   meta["calibration"] = summary;
   meta["checkpoint"] = fs::absolute(info.weights_dir).lexically_normal().string();
