@@ -52,8 +52,12 @@ def auc(model):
     return {float(d["snr_db"]): d["auc"] for d in model["auc_by_snr"]}
 
 
-def db(value):
-    return "not reached" if value is None else f"{value:.1f} dB"
+def db(model, key):
+    """The crossing as evaluate wrote it: a value, or its note ("at or below -15 dB", "not reached")."""
+    value = model.get(key + "_db")
+    if value is None:
+        return model.get(key + "_note", "not reached")
+    return f"{value:.1f} dB"
 
 
 def main(argv):
@@ -73,7 +77,7 @@ def main(argv):
         det, aucs = detection(m), auc(m)
         scoring = m.get("score_norm") or m.get("scoring", {}).get("chosen", "")
         lines.append(f"| {r['label']} | {r['detector']} ({scoring}) | {os.path.basename(r['manifest'])} | "
-                     f"{m['false_alarms_per_hour']:.1f} | {db(m.get('snr50_db'))} | {db(m.get('snr90_db'))} | "
+                     f"{m['false_alarms_per_hour']:.1f} | {db(m, 'snr50')} | {db(m, 'snr90')} | "
                      + " / ".join("-" if s not in det else f"{det[s]:.2f}" for s in snrs) + " | "
                      + " / ".join("-" if s not in aucs else f"{aucs[s]:.3f}" for s in snrs) + " |")
     table = os.path.join(args.out, "table.md")
