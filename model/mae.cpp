@@ -170,7 +170,8 @@ std::string MaeSource(const MaeOptions& o, const PatchGrid& g, const MaeSizes& s
       << "    target = self.patchify((imgs - self.norm_mean) / self.norm_std)\n"
       << "    return errors, target.var(-1, True)\n\n";
   // The error map and D_re in both score spaces (MaeOptions::score_space): normalized, and
-  // input (scaled back by the target patch's variance).
+  // input (scaled back by the target patch's variance). Pixel targets (no norm_pix_loss) give
+  // input-space errors; normalized then divides by that variance.
   src << "def space_maps(self, imgs: Tensor) -> Tuple[Tensor, Tensor]:\n"
       << "    errors, var = self.error_parts(imgs)\n";
   if (o.norm_pix_loss) src << "    return errors, torch.where(errors >= 0, errors * (var + 1e-06), errors)\n\n";
