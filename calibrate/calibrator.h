@@ -52,6 +52,9 @@ class StatisticsAudio {
   // Audio `index` of the statistics set of calibration seed `seed`:
   // DeriveSeed(seed, "statistics", index).
   TestAudio Make(int64_t seed, int index) const;
+  // The training recordings' pools (the dense AE trains on mixes of them).
+  const AudioPool& uav_pool() const { return uav_; }
+  const AudioPool& ambience_pool() const { return amb_; }
   static constexpr const char* kSeedRule = "DeriveSeed(seed, \"statistics\", i), victim-free, the model's training recordings";
 
  private:

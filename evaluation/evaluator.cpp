@@ -353,21 +353,20 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
     std::vector<std::string> baseline_names = request.baselines ? eval.baselines : std::vector<std::string>{};
     std::vector<WindowDetector*> baseline_ptrs;
     json baseline_scoring = json::object();  // per baseline: candidate window AUCs on calibration audio, the chosen one
-    std::unique_ptr<AudioPool> train_uav, train_amb;
+    // The scenario's training recordings, loaded once for the dense AE: it trains on mixes of
+    // them, as the MAE did, and its normalised scores' statistics come from them.
+    std::unique_ptr<StatisticsAudio> training_audio;
     std::unique_ptr<TrainingMixer> train_mixer;
     for (const auto& name : baseline_names) {
       if (name == "band-energy") {
         detectors.push_back(std::make_unique<BandEnergyDetector>(frontend, eval.band_energy));
       } else {
-        if (!train_mixer) {  // the dense AE trains on the scenario's training recordings, as the MAE did
-          const Corpus tc = LoadManifest(first.info.manifest).ForScenario(scenario_name);
-          const auto split = SplitByRecording(tc.entries, copts.split);
-          train_uav = std::make_unique<AudioPool>(EntriesOfRole(split.train, Role::kUav), sr, copts, request.threads);
-          train_amb = std::make_unique<AudioPool>(EntriesOfRole(split.train, Role::kAmbience), sr, copts, request.threads);
+        if (!train_mixer) {
+          training_audio = std::make_unique<StatisticsAudio>(first.info, h.config.data.test_audio, request.threads);
           MixerOptions mo = h.config.data.mixer;
           mo.seed = static_cast<int64_t>(DeriveSeed(static_cast<uint64_t>(mo.seed), {HashString("dense-ae")}));
-          train_mixer = std::make_unique<TrainingMixer>(*train_uav, *train_amb, scenario, first.info.full_scale_db_spl, mo,
-                                                        frontend.ClipSamples());
+          train_mixer = std::make_unique<TrainingMixer>(training_audio->uav_pool(), training_audio->ambience_pool(), scenario,
+                                                        first.info.full_scale_db_spl, mo, frontend.ClipSamples());
         }
         detectors.push_back(std::make_unique<DenseAutoencoderDetector>(frontend, eval.dense_ae, *train_mixer, request.threads));
       }
@@ -390,10 +389,9 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
       // audio of its (and the MAE's) training recordings at the calibrator's statistics seeds.
       for (WindowDetector* b : baseline_ptrs)
         if (auto* dae = dynamic_cast<DenseAutoencoderDetector*>(b)) {
-          const StatisticsAudio stats_audio(first.info, h.config.data.test_audio, request.threads);
           std::vector<std::vector<double>> vectors;
           for (int i = 0; i < h.calibrate.statistics_audios; ++i)
-            for (auto& v : dae->ErrorVectors(stats_audio.Make(static_cast<int64_t>(cref.set.seed), i).mix, layout))
+            for (auto& v : dae->ErrorVectors(training_audio->Make(static_cast<int64_t>(cref.set.seed), i).mix, layout))
               vectors.push_back(LogErrors(v));
           dae->SetStatistics(FitErrorStatistics(vectors), first.info.model.top_k_percent);
         }
