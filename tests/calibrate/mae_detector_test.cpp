@@ -11,20 +11,14 @@
 
 #include "core/error.h"
 #include "core/rng.h"
+#include "tests/model/tiny_mae_options.h"
 #include "tests/test_util.h"
 
 namespace skyear {
 namespace {
 
 MaeOptions Tiny(const std::string& norm = "raw") {
-  MaeOptions o;
-  o.embed_dim = 32;
-  o.depth = 1;
-  o.num_heads = 2;
-  o.decoder_embed_dim = 16;
-  o.decoder_depth = 1;
-  o.decoder_num_heads = 2;
-  o.mask_ratio = 0.25;
+  MaeOptions o = test::TinyMaeOptions(0.25);
   o.score_norm = norm;
   return o;
 }

@@ -18,6 +18,17 @@ namespace {
 
 const WindowLayout kLayout{1000, 1000, 500};
 
+// A 12 s test audio without scores; with a victim at 5 m, its span [2.0, 3.5) s.
+ScoredAudio TwelveSecondAudio(bool has_victim) {
+  ScoredAudio a;
+  a.has_victim = has_victim;
+  a.height_m = has_victim ? 5.0 : 0.0;
+  a.victim_start_s = 2.0;
+  a.victim_end_s = 3.5;
+  a.duration_s = 12.0;
+  return a;
+}
+
 // Victim-free audio of `windows` windows with gamma-like scores; victim audio with a
 // raised score in windows 4-6 (the span [2.0, 3.5) s).
 std::vector<ScoredAudio> MakeSet(int victim_free, int victims, double lift, uint64_t seed) {
@@ -25,12 +36,7 @@ std::vector<ScoredAudio> MakeSet(int victim_free, int victims, double lift, uint
   std::vector<ScoredAudio> set;
   auto noise = [&] { return 0.5 + rng.Uniform(0, 1) * rng.Uniform(0, 1); };
   for (int i = 0; i < victim_free + victims; ++i) {
-    ScoredAudio a;
-    a.has_victim = i >= victim_free;
-    a.height_m = a.has_victim ? 5.0 : 0.0;
-    a.victim_start_s = 2.0;
-    a.victim_end_s = 3.5;
-    a.duration_s = 12.0;
+    ScoredAudio a = TwelveSecondAudio(i >= victim_free);
     for (int w = 0; w < 22; ++w) a.window_scores.push_back(noise() + (a.has_victim && w >= 4 && w <= 6 ? lift : 0.0));
     set.push_back(a);
   }
@@ -78,12 +84,7 @@ TEST(ThresholdPolicyTest, MaxBalancedAccuracySeparatesSeparableSets) {
 std::vector<ScoredAudio> PlantedSet(int victim_free) {
   std::vector<ScoredAudio> set;
   for (int i = 0; i < victim_free + 2; ++i) {
-    ScoredAudio a;
-    a.has_victim = i >= victim_free;
-    a.height_m = a.has_victim ? 5.0 : 0.0;
-    a.victim_start_s = 2.0;
-    a.victim_end_s = 3.5;
-    a.duration_s = 12.0;
+    ScoredAudio a = TwelveSecondAudio(i >= victim_free);
     a.window_scores.assign(22, 0.1);
     if (a.has_victim)
       for (int w = 4; w <= 6; ++w) a.window_scores[w] = 0.3;

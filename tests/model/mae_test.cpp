@@ -18,22 +18,13 @@
 
 #include "core/error.h"
 #include "frontend/patchify.h"
+#include "tests/model/tiny_mae_options.h"
 #include "tests/test_util.h"
 
 namespace skyear {
 namespace {
 
-MaeOptions Tiny(double rho) {
-  MaeOptions o;
-  o.embed_dim = 32;
-  o.depth = 1;
-  o.num_heads = 2;
-  o.decoder_embed_dim = 16;
-  o.decoder_depth = 1;
-  o.decoder_num_heads = 2;
-  o.mask_ratio = rho;
-  return o;
-}
+MaeOptions Tiny(double rho) { return test::TinyMaeOptions(rho); }
 
 const PatchGrid kGrid = PatchGrid::From(FrontendOptions{}, PatchOptions{});  // 8 x 12 patches of 8 x 8
 
