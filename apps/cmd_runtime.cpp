@@ -66,7 +66,7 @@ void RegisterRuntimeCommands(CLI::App& app, GlobalOptions& global) {
     std::vector<SentinelTrigger> triggers;
     auto emit = [&](std::vector<SentinelTrigger> ts) {
       for (auto& t : ts) {
-        nlohmann::json j = {{"type", "trigger"}, {"t_trig", t.t_trig}, {"d_re", t.d_re}, {"d_th", t.d_th},
+        nlohmann::json j = {{"type", "trigger"}, {"t_trig", t.t_trig}, {"d_re", t.d_re}, {"score", t.score}, {"d_th", t.d_th},
                             {"clip_start_s", t.clip_start_s}, {"clip_end_s", t.clip_end_s}};
         std::cout << j.dump() << "\n";
         if (triggers.size() >= 3) t.logmel.clear();  // only the first triggers are plotted
@@ -93,6 +93,7 @@ void RegisterRuntimeCommands(CLI::App& app, GlobalOptions& global) {
                         {"model", d.model},
                         {"scenario", model.metadata().scenario},
                         {"d_th", sentinel.threshold()},
+                        {"adaptive", sentinel.adaptive().Describe()},
                         {"hop_s", d.hop},
                         {"refractory_s", d.refractory},
                         {"confirm", std::to_string(d.confirm_k) + "-of-" + std::to_string(d.confirm_n)},
@@ -127,8 +128,13 @@ void RegisterRuntimeCommands(CLI::App& app, GlobalOptions& global) {
     frontend.ComputeClip(wave.data(), clip.data_ptr<float>());
     const double d_re = model.Score(clip)[0].item<double>();
     std::printf("%.6f\n", d_re);
-    std::fprintf(stderr, "score: D_re %.6f, D_th %.6f (%s) for the first %.2f s of %s\n", d_re, model.metadata().threshold,
-                 d_re > model.metadata().threshold ? "above: victim-like" : "below", f.ClipSeconds(), score_input.c_str());
+    if (model.metadata().adaptive.enabled())  // one clip has no background before it to be measured against
+      std::fprintf(stderr, "score: D_re %.6f for the first %.2f s of %s; D_th %.6f applies to the adaptive score (%s), "
+                   "which needs a stream: use `skyear detect`\n", d_re, f.ClipSeconds(), score_input.c_str(),
+                   model.metadata().threshold, model.metadata().adaptive.Describe().c_str());
+    else
+      std::fprintf(stderr, "score: D_re %.6f, D_th %.6f (%s) for the first %.2f s of %s\n", d_re, model.metadata().threshold,
+                   d_re > model.metadata().threshold ? "above: victim-like" : "below", f.ClipSeconds(), score_input.c_str());
   });
 }
 

@@ -14,6 +14,7 @@ namespace fs = std::filesystem;
 void AudioSetSpec::Validate() const {
   if (victim_free < 1) throw ConfigError(purpose + " set: expected >= 1 victim-free audio, got " + std::to_string(victim_free));
   if (victims_per_height < 0) throw ConfigError(purpose + " set: negative victim count");
+  if (lead_in_windows < 0) throw ConfigError(purpose + " set: negative lead-in");
   for (double h : heights_m)
     if (!(h > 0)) throw ConfigError(purpose + " set: heights must be > 0 m, got " + std::to_string(h));
   if (!heights_m.empty() && !snr_db.empty())
@@ -139,6 +140,10 @@ std::vector<std::vector<ScoredAudio>> ScoreAudioSet(const TestAudioGenerator& ge
                                                     const std::vector<WindowDetector*>& detectors,
                                                     const WindowLayout& layout) {
   spec.Validate();
+  if (generator.lead_in_samples() != LeadInSamples(spec.lead_in_windows, layout))
+    throw ConfigError(spec.purpose + " set: " + std::to_string(spec.lead_in_windows) + " lead-in windows (" +
+                      std::to_string(LeadInSamples(spec.lead_in_windows, layout)) + " samples), the test-audio generator makes " +
+                      std::to_string(generator.lead_in_samples()));
   const std::vector<AudioSetItem> items = AudioSetItems(spec);
   size_t outputs = 0;
   for (auto* d : detectors) outputs += d->outputs().size();
@@ -157,10 +162,27 @@ std::vector<std::vector<ScoredAudio>> ScoreAudioSet(const TestAudioGenerator& ge
     a.snr_db = t.snr_db;
     a.duration_s = static_cast<double>(t.mix.size()) / t.sample_rate;
     a.victim_files = t.victim_files;
+    // With a lead-in, the lead-in and the audio are scored as one stream, so the lead-in's
+    // windows lie on the audio's hop grid and the last of them run into the audio.
+    const int64_t lead = static_cast<int64_t>(t.lead_in.size());
+    if (lead % layout.hop_samples != 0)
+      throw ConfigError("test audio: a lead-in of " + std::to_string(lead) + " samples is not a whole number of hops (" +
+                        std::to_string(layout.hop_samples) + " samples)");
+    const size_t lead_windows = static_cast<size_t>(lead / layout.hop_samples);
+    std::vector<float> stream;
+    if (lead > 0) {
+      stream.reserve(t.lead_in.size() + t.mix.size());
+      stream.insert(stream.end(), t.lead_in.begin(), t.lead_in.end());
+      stream.insert(stream.end(), t.mix.begin(), t.mix.end());
+    }
     size_t k = 0;
     for (auto* d : detectors)
-      for (auto& scores : d->ScoreWindowOutputs(t.mix, layout)) {
+      for (auto& scores : d->ScoreWindowOutputs(lead > 0 ? stream : t.mix, layout)) {
         ScoredAudio scored = a;
+        if (lead > 0) {
+          scored.lead_in_scores.assign(scores.begin(), scores.begin() + static_cast<std::ptrdiff_t>(lead_windows));
+          scores.erase(scores.begin(), scores.begin() + static_cast<std::ptrdiff_t>(lead_windows));
+        }
         scored.window_scores = std::move(scores);
         out[k++].push_back(std::move(scored));
       }

@@ -30,6 +30,9 @@ struct AudioSetSpec {
   // SNR mode (evaluation's --snr-db): victim audios at these victim-span SNRs (dB), the
   // victim scaled to the SNR instead of attenuated for a height; heights_m must be empty.
   std::vector<double> snr_db = {};
+  // Windows of background before every audio (a lead-in, for background-adaptive scores;
+  // LeadInSamples gives its length), 0 for none.
+  int lead_in_windows = 0;
 
   // counts >= 1 (victim-free) and >= 0 (victims), heights > 0, SNRs finite and distinct,
   // not both heights and SNRs

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "calibrate/threshold_policy.h"
+#include "runtime/adaptive_score.h"
 
 namespace skyear {
 
@@ -39,6 +40,12 @@ struct CalibrateOptions {
   // sound left visible to reconstruct it from.
   std::vector<double> score_mask_ratios = {};
   int statistics_audios = 50;
+  // Background-adaptive scores (runtime/adaptive_score.h), each a candidate with every
+  // scoring above (and with the baselines' in evaluation): none, the score as is; cfar, the
+  // score against the median and spread of the windows before it. With cfar among them every
+  // test audio is preceded by cfar's warm-up of its own background (a lead-in).
+  std::vector<std::string> adaptive_modes = {"none", "cfar"};
+  CfarOptions cfar;
   int64_t seed = 0;
   int batch_size = 64;               // windows per MAE call
 
@@ -58,10 +65,16 @@ struct CalibrateOptions {
     v("score_norms", score_norms);
     v("score_mask_ratios", score_mask_ratios);
     v("statistics_audios", statistics_audios);
+    v("adaptive_modes", adaptive_modes);
+    v("cfar", cfar);
     v("seed", seed);
     v("batch_size", batch_size);
   }
   void Validate() const;
+  // The adaptive score of mode `mode` with this section's cfar options.
+  AdaptiveScoreOptions Adaptive(const std::string& mode) const { return {mode, cfar}; }
+  // The most warm-up windows any candidate needs (the set's lead-in).
+  int LeadInWindows() const;
 };
 
 }  // namespace skyear

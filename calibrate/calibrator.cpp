@@ -55,7 +55,16 @@ void CalibrateOptions::Validate() const {
     if (!std::isfinite(v)) throw ConfigError("calibrate.snr_db: expected finite SNRs in dB");
   if (statistics_audios < 1)
     throw ConfigError("calibrate.statistics_audios: expected >= 1, got " + std::to_string(statistics_audios));
+  if (adaptive_modes.empty()) throw ConfigError("calibrate.adaptive_modes: expected at least one of none, cfar");
+  for (const auto& m : adaptive_modes) RequireOneOf(m, {"none", "cfar"}, "calibrate.adaptive_modes");
+  cfar.Validate("calibrate.cfar");
   if (batch_size < 1) throw ConfigError("calibrate.batch_size: expected >= 1");
+}
+
+int CalibrateOptions::LeadInWindows() const {
+  int windows = 0;
+  for (const auto& m : adaptive_modes) windows = std::max(windows, Adaptive(m).warmup_windows());
+  return windows;
 }
 
 HarnessConfig LoadHarnessConfig(const fs::path& file, const std::vector<std::string>& overrides) {
@@ -250,14 +259,13 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
                uav.size(), amb.size(), shares.evaluation.uav.size(), shares.evaluation.ambience.size(), victims.size());
   const AudioPool uav_pool(uav, sr, model.corpus, request.threads), amb_pool(amb, sr, model.corpus, request.threads);
   const AudioPool victim_pool(victims, sr, model.corpus, request.threads);
-  const TestAudioGenerator generator(uav_pool, amb_pool, victim_pool, model.scenario, model.full_scale_db_spl,
-                                     h.config.data.test_audio);
-
   const bool snr_mode = !o.snr_db.empty();
   AudioSetSpec spec{"calibration", static_cast<uint64_t>(o.seed), snr_mode ? std::vector<double>{} : model.scenario.heights_m,
-                    o.victims_per_height, o.victim_free, o.snr_db};
+                    o.victims_per_height, o.victim_free, o.snr_db, o.LeadInWindows()};
   spec.Validate();
   const WindowLayout layout{sr, model.frontend.ClipSamples(), std::max<int64_t>(1, std::llround(o.hop_seconds * sr))};
+  const TestAudioGenerator generator(uav_pool, amb_pool, victim_pool, model.scenario, model.full_scale_db_spl,
+                                     h.config.data.test_audio, LeadInSamples(spec.lead_in_windows, layout));
   // One detector per score masking ratio x mode, each giving every score space x norm from
   // the same passes; the normalised norms need victim-free statistics of its error maps.
   std::vector<std::unique_ptr<MaeDetector>> detectors;
@@ -305,22 +313,28 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
                ratios.size(), o.score_modes.size(), o.hop_seconds);
   const auto sets = ScoreAudioSet(generator, spec, pointers, layout);
 
-  // Scoring by window-level AUC.
+  // Scoring by window-level AUC, every candidate with every adaptive mode.
   json candidate_auc = json::object();
   size_t best = 0;
+  std::string best_adaptive;
+  std::vector<ScoredAudio> set;
   double best_auc = -1;
-  for (size_t d = 0; d < sets.size(); ++d) {
-    std::vector<double> sc;
-    std::vector<int> l;
-    WindowLabels(sets[d], layout, o.window_overlap, &sc, &l);
-    const double auc = RocAuc(sc, l);
-    candidate_auc[candidate_name(candidates[d])] = auc;
-    if (auc > best_auc) {
-      best_auc = auc;
-      best = d;
+  for (size_t d = 0; d < sets.size(); ++d)
+    for (const auto& adaptive_mode : o.adaptive_modes) {
+      std::vector<ScoredAudio> adapted = WithAdaptiveScores(sets[d], o.Adaptive(adaptive_mode));
+      std::vector<double> sc;
+      std::vector<int> l;
+      WindowLabels(adapted, layout, o.window_overlap, &sc, &l);
+      const double auc = RocAuc(sc, l);
+      candidate_auc[candidate_name(candidates[d]) + AdaptiveSuffix(adaptive_mode)] = auc;
+      if (auc > best_auc) {
+        best_auc = auc;
+        best = d;
+        best_adaptive = adaptive_mode;
+        set = std::move(adapted);
+      }
     }
-  }
-  const auto& set = sets[best];
+  const AdaptiveScoreOptions adaptive = o.Adaptive(best_adaptive);
   const std::string mode = candidates[best].mode, space = candidates[best].scoring.space, norm = candidates[best].scoring.norm;
   const double score_ratio = candidates[best].ratio;
   const ThresholdChoice choice = ChooseThreshold(set, layout, o.threshold);
@@ -347,7 +361,9 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
   j["score_mode"] = mode;
   j["score_space"] = space;
   j["score_norm"] = norm;
-  j["scoring_auc"] = candidate_auc;  // window AUC of every ([rho/]mode/space/norm) candidate
+  j["scoring_auc"] = candidate_auc;  // window AUC of every ([rho/]mode/space/norm[+adaptive]) candidate
+  j["adaptive"] = AdaptiveToJson(adaptive);
+  j["adaptive_candidates"] = o.adaptive_modes;
   if (norm != "raw") {
     const ErrorStatistics& st = statistics.at(candidates[best].detector).at(candidates[best].scoring.statistics_key());
     j["score_statistics"] = st.ToJson();
@@ -385,6 +401,7 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
                  {"negative_windows", m.negative_windows}};
   j["set"] = {{"purpose", spec.purpose},        {"seed", o.seed},
               {"heights_m", spec.heights_m},     {"snr_db", spec.snr_db},
+              {"lead_in_windows", spec.lead_in_windows},
               {"victims_per_height", spec.victims_per_height},
               {"victim_free", spec.victim_free}, {"hop_seconds", o.hop_seconds},
               {"window_overlap", o.window_overlap}, {"victim_fraction", o.victim_fraction},
@@ -423,12 +440,13 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
        << request.config_file.string() << "; seed " << o.seed << "; ";
   if (snr_mode) prov << "victims scaled to span SNRs (no propagation law)";
   else prov << model.scenario.propagation.law << " law, alpha " << model.scenario.propagation.alpha;
+  if (spec.lead_in_windows > 0) prov << "; every audio after a lead-in of " << spec.lead_in_windows << " windows of its background";
   WriteScores(scores_file, set, layout, o.window_overlap, prov.str());
   try {
     WriteCalibrationPlot(png, set, layout, choice.threshold, o.window_overlap,
                          model.scenario.name + ", rho " + Fixed(model.model.mask_ratio, 3) + " (scored at " + Fixed(score_ratio, 2) +
-                             "), " + mode + " masks, " + space + " space, " + norm + " norm, D_{th} " +
-                             Fixed(choice.threshold));
+                             "), " + mode + " masks, " + space + " space, " + norm + " norm" +
+                             (adaptive.enabled() ? ", " + adaptive.mode : std::string()) + ", D_{th} " + Fixed(choice.threshold));
   } catch (const OutputError& e) {
     spdlog::warn("calibrate: no plot ({})", e.what());
   }
@@ -439,7 +457,7 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
   std::ostringstream s;
   s << prov.str() << "\n"
     << "scoring " << mode << " masks at rho " << Fixed(score_ratio, 2) << ", " << space << " space, " << norm
-    << " norm (window AUC";
+    << " norm, adaptive " << adaptive.Describe() << " (window AUC";
   for (auto it = candidate_auc.begin(); it != candidate_auc.end(); ++it) s << " " << it.key() << " " << Fixed(it.value());
   s << "), policy " << choice.policy << ": " << choice.detail << "\n"
     << "D_th " << Fixed(choice.threshold) << "  AUC " << Fixed(m.auc) << "  pAUC(" << o.pauc_max_fpr << ") " << Fixed(m.pauc)
@@ -484,6 +502,11 @@ CalibrationRecord ReadCalibration(const fs::path& file) {
       key = "score_statistics";
       r.statistics = ErrorStatistics::FromJson(j.at(key), file.string());
     }
+    // Older records predate the adaptive scores: the score as is, and only that candidate.
+    key = "adaptive";
+    if (j.contains(key)) r.adaptive = AdaptiveFromJson(j.at(key), file.string());
+    key = "adaptive_candidates", r.adaptive_candidates = j.value(key, std::vector<std::string>{"none"});
+    for (const auto& m : r.adaptive_candidates) RequireOneOf(m, {"none", "cfar"}, file.string() + ": adaptive_candidates");
     key = "policy", r.policy = j.at(key);
     key = "mask_ratio", r.mask_ratio = j.at(key);
     key = "score_mask_ratio", r.score_mask_ratio = j.value(key, r.mask_ratio);
@@ -498,6 +521,7 @@ CalibrationRecord ReadCalibration(const fs::path& file) {
     r.set.seed = s.at("seed").get<int64_t>();
     r.set.heights_m = s.at("heights_m").get<std::vector<double>>();
     r.set.snr_db = s.value("snr_db", std::vector<double>{});
+    r.set.lead_in_windows = s.value("lead_in_windows", 0);
     r.set.victims_per_height = s.at("victims_per_height");
     r.set.victim_free = s.at("victim_free");
     r.hop_seconds = s.at("hop_seconds");
@@ -511,6 +535,12 @@ CalibrationRecord ReadCalibration(const fs::path& file) {
     throw InputError(file.string() + ": key '" + key + "' missing or malformed (" + e.what() + ")");
   }
   if (!std::isfinite(r.threshold)) throw InputError(file.string() + ": threshold is not a finite number");
+  int needed = 0;
+  for (const auto& m : r.adaptive_candidates) needed = std::max(needed, AdaptiveScoreOptions{m, r.adaptive.cfar}.warmup_windows());
+  if (r.set.lead_in_windows < std::max(needed, r.adaptive.warmup_windows()))
+    throw InputError(file.string() + ": set.lead_in_windows " + std::to_string(r.set.lead_in_windows) +
+                     " is shorter than the adaptive scores' warm-up of " + std::to_string(std::max(needed, r.adaptive.warmup_windows())) +
+                     " windows");
   return r;
 }
 

@@ -81,6 +81,8 @@ struct CalibrationRecord {
   std::filesystem::path checkpoint;  // the weights folder it calibrated
   std::string config_hash, scenario, score_mode, score_space, policy;
   std::string score_norm = "raw";  // raw | zscore | mahalanobis
+  AdaptiveScoreOptions adaptive;   // the chosen adaptive score (mode none before the key existed)
+  std::vector<std::string> adaptive_candidates = {"none"};  // the modes calibration chose from (the baselines' too)
   ErrorStatistics statistics;      // of the chosen scoring (empty for raw)
   std::string manifest;  // the corpus the calibration audio was built from
   double mask_ratio = 0, threshold = 0;  // the training rho

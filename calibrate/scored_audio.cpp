@@ -4,7 +4,22 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/error.h"
+
 namespace skyear {
+
+std::vector<ScoredAudio> WithAdaptiveScores(const std::vector<ScoredAudio>& audios, const AdaptiveScoreOptions& adaptive) {
+  if (!adaptive.enabled()) return audios;
+  std::vector<ScoredAudio> out = audios;
+  for (auto& a : out) {
+    if (static_cast<int>(a.lead_in_scores.size()) < adaptive.warmup_windows())
+      throw ConfigError("adaptive score " + adaptive.Describe() + ": test audio seed " + std::to_string(a.seed) + " has " +
+                        std::to_string(a.lead_in_scores.size()) + " lead-in windows, the score needs " +
+                        std::to_string(adaptive.warmup_windows()) + " (make the set with a lead-in of that many hops)");
+    a.window_scores = AdaptScores(a.lead_in_scores, a.window_scores, adaptive);
+  }
+  return out;
+}
 
 double VictimOverlapSeconds(const ScoredAudio& audio, const WindowLayout& layout, int64_t w) {
   if (!audio.has_victim) return 0.0;

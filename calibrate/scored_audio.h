@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "runtime/adaptive_score.h"
+
 namespace skyear {
 
 // Sliding clips over a waveform: window w covers samples [w * hop, w * hop + clip).
@@ -32,10 +34,23 @@ struct ScoredAudio {
   double duration_s = 0.0;
   std::vector<std::string> victim_files;
   std::vector<double> window_scores;
+  // The windows of the lead-in (the background just before the audio, on the same hop
+  // grid), for a background-adaptive score; empty without one. Never counted as audio.
+  std::vector<double> lead_in_scores;
 };
 
 // Seconds of window w that fall inside the audio's victim span.
 double VictimOverlapSeconds(const ScoredAudio& audio, const WindowLayout& layout, int64_t w);
+
+// The lead-in of `windows` windows before an audio's first one (a background-adaptive
+// score's warm-up), on the layout's hop grid.
+inline int64_t LeadInSamples(int windows, const WindowLayout& layout) { return windows * layout.hop_samples; }
+
+// The audios with their window scores replaced by the adaptive scores (each audio's
+// lead-in windows first, as one stream); mode none returns them unchanged. Throws
+// ConfigError when an audio's lead-in is shorter than the warm-up, which would leave
+// windows without a score.
+std::vector<ScoredAudio> WithAdaptiveScores(const std::vector<ScoredAudio>& audios, const AdaptiveScoreOptions& adaptive);
 
 // The audio's score for detection: victim audio, the max over windows that overlap the
 // victim span (a trigger elsewhere does not find the victim); victim-free audio, the max

@@ -34,14 +34,16 @@ double SpanSnrDb(const std::vector<float>& a, const std::vector<float>& b, int64
 
 TestAudioGenerator::TestAudioGenerator(const AudioPool& uav, const AudioPool& ambience, const AudioPool& victims,
                                        const ScenarioConfig& scenario, double full_scale_db_spl,
-                                       const TestAudioOptions& options)
+                                       const TestAudioOptions& options, int64_t lead_in_samples)
     : uav_(uav),
       ambience_(ambience),
       victims_(victims),
       scenario_(scenario),
       full_scale_db_spl_(full_scale_db_spl),
-      options_(options) {
+      options_(options),
+      lead_in_samples_(lead_in_samples) {
   options_.Validate();
+  if (lead_in_samples_ < 0) throw ConfigError("test audio: negative lead-in");
   scenario_.Validate();
   if (uav_.empty()) throw InputError("test audio: no UAV recordings");
   if (ambience_.empty()) throw InputError("test audio: no ambience recordings for scenario " + scenario.name);
@@ -99,9 +101,15 @@ TestAudio TestAudioGenerator::MakeScaled(uint64_t seed, bool with_victim, double
   const double j = options_.level_jitter_db;
   const double uav_db = scenario_.levels.uav_db_spl + (j > 0 ? rng.Uniform(-j, j) : 0.0);
   const double amb_db = scenario_.levels.ambience_db_spl + (j > 0 ? rng.Uniform(-j, j) : 0.0);
-  t.background = uav_.DrawSegment(rng, total, uav_db, full_scale_db_spl_);
-  const auto amb = ambience_.DrawSegment(rng, total, amb_db, full_scale_db_spl_);
-  for (int64_t i = 0; i < total; ++i) t.background[i] += amb[i];
+  // One continuous background for the lead-in and the audio.
+  const int64_t lead = lead_in_samples_;
+  t.background = uav_.DrawSegment(rng, lead + total, uav_db, full_scale_db_spl_);
+  const auto amb = ambience_.DrawSegment(rng, lead + total, amb_db, full_scale_db_spl_);
+  for (int64_t i = 0; i < lead + total; ++i) t.background[i] += amb[i];
+  if (lead > 0) {
+    t.lead_in.assign(t.background.begin(), t.background.begin() + lead);
+    t.background.erase(t.background.begin(), t.background.begin() + lead);
+  }
   t.victim.assign(total, 0.0f);
   if (with_victim) {
     if (victims_.size() < 2)

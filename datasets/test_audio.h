@@ -8,6 +8,11 @@
 // the victim is scaled so that its victim-span SNR (SpanSnrDb) equals the asked value
 // instead of being attenuated for a distance; no propagation law is involved and
 // distance_m is NaN.
+//
+// Lead-in: a generator built with lead_in_samples > 0 draws that much more background first
+// and returns it as `lead_in`, the victim-free stretch the same flight heard just before the
+// audio (a background-adaptive score measures each window against the windows before it);
+// the audio itself and its victim are as before. Without a lead-in every draw is unchanged.
 #pragma once
 
 #include <cmath>
@@ -45,6 +50,7 @@ struct TestAudio {
   std::vector<float> mix;         // background + victim
   std::vector<float> background;  // UAV + ambience
   std::vector<float> victim;      // attenuated victim, zero outside its span
+  std::vector<float> lead_in;     // the background just before `mix` (empty without a lead-in)
   int sample_rate = 0;
   bool has_victim = false;
   double victim_start_s = 0.0;
@@ -64,7 +70,9 @@ class TestAudioGenerator {
  public:
   // `victims` may be empty when only victim-free audio is made. Pools must outlive this.
   TestAudioGenerator(const AudioPool& uav, const AudioPool& ambience, const AudioPool& victims,
-                     const ScenarioConfig& scenario, double full_scale_db_spl, const TestAudioOptions& options);
+                     const ScenarioConfig& scenario, double full_scale_db_spl, const TestAudioOptions& options,
+                     int64_t lead_in_samples = 0);
+  int64_t lead_in_samples() const { return lead_in_samples_; }
 
   // Deterministic per seed. Throws if a victim is asked for and the victim pool has fewer
   // than two recordings (clips must come from different recordings).
@@ -88,6 +96,7 @@ class TestAudioGenerator {
   ScenarioConfig scenario_;
   double full_scale_db_spl_;
   TestAudioOptions options_;
+  int64_t lead_in_samples_ = 0;
 };
 
 }  // namespace skyear

@@ -329,15 +329,23 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
                  bg.uav.size(), bg.ambience.size(), victims.size());
     const AudioPool uav(bg.uav, sr, copts, request.threads), amb(bg.ambience, sr, copts, request.threads);
     const AudioPool victim_pool(victims, sr, copts, request.threads);
-    const TestAudioGenerator generator(uav, amb, victim_pool, scenario, first.info.full_scale_db_spl, h.config.data.test_audio);
+    // Every audio follows the lead-in that calibration's adaptive candidates needed.
+    const CalibrationRecord& cref = first.calib;
+    const WindowLayout layout{sr, frontend.ClipSamples(), std::max<int64_t>(1, std::llround(cref.hop_seconds * sr))};
+    for (const auto& m : models)
+      if (m.calib.set.lead_in_windows != cref.set.lead_in_windows)
+        throw InputError(m.calib.file.string() + ": calibrated after a lead-in of " + std::to_string(m.calib.set.lead_in_windows) +
+                         " windows, " + cref.file.string() + " after " + std::to_string(cref.set.lead_in_windows) +
+                         "; recalibrate with the same calibrate.adaptive_modes");
+    const TestAudioGenerator generator(uav, amb, victim_pool, scenario, first.info.full_scale_db_spl, h.config.data.test_audio,
+                                       LeadInSamples(cref.set.lead_in_windows, layout));
     std::map<std::string, std::string> canonical;
     for (const auto& v : victims) canonical[v.file] = CanonicalFile(v);
 
     // Detectors: each model at its calibrated score mode, then the baselines.
-    const CalibrationRecord& cref = first.calib;
-    const WindowLayout layout{sr, frontend.ClipSamples(), std::max<int64_t>(1, std::llround(cref.hop_seconds * sr))};
     std::vector<std::unique_ptr<WindowDetector>> detectors;
     std::vector<double> thresholds;
+    std::vector<AdaptiveScoreOptions> adaptives;  // per detector: the adaptive score its threshold was set on
     for (const auto& m : models) {
       if (std::llround(m.calib.hop_seconds * sr) != layout.hop_samples)
         throw InputError(m.calib.file.string() + ": calibrated with hop " + Num(m.calib.hop_seconds, 3) + " s, " +
@@ -349,6 +357,7 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
         mae->SetStatistics(MaeScoring{m.calib.score_space, m.calib.score_norm}.statistics_key(), m.calib.statistics);
       detectors.push_back(std::move(mae));
       thresholds.push_back(m.calib.threshold);
+      adaptives.push_back(m.calib.adaptive);
     }
     std::vector<std::string> baseline_names = request.baselines ? eval.baselines : std::vector<std::string>{};
     std::vector<WindowDetector*> baseline_ptrs;
@@ -384,7 +393,8 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
         throw InputError(calib_manifest + ": the recordings " + cref.file.string() + " lists are no longer in the corpus");
       const AudioPool cu(cuav, sr, copts, request.threads), ca(camb, sr, copts, request.threads);
       const AudioPool cv(cvict, sr, copts, request.threads);
-      const TestAudioGenerator cgen(cu, ca, cv, scenario, first.info.full_scale_db_spl, h.config.data.test_audio);
+      const TestAudioGenerator cgen(cu, ca, cv, scenario, first.info.full_scale_db_spl, h.config.data.test_audio,
+                                    LeadInSamples(cref.set.lead_in_windows, layout));
       // The dense AE is offered the MAE's normalised scorings, against statistics of victim-free
       // audio of its (and the MAE's) training recordings at the calibrator's statistics seeds.
       for (WindowDetector* b : baseline_ptrs)
@@ -401,37 +411,46 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
       size_t next_set = 0;
       for (WindowDetector* b : baseline_ptrs) {
         const size_t outputs = b->outputs().size();
+        // The MAE's adaptive candidates with each of the baseline's scorings.
         size_t best = next_set;
         double best_auc = -1;
+        AdaptiveScoreOptions best_adaptive;
+        std::vector<ScoredAudio> best_set;
         json candidates = json::object();
-        for (size_t k = next_set; k < next_set + outputs; ++k) {
-          std::vector<double> sc;
-          std::vector<int> l;
-          WindowLabels(csets[k], layout, cref.window_overlap, &sc, &l);
-          const double auc = RocAuc(sc, l);
-          candidates[b->outputs()[k - next_set]] = auc;
-          if (auc > best_auc) best_auc = auc, best = k;
-        }
+        for (size_t k = next_set; k < next_set + outputs; ++k)
+          for (const auto& adaptive_mode : cref.adaptive_candidates) {
+            const AdaptiveScoreOptions adaptive{adaptive_mode, cref.adaptive.cfar};
+            std::vector<ScoredAudio> adapted = WithAdaptiveScores(csets[k], adaptive);
+            std::vector<double> sc;
+            std::vector<int> l;
+            WindowLabels(adapted, layout, cref.window_overlap, &sc, &l);
+            const double auc = RocAuc(sc, l);
+            candidates[b->outputs()[k - next_set] + AdaptiveSuffix(adaptive_mode)] = auc;
+            if (auc > best_auc) best_auc = auc, best = k, best_adaptive = adaptive, best_set = std::move(adapted);
+          }
         const std::string chosen = b->outputs()[best - next_set];
-        baseline_scoring[b->name()] = {{"scoring_auc", candidates}, {"chosen", chosen}};
+        baseline_scoring[b->name()] = {{"scoring_auc", candidates}, {"chosen", chosen + AdaptiveSuffix(best_adaptive.mode)},
+                                       {"adaptive", AdaptiveToJson(best_adaptive)}};
         if (auto* dae = dynamic_cast<DenseAutoencoderDetector*>(b)) {
           const size_t slash = chosen.find('/');
           dae->ChooseScoring(slash == std::string::npos ? "raw" : chosen.substr(slash + 1));
         }
-        thresholds.push_back(ChooseThreshold(csets[best], layout, cref.threshold_options).threshold);
+        thresholds.push_back(ChooseThreshold(best_set, layout, cref.threshold_options).threshold);
+        adaptives.push_back(best_adaptive);
         next_set += outputs;
       }
     }
 
     AudioSetSpec spec{"evaluation", static_cast<uint64_t>(eval.seed),
                       snr_mode ? std::vector<double>{} : request.heights_m.empty() ? scenario.heights_m : request.heights_m,
-                      eval.count, eval.count, snrs};
+                      eval.count, eval.count, snrs, cref.set.lead_in_windows};
     if (!snr_mode) heights_used += (heights_used.empty() ? "" : ", ") + scenario_name + " " + List(spec.heights_m, "m");
     const std::vector<AudioSetItem> items = AudioSetItems(spec);
     std::vector<WindowDetector*> all;
     for (auto& d : detectors) all.push_back(d.get());
     spdlog::info("evaluate {}: {} test audios x {} detectors", scenario_name, spec.total(), all.size());
-    const auto sets = ScoreAudioSet(generator, spec, all, layout);
+    auto sets = ScoreAudioSet(generator, spec, all, layout);
+    for (size_t d = 0; d < sets.size(); ++d) sets[d] = WithAdaptiveScores(sets[d], adaptives.at(d));
 
     json sj;
     sj["models"] = json::array();
@@ -444,7 +463,8 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
                  {"detection_rate", m.counts.detection_rate()}, {"false_alarm_rate", m.counts.false_alarm_rate()},
                  {"false_alarms_per_hour", m.counts.false_alarms_per_hour()}, {"balanced_accuracy", m.counts.balanced_accuracy()},
                  {"false_alarm_events", m.counts.false_alarm_events},
-                 {"victim_free_hours", m.counts.victim_free_seconds / 3600.0}};
+                 {"victim_free_hours", m.counts.victim_free_seconds / 3600.0},
+                 {"adaptive", AdaptiveToJson(adaptives[d])}};
       if (snr_mode) {
         const auto by_snr = MeasureBySnr(sets[d], items, snrs, layout, thresholds[d], cref.window_overlap, cref.pauc_max_fpr);
         std::vector<std::pair<double, double>> curve;
@@ -493,6 +513,7 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
     else
       sj["heights_m"] = spec.heights_m;
     sj["policy"] = cref.policy;
+    sj["lead_in_windows"] = cref.set.lead_in_windows;  // background windows before every audio (adaptive scores)
     if (snr_mode)  // the victim is scaled to each SNR: the scenario's law plays no part
       sj["propagation"] = {{"law", "none"}, {"note", kSnrModeNote}, {"scenario_law", scenario.propagation.law},
                            {"scenario_alpha", scenario.propagation.alpha}};

@@ -108,6 +108,8 @@ ExportResult ExportModel(const ExportRequest& request) {
   meta["score_space"] = calib.score_space;
   meta["score_norm"] = calib.score_norm;  // the statistics are the frozen score_center/scale/precision
   meta["threshold"] = calib.threshold;
+  // The Sentinel compares D_th with this adaptive score of D_re, as calibration did.
+  meta["adaptive"] = AdaptiveToJson(calib.adaptive);
   meta["config_hash"] = info.state.config_hash;
   meta["norm_mean"] = info.state.norm_mean;
   meta["norm_std"] = info.state.norm_std;
@@ -153,11 +155,11 @@ ExportResult ExportModel(const ExportRequest& request) {
   result.metadata_json = meta.dump(2);
   char buf[512];
   std::snprintf(buf, sizeof buf,
-                "%s (scenario %s, rho %.3f, %s masks at rho %.2f, %s space, %s norm, D_th %.4f from %s; max relative score "
-                "difference %.2g)",
+                "%s (scenario %s, rho %.3f, %s masks at rho %.2f, %s space, %s norm, adaptive %s, D_th %.4f from %s; max "
+                "relative score difference %.2g)",
                 request.out.string().c_str(), info.scenario.name.c_str(), info.model.mask_ratio, calib.score_mode.c_str(),
-                calib.score_mask_ratio,
-                calib.score_space.c_str(), calib.score_norm.c_str(), calib.threshold, calib_file.string().c_str(), diff);
+                calib.score_mask_ratio, calib.score_space.c_str(), calib.score_norm.c_str(), calib.adaptive.mode.c_str(),
+                calib.threshold, calib_file.string().c_str(), diff);
   result.describe = buf;
   return result;
 }

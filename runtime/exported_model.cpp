@@ -56,6 +56,8 @@ ExportedModel ExportedModel::Load(const fs::path& path) {
     key = "mask_ratio", m.mask_ratio = j.at(key);
     key = "top_k_percent", m.top_k_percent = j.at(key);
     key = "threshold", m.threshold = j.at(key);
+    key = "adaptive";
+    if (j.contains(key)) m.adaptive = AdaptiveFromJson(j.at(key), name + ":" + kExportMetadataFile);
     key = "norm_mean", m.norm_mean = j.at(key);
     key = "norm_std", m.norm_std = j.at(key);
     key = "patch_size", m.patch_size = j.at(key);

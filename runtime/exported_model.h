@@ -14,6 +14,7 @@
 #include <string>
 
 #include "frontend/frontend_options.h"
+#include "runtime/adaptive_score.h"
 
 namespace skyear {
 
@@ -26,6 +27,7 @@ struct ExportMetadata {
   double mask_ratio = 0, top_k_percent = 0, threshold = 0;
   double norm_mean = 0, norm_std = 1;
   int patch_size = 0;
+  AdaptiveScoreOptions adaptive;  // what D_th applies to (mode none when the key is absent: older exports)
   FrontendOptions frontend;
   std::string json;  // the whole metadata text
 };

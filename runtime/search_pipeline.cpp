@@ -43,15 +43,20 @@ void SearchOptions::Validate() const {
                       std::to_string(awake_seconds));
 }
 
+namespace {
+// An adaptive score is -inf while the Sentinel is not armed: null in JSON.
+nlohmann::json JsonScore(double score) { return std::isfinite(score) ? nlohmann::json(score) : nlohmann::json(nullptr); }
+}  // namespace
+
 std::string SearchEventJson(const SearchEvent& e) {
   nlohmann::json j;
   switch (e.type) {
     case SearchEvent::Type::kWindow:
       j = {{"type", "window"}, {"t", e.t}, {"clip_start_s", e.window.start_s}, {"clip_end_s", e.window.end_s},
-           {"d_re", e.window.d_re}};
+           {"d_re", e.window.d_re}, {"score", JsonScore(e.window.score)}};
       break;
     case SearchEvent::Type::kTrigger:
-      j = {{"type", "trigger"}, {"t_trig", e.trigger.t_trig}, {"d_re", e.trigger.d_re}, {"d_th", e.trigger.d_th},
+      j = {{"type", "trigger"}, {"t_trig", e.trigger.t_trig}, {"d_re", e.trigger.d_re}, {"score", e.trigger.score}, {"d_th", e.trigger.d_th},
            {"clip_start_s", e.trigger.clip_start_s}, {"clip_end_s", e.trigger.clip_end_s}};
       break;
     case SearchEvent::Type::kDoa: {
@@ -198,7 +203,7 @@ void SearchPipeline::RunSentinel() {
       e.type = SearchEvent::Type::kWindow;
       e.window = sentinel_.windows()[w];
       e.t = e.window.end_s;
-      const bool anomalous = e.window.d_re > sentinel_.threshold();  // the Sentinel's own rule
+      const bool anomalous = e.window.score > sentinel_.threshold();  // the Sentinel's own rule
       const bool awake = e.window.end_s <= awake_until_s_ + 1e-9;
       bool triggering = false;
       for (const auto& t : triggers) triggering = triggering || t.t_trig == e.window.end_s;

@@ -19,7 +19,7 @@ void SentinelOptions::Validate() const {
 }
 
 Sentinel::Sentinel(ExportedModel& model, const SentinelOptions& options)
-    : model_(model), options_(options), frontend_(model.metadata().frontend) {
+    : model_(model), options_(options), frontend_(model.metadata().frontend), adaptive_(model.metadata().adaptive) {
   options_.Validate();
   threshold_ = options_.threshold > 0 ? options_.threshold : model.metadata().threshold;
   model_rate_ = model.metadata().frontend.stft.sample_rate;
@@ -65,12 +65,13 @@ std::vector<SentinelTrigger> Sentinel::Decode() {
     w.start_s = static_cast<double>(start) / model_rate_;
     w.end_s = static_cast<double>(start + clip_) / model_rate_;
     w.d_re = model_.Score(clip)[0].item<double>();
+    w.score = adaptive_.Accept(w.d_re);
     windows_.push_back(w);
-    recent_.push_back(w.d_re > threshold_);
+    recent_.push_back(w.score > threshold_);
     if (static_cast<int>(recent_.size()) > options_.confirm_n) recent_.erase(recent_.begin());
     const int above = static_cast<int>(std::count(recent_.begin(), recent_.end(), true));
     if (recent_.back() && above >= options_.confirm_k && w.end_s - last_trigger_s_ >= options_.refractory_seconds) {
-      triggers.push_back({w.end_s, w.d_re, threshold_, w.start_s, w.end_s, w.index,
+      triggers.push_back({w.end_s, w.d_re, threshold_, w.score, w.start_s, w.end_s, w.index,
                           std::vector<float>(clip.data_ptr<float>(), clip.data_ptr<float>() + clip.numel())});
       last_trigger_s_ = w.end_s;
     }
@@ -93,6 +94,7 @@ void Sentinel::Reset() {
   last_trigger_s_ = -1e300;
   recent_.clear();
   windows_.clear();
+  adaptive_.Reset();
 }
 
 double Sentinel::seconds_accepted() const { return static_cast<double>(received_) / model_rate_; }

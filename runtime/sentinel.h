@@ -1,8 +1,10 @@
 // The Sentinel: the always-on single-channel detector. Mono audio at any rate is resampled
 // to the model rate, cut into 0.96 s clips every `hop_seconds`, turned into log-Mel exactly
-// as calibration did, and scored by the exported MAE; a trigger fires when D_re > D_th,
-// optionally only when k of the last n windows exceed it, and then not again within the
-// refractory period. Streaming API in the style of sherpa-onnx: AcceptWaveform() any chunk,
+// as calibration did, and scored by the exported MAE; the window's score is D_re or, when
+// calibration chose a background-adaptive score (the model's metadata says), D_re against
+// the median and spread of the windows before it (the Sentinel is then not armed for the
+// first warm-up windows of a stream). A trigger fires when the score > D_th, optionally only
+// when k of the last n windows exceed it, and then not again within the refractory period. Streaming API in the style of sherpa-onnx: AcceptWaveform() any chunk,
 // Decode() while IsReady(), InputFinished() at the end, Reset() for a new stream. The
 // scores do not depend on how the stream was chunked; memory stays flat with its length.
 #pragma once
@@ -13,6 +15,7 @@
 
 #include "audio/resample.h"
 #include "frontend/log_mel.h"
+#include "runtime/adaptive_score.h"
 #include "runtime/exported_model.h"
 
 namespace skyear {
@@ -39,11 +42,13 @@ struct SentinelWindow {
   int64_t index = 0;
   double start_s = 0, end_s = 0;  // stream time at the model rate
   double d_re = 0;
+  double score = 0;  // what D_th applies to: d_re, or its adaptive score (-inf while not armed)
 };
 
 struct SentinelTrigger {
   double t_trig = 0;  // when the Sentinel knows: the end of the triggering clip
   double d_re = 0, d_th = 0;
+  double score = 0;  // the window's score (d_re unless the score is adaptive)
   double clip_start_s = 0, clip_end_s = 0;
   int64_t window = 0;
   std::vector<float> logmel;  // the triggering clip's log-Mel, [F x T] row-major, for plots
@@ -66,6 +71,7 @@ class Sentinel {
 
   const std::vector<SentinelWindow>& windows() const { return windows_; }
   double threshold() const { return threshold_; }
+  const AdaptiveScoreOptions& adaptive() const { return adaptive_.options(); }
   int64_t hop_samples() const { return hop_; }
   int64_t clip_samples() const { return clip_; }
   // Seconds of model-rate audio accepted so far.
@@ -78,6 +84,7 @@ class Sentinel {
   SentinelOptions options_;
   LogMel frontend_;
   double threshold_;
+  AdaptiveScore adaptive_;
   int model_rate_;
   int64_t clip_, hop_;
   std::unique_ptr<StreamResampler> resampler_;

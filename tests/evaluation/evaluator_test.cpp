@@ -98,6 +98,22 @@ TEST_F(EvaluatorTest, CalibrationFileHasThresholdMetricsAndProvenance) {
   // No victim-free window fires at the threshold: 1 false alarm per hour allows none in 72 s.
   EXPECT_EQ(j["counts"]["false_alarm_events"], 0);
   EXPECT_TRUE(fs::is_regular_file(Run("desert") / "calib_scores.h5"));
+  // The default candidates: every scoring as is and as a CFAR score, every audio after a
+  // lead-in of the CFAR warm-up (16 history + 2 guard windows).
+  EXPECT_EQ(j["adaptive_candidates"], json({"none", "cfar"}));
+  EXPECT_EQ(j["set"]["lead_in_windows"], 18);
+  size_t with_cfar = 0;
+  for (auto it = j["scoring_auc"].begin(); it != j["scoring_auc"].end(); ++it) {
+    const std::string key = it.key();
+    if (key.size() > 5 && key.substr(key.size() - 5) == "+cfar") {
+      ++with_cfar;
+      EXPECT_TRUE(j["scoring_auc"].contains(key.substr(0, key.size() - 5))) << key;
+    }
+  }
+  EXPECT_EQ(2 * with_cfar, j["scoring_auc"].size()) << j["scoring_auc"].dump();
+  const std::string chosen = j["adaptive"]["mode"];
+  EXPECT_TRUE(chosen == "none" || chosen == "cfar") << chosen;
+  EXPECT_EQ(j["adaptive"]["cfar"]["history_windows"], 16);
 }
 
 // The default calibration scales its victims to span SNRs and reports each; candidate score
@@ -109,7 +125,8 @@ TEST_F(EvaluatorTest, CalibrationAtSnrsChoosesAmongScoreMaskRatiosAndReportsEach
       Skyear() + " calibrate --checkpoint " + Run("desert").string() + " --config " + Config() + " --manifest " +
       Corpus().string() + " --out " + out.string() +
       " --set calibrate.victims_per_height=3 --set calibrate.victim_free=6 --set calibrate.score_modes=[complementary]"
-      " --set calibrate.score_mask_ratios=[0.1,0.5] --set calibrate.score_norms=[raw,zscore,band-zscore]");
+      " --set calibrate.score_mask_ratios=[0.1,0.5] --set calibrate.score_norms=[raw,zscore,band-zscore]"
+      " --set calibrate.adaptive_modes=[none]");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("victims scaled to span SNRs"), std::string::npos) << r.output;
   const json j = json::parse(ReadTextFile(out));
@@ -121,6 +138,7 @@ TEST_F(EvaluatorTest, CalibrationAtSnrsChoosesAmongScoreMaskRatiosAndReportsEach
   EXPECT_EQ(j["seeds"].size(), 4u * 3 + 6);
   // 2 ratios x 1 mode x 2 spaces x 3 norms, each named with its ratio
   EXPECT_EQ(j["scoring_auc"].size(), 12u);
+  EXPECT_EQ(j["set"]["lead_in_windows"], 0);  // no adaptive candidate, no lead-in
   for (const char* key : {"rho0.10/complementary/input/band-zscore", "rho0.50/complementary/normalized/zscore"})
     EXPECT_TRUE(j["scoring_auc"].contains(key)) << key << " in " << j["scoring_auc"].dump();
   const double chosen = j["score_mask_ratio"].get<double>();
@@ -222,6 +240,19 @@ TEST_F(EvaluatorTest, CalibrationAndEvaluationShareNoSeedAndNoRecording) {
   ASSERT_GE(eval_background.size(), 2u);
   for (const auto& f : eval_background)
     EXPECT_EQ(calib_background.count(f.get<std::string>()), 0u) << "background recording used by calibration: " << f;
+
+  // Every audio follows the calibration's lead-in, and the baselines chose among the same
+  // adaptive candidates as the MAE.
+  EXPECT_EQ(summary["scenarios"]["desert"]["lead_in_windows"], 18);
+  for (const auto& m : summary["scenarios"]["desert"]["models"]) {
+    EXPECT_EQ(m["adaptive"]["cfar"]["guard_windows"], 2) << m.dump();
+    if (m["detector"] == "mae") {
+      EXPECT_EQ(m["adaptive"], calib["adaptive"]);
+      continue;
+    }
+    EXPECT_EQ(m["scoring"]["adaptive"], m["adaptive"]) << m.dump();
+    EXPECT_TRUE(m["scoring"]["scoring_auc"].contains(m["detector"].get<std::string>() + "+cfar")) << m.dump();
+  }
 
   const std::string results = ReadTextFile(out / "results.csv");
   EXPECT_EQ(results.substr(0, results.find('\n')),

@@ -1,10 +1,14 @@
 // Tests for runtime/sentinel with a tiny exported model: streaming equals offline for
 // random-size chunks (at the model rate and through the resampler), window scores equal the
 // model's score of each clip, triggers obey the threshold, refractory period and k-of-n
-// confirmation, memory stays flat, Reset starts over.
+// confirmation, memory stays flat, Reset starts over; a model calibrated on the adaptive
+// score triggers on it.
 #include "runtime/sentinel.h"
 
 #include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
 
 #include "core/error.h"
 #include "core/rng.h"
@@ -27,8 +31,14 @@ class SentinelTest : public ::testing::Test {
                    " --set train.samples_per_epoch=64 --set train.batch_size=32 --set train.validation_samples=32"
                    " --set train.warmup_epochs=1 --out " + run,
           skyear + "calibrate --checkpoint " + run + " --config " + cfg + " --manifest " + corpus +
-                   " --set calibrate.victims_per_height=2 --set calibrate.victim_free=4",
-          skyear + "export --checkpoint " + run + " --out " + (dir_->path() / "m.pt").string()}) {
+                   " --set calibrate.victims_per_height=2 --set calibrate.victim_free=4 --set calibrate.adaptive_modes=[none]",
+          skyear + "export --checkpoint " + run + " --out " + (dir_->path() / "m.pt").string(),
+          // The same weights with a threshold on the background-adaptive score.
+          skyear + "calibrate --checkpoint " + run + " --config " + cfg + " --manifest " + corpus +
+                   " --set calibrate.victims_per_height=2 --set calibrate.victim_free=4 --set calibrate.adaptive_modes=[cfar]"
+                   " --out " + (dir_->path() / "cfar" / "calib.json").string(),
+          skyear + "export --checkpoint " + run + " --calibration " + (dir_->path() / "cfar" / "calib.json").string() +
+                   " --out " + (dir_->path() / "m_cfar.pt").string()}) {
       const auto r = test::RunCommand(cmd);
       ASSERT_EQ(r.exit_code, 0) << cmd << "\n" << r.output;
     }
@@ -129,6 +139,38 @@ TEST_F(SentinelTest, TriggersObeyThresholdRefractoryAndConfirmation) {
   EXPECT_DOUBLE_EQ(Sentinel(*model_, SentinelOptions{}).threshold(), model_->metadata().threshold);
   o.confirm_k = 4;
   EXPECT_THROW(Sentinel(*model_, o), ConfigError);
+}
+
+// A model calibrated on the CFAR score: the Sentinel compares D_th with the adaptive score of
+// each window's D_re (runtime/adaptive_score.h, tested there against hand-computed values),
+// is not armed for the warm-up, and does not depend on the chunking.
+TEST_F(SentinelTest, AnAdaptiveModelComparesItsThresholdWithTheCfarScore) {
+  ExportedModel cfar = ExportedModel::Load(dir_->path() / "m_cfar.pt");
+  ASSERT_EQ(cfar.metadata().adaptive.mode, "cfar");
+  EXPECT_EQ(model_->metadata().adaptive.mode, "none");
+  const auto x = Audio(16000, 30.0, 9);
+  Sentinel s(cfar, SentinelOptions{});
+  const auto d_re = Scores(s, 16000, x, 5);
+  std::vector<double> score;
+  for (const auto& w : s.windows()) score.push_back(w.score);
+  EXPECT_EQ(score, AdaptScores({}, d_re, cfar.metadata().adaptive));
+  const int warmup = cfar.metadata().adaptive.warmup_windows();
+  ASSERT_GT(static_cast<int>(score.size()), warmup + 10);
+  for (int w = 0; w < warmup; ++w) EXPECT_TRUE(std::isinf(score[w]) && score[w] < 0) << w;
+  // A threshold that half the armed windows exceed: every trigger is such a window.
+  std::vector<double> armed(score.begin() + warmup, score.end());
+  std::sort(armed.begin(), armed.end());
+  SentinelOptions o;
+  o.threshold = std::max(1e-3, armed[armed.size() / 2]);
+  Sentinel t(cfar, o);
+  t.AcceptWaveform(16000, x.data(), static_cast<int64_t>(x.size()));
+  const auto triggers = t.Decode();
+  ASSERT_GE(triggers.size(), 1u);
+  for (const auto& tr : triggers) {
+    EXPECT_GT(tr.score, o.threshold);
+    EXPECT_GE(tr.window, warmup);
+    EXPECT_DOUBLE_EQ(tr.score, score[tr.window]);
+  }
 }
 
 TEST_F(SentinelTest, MemoryStaysFlatWithStreamLength) {
