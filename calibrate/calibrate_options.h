@@ -41,10 +41,11 @@ struct CalibrateOptions {
   std::vector<double> score_mask_ratios = {};
   int statistics_audios = 50;
   // Background-adaptive scores (runtime/adaptive_score.h), each a candidate with every
-  // scoring above (and with the baselines' in evaluation): none, the score as is; cfar, the
-  // score against the median and spread of the windows before it. With cfar among them every
-  // test audio is preceded by cfar's warm-up of its own background (a lead-in).
-  std::vector<std::string> adaptive_modes = {"none", "cfar"};
+  // scoring above (and with the baselines' in evaluation): none, the score as is; median, minus
+  // the median of the windows before it; cfar, against their median and spread. With median
+  // or cfar among them every test audio is preceded by the warm-up of its own background (a
+  // lead-in).
+  std::vector<std::string> adaptive_modes = {"none", "median", "cfar"};
   CfarOptions cfar;
   int64_t seed = 0;
   int batch_size = 64;               // windows per MAE call

@@ -56,7 +56,7 @@ void CalibrateOptions::Validate() const {
   if (statistics_audios < 1)
     throw ConfigError("calibrate.statistics_audios: expected >= 1, got " + std::to_string(statistics_audios));
   if (adaptive_modes.empty()) throw ConfigError("calibrate.adaptive_modes: expected at least one of none, cfar");
-  for (const auto& m : adaptive_modes) RequireOneOf(m, {"none", "cfar"}, "calibrate.adaptive_modes");
+  for (const auto& m : adaptive_modes) RequireOneOf(m, {"none", "median", "cfar"}, "calibrate.adaptive_modes");
   cfar.Validate("calibrate.cfar");
   if (batch_size < 1) throw ConfigError("calibrate.batch_size: expected >= 1");
 }
@@ -506,7 +506,7 @@ CalibrationRecord ReadCalibration(const fs::path& file) {
     key = "adaptive";
     if (j.contains(key)) r.adaptive = AdaptiveFromJson(j.at(key), file.string());
     key = "adaptive_candidates", r.adaptive_candidates = j.value(key, std::vector<std::string>{"none"});
-    for (const auto& m : r.adaptive_candidates) RequireOneOf(m, {"none", "cfar"}, file.string() + ": adaptive_candidates");
+    for (const auto& m : r.adaptive_candidates) RequireOneOf(m, {"none", "median", "cfar"}, file.string() + ": adaptive_candidates");
     key = "policy", r.policy = j.at(key);
     key = "mask_ratio", r.mask_ratio = j.at(key);
     key = "score_mask_ratio", r.score_mask_ratio = j.value(key, r.mask_ratio);

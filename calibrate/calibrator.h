@@ -1,8 +1,8 @@
 // Threshold calibration (`skyear calibrate`): a seeded calibration set of test audio with
 // and without victims at the scenario's heights (or at victim-span SNRs), built from
 // recordings the model never trained on, scored window by window with each candidate
-// scoring (score masking ratio x mode x space x norm); the one with the highest window-level
-// AUC is kept and D_th chosen by the policy. Writes calib.json, the
+// scoring (score masking ratio x mode x space x norm x adaptive score); the one with the
+// highest window-level AUC is kept and D_th chosen by the policy. Writes calib.json, the
 // window scores and labels as HDF5 (calib_scores.h5) and calib.png, all atomically.
 #pragma once
 

@@ -571,14 +571,21 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
       const json& v = mj[std::string(key) + "_db"];
       return v.is_null() ? mj[std::string(key) + "_note"].get<std::string>() : Num(v.get<double>(), 2) + " dB";
     };
-    std::snprintf(line, sizeof line, "\n%-12s %-7s %6s %10s  %-24s %s\n", "detector", "scenario", "rho", "FA/hour", "SNR50", "SNR90");
+    std::snprintf(line, sizeof line, "\n%-12s %-7s %6s %10s  %-24s %-24s %s\n", "detector", "scenario", "rho", "FA/hour", "SNR50",
+                  "SNR90", "scoring");
     t << line;
     for (const auto& [scenario_name, sj] : summary["scenarios"].items())
       for (const auto& mj : sj["models"]) {
         const bool mae = mj["detector"] == "mae";
-        std::snprintf(line, sizeof line, "%-12s %-7s %6s %10.2f  %-24s %s\n", mj["detector"].get<std::string>().c_str(),
+        // The scoring calibration chose, with its adaptive score.
+        const std::string scoring =
+            (mae ? mj["score_space"].get<std::string>() + "/" + mj["score_norm"].get<std::string>()
+                 : mj.contains("scoring") ? mj["scoring"]["chosen"].get<std::string>() : mj["detector"].get<std::string>()) +
+            (mae ? AdaptiveSuffix(mj["adaptive"]["mode"].get<std::string>()) : std::string());
+        std::snprintf(line, sizeof line, "%-12s %-7s %6s %10.2f  %-24s %-24s %s\n", mj["detector"].get<std::string>().c_str(),
                       scenario_name.c_str(), mae ? Num(mj["mask_ratio"].get<double>(), 3).c_str() : "-",
-                      mj["false_alarms_per_hour"].get<double>(), crossing(mj, "snr50").c_str(), crossing(mj, "snr90").c_str());
+                      mj["false_alarms_per_hour"].get<double>(), crossing(mj, "snr50").c_str(), crossing(mj, "snr90").c_str(),
+                      scoring.c_str());
         t << line;
       }
   }
@@ -591,7 +598,8 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
     << (snr_mode ? "victim-span SNR " + List(snrs, "dB") + " (" + kSnrModeNote + ")" : "heights (" + heights_used + ")")
     << "; evaluation corpus " << request.manifest << "; " << eval.count << " victim audios per " << per << " and " << eval.count
     << " victim-free; seed " << eval.seed << "; config " << request.config_file.string()
-    << "; thresholds from each model's calib.json (policy " << by_scenario.begin()->second.front().calib.policy << ")"
+    << "; thresholds from each model's calib.json (policy " << by_scenario.begin()->second.front().calib.policy
+    << "; each detector's scoring and adaptive score in summary.json)"
     << (snr_mode ? "" : "; propagation law per scenario in summary.json");
   result.describe = d.str();
   return result;

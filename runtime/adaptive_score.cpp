@@ -22,14 +22,16 @@ void CfarOptions::Validate(const std::string& where) const {
 }
 
 void AdaptiveScoreOptions::Validate(const std::string& where) const {
-  RequireOneOf(mode, {"none", "cfar"}, where + ".mode");
+  RequireOneOf(mode, {"none", "median", "cfar"}, where + ".mode");
   cfar.Validate(where + ".cfar");
 }
 
 std::string AdaptiveScoreOptions::Describe() const {
   if (!enabled()) return "none (the detector's score as is)";
-  return "cfar: (score - median) / (1.4826 MAD) of the " + std::to_string(cfar.history_windows) +
-         " windows before the last " + std::to_string(cfar.guard_windows);
+  const std::string of = " of the " + std::to_string(cfar.history_windows) + " windows before the last " +
+                         std::to_string(cfar.guard_windows);
+  if (mode == "median") return "median: score - median" + of;
+  return "cfar: (score - median) / (1.4826 MAD)" + of;
 }
 
 nlohmann::json AdaptiveToJson(const AdaptiveScoreOptions& o) {
@@ -43,7 +45,7 @@ AdaptiveScoreOptions AdaptiveFromJson(const nlohmann::json& j, const std::string
     o.cfar.history_windows = j.at("cfar").at("history_windows").get<int>();
     o.cfar.guard_windows = j.at("cfar").at("guard_windows").get<int>();
   } catch (const nlohmann::json::exception& e) {
-    throw InputError(where + ": key 'adaptive' malformed: expected {\"mode\": \"none\" or \"cfar\", \"cfar\": "
+    throw InputError(where + ": key 'adaptive' malformed: expected {\"mode\": \"none\", \"median\" or \"cfar\", \"cfar\": "
                      "{\"history_windows\": N, \"guard_windows\": N}} (" + std::string(e.what()) + ")");
   }
   try {
@@ -75,9 +77,13 @@ double AdaptiveScore::Accept(double raw) {
     // recent_ holds exactly `warmup` scores: the history first, then the guard.
     work_.assign(recent_.begin(), recent_.begin() + options_.cfar.history_windows);
     const double median = MedianOf(work_);
-    for (double& x : work_) x = std::abs(x - median);
-    const double spread = std::max(1.4826 * MedianOf(work_), 1e-6 * std::abs(median) + 1e-12);
-    out = (raw - median) / spread;
+    if (options_.mode == "median") {
+      out = raw - median;
+    } else {
+      for (double& x : work_) x = std::abs(x - median);
+      const double spread = std::max(1.4826 * MedianOf(work_), 1e-6 * std::abs(median) + 1e-12);
+      out = (raw - median) / spread;
+    }
   }
   recent_.push_back(raw);
   if (static_cast<int>(recent_.size()) > warmup) recent_.pop_front();

@@ -34,7 +34,10 @@ struct CfarOptions {
 };
 
 struct AdaptiveScoreOptions {
-  std::string mode = "none";  // none: the detector's score as is | cfar
+  // none: the detector's score as is; median: minus the median of the history (a shift of the
+  // scores cancels, their spread is left to D_th); cfar: (score - median) / spread, so a
+  // scaling cancels too, at the price of a 16-window spread estimate's noise.
+  std::string mode = "none";
   CfarOptions cfar;
 
   template <class V>
@@ -43,7 +46,7 @@ struct AdaptiveScoreOptions {
     v("cfar", cfar);
   }
   void Validate(const std::string& where = "adaptive") const;
-  bool enabled() const { return mode == "cfar"; }
+  bool enabled() const { return mode != "none"; }
   // Windows a stream must have had before a window gets a score (history + guard; 0 for
   // none): the Sentinel is not armed before them, and test audio is preceded by this many
   // windows of its background.
@@ -55,7 +58,7 @@ struct AdaptiveScoreOptions {
 // the exported model's metadata hold it. FromJson throws InputError naming `where` and the key.
 nlohmann::json AdaptiveToJson(const AdaptiveScoreOptions& options);
 AdaptiveScoreOptions AdaptiveFromJson(const nlohmann::json& j, const std::string& where);
-// How a candidate scoring's name shows the adaptive mode: "" for none, "+cfar".
+// How a candidate scoring's name shows the adaptive mode: "" for none, "+median", "+cfar".
 inline std::string AdaptiveSuffix(const std::string& mode) { return mode == "none" ? std::string() : "+" + mode; }
 
 // Streaming: Accept() each window's raw score in stream order; Reset() for a new stream.
@@ -63,11 +66,11 @@ class AdaptiveScore {
  public:
   explicit AdaptiveScore(const AdaptiveScoreOptions& options);
 
-  // The window's adaptive score: mode none, `raw` itself; cfar, (raw - median) / spread of the
-  // history windows before the guard, spread = 1.4826 x MAD (the standard deviation for
-  // Gaussian scores), floored at 1e-6 x |median| + 1e-12 so a constant history does not
-  // divide by zero. -infinity (never above a threshold) until warmup_windows() raw scores
-  // have been seen.
+  // The window's adaptive score: mode none, `raw` itself; median, raw - median of the history
+  // windows before the guard; cfar, (raw - median) / spread, spread = 1.4826 x MAD of the
+  // history (the standard deviation for Gaussian scores), floored at 1e-6 x |median| + 1e-12
+  // so a constant history does not divide by zero. -infinity (never above a threshold) until
+  // warmup_windows() raw scores have been seen.
   double Accept(double raw);
   bool armed() const { return static_cast<int>(recent_.size()) >= options_.warmup_windows(); }
   void Reset() { recent_.clear(); }

@@ -98,21 +98,23 @@ TEST_F(EvaluatorTest, CalibrationFileHasThresholdMetricsAndProvenance) {
   // No victim-free window fires at the threshold: 1 false alarm per hour allows none in 72 s.
   EXPECT_EQ(j["counts"]["false_alarm_events"], 0);
   EXPECT_TRUE(fs::is_regular_file(Run("desert") / "calib_scores.h5"));
-  // The default candidates: every scoring as is and as a CFAR score, every audio after a
-  // lead-in of the CFAR warm-up (16 history + 2 guard windows).
-  EXPECT_EQ(j["adaptive_candidates"], json({"none", "cfar"}));
+  // The default candidates: every scoring as is, minus the running median and as a CFAR
+  // score, every audio after a lead-in of the warm-up (16 history + 2 guard windows).
+  EXPECT_EQ(j["adaptive_candidates"], json({"none", "median", "cfar"}));
   EXPECT_EQ(j["set"]["lead_in_windows"], 18);
-  size_t with_cfar = 0;
-  for (auto it = j["scoring_auc"].begin(); it != j["scoring_auc"].end(); ++it) {
-    const std::string key = it.key();
-    if (key.size() > 5 && key.substr(key.size() - 5) == "+cfar") {
-      ++with_cfar;
-      EXPECT_TRUE(j["scoring_auc"].contains(key.substr(0, key.size() - 5))) << key;
+  for (const std::string suffix : {"+median", "+cfar"}) {
+    size_t with = 0;
+    for (auto it = j["scoring_auc"].begin(); it != j["scoring_auc"].end(); ++it) {
+      const std::string key = it.key();
+      if (key.size() > suffix.size() && key.substr(key.size() - suffix.size()) == suffix) {
+        ++with;
+        EXPECT_TRUE(j["scoring_auc"].contains(key.substr(0, key.size() - suffix.size()))) << key;
+      }
     }
+    EXPECT_EQ(3 * with, j["scoring_auc"].size()) << suffix << " in " << j["scoring_auc"].dump();
   }
-  EXPECT_EQ(2 * with_cfar, j["scoring_auc"].size()) << j["scoring_auc"].dump();
   const std::string chosen = j["adaptive"]["mode"];
-  EXPECT_TRUE(chosen == "none" || chosen == "cfar") << chosen;
+  EXPECT_TRUE(chosen == "none" || chosen == "median" || chosen == "cfar") << chosen;
   EXPECT_EQ(j["adaptive"]["cfar"]["history_windows"], 16);
 }
 
@@ -251,7 +253,8 @@ TEST_F(EvaluatorTest, CalibrationAndEvaluationShareNoSeedAndNoRecording) {
       continue;
     }
     EXPECT_EQ(m["scoring"]["adaptive"], m["adaptive"]) << m.dump();
-    EXPECT_TRUE(m["scoring"]["scoring_auc"].contains(m["detector"].get<std::string>() + "+cfar")) << m.dump();
+    for (const char* suffix : {"+median", "+cfar"})
+      EXPECT_TRUE(m["scoring"]["scoring_auc"].contains(m["detector"].get<std::string>() + suffix)) << m.dump();
   }
 
   const std::string results = ReadTextFile(out / "results.csv");

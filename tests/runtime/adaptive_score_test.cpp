@@ -1,5 +1,6 @@
 // Tests for runtime/adaptive_score: the CFAR score is the z-score of a window against the
-// median and MAD of the windows before the guard, it is blind to a shift and a scaling of
+// median and MAD of the windows before the guard (the median mode its difference from the
+// median), it is blind to a shift and a scaling of
 // the whole score stream (the reason it exists), a short burst does not move the background
 // it is measured against, and the offline form equals the streaming one on any split.
 #include "runtime/adaptive_score.h"
@@ -49,6 +50,19 @@ TEST(AdaptiveScoreTest, HandComputedMedianAndMadBeforeTheGuard) {
   AdaptiveScore even(Cfar(4, 0));
   for (double x : {1.0, 2.0, 4.0, 10.0}) even.Accept(x);  // median 3, deviations 2, 1, 1, 7: MAD 1.5
   EXPECT_NEAR(even.Accept(6.0), 3.0 / (1.4826 * 1.5), 1e-12);
+}
+
+TEST(AdaptiveScoreTest, MedianModeSubtractsTheHistorysMedianAndCancelsAShift) {
+  AdaptiveScoreOptions o = Cfar(5, 1);
+  o.mode = "median";
+  AdaptiveScore a(o);
+  for (double x : {1.0, 2.0, 3.0, 4.0, 100.0, 50.0}) a.Accept(x);
+  EXPECT_DOUBLE_EQ(a.Accept(6.0), 3.0);  // median of 1, 2, 3, 4, 100
+  const auto base = Noise(6, 100, 0.6, 0.05);
+  std::vector<double> shifted = base;
+  for (auto& x : shifted) x += 4.25;
+  const auto p = AdaptScores({}, base, o), q = AdaptScores({}, shifted, o);
+  for (size_t i = o.warmup_windows(); i < p.size(); ++i) EXPECT_NEAR(p[i], q[i], 1e-12) << i;
 }
 
 TEST(AdaptiveScoreTest, BlindToAShiftAndAScalingOfTheWholeStream) {
@@ -119,7 +133,7 @@ TEST(AdaptiveScoreTest, AConstantHistoryDoesNotDivideByZero) {
 
 TEST(AdaptiveScoreTest, OptionsAreValidated) {
   AdaptiveScoreOptions o;
-  o.mode = "median";
+  o.mode = "mean";
   EXPECT_THROW(o.Validate(), ConfigError);
   EXPECT_THROW(AdaptiveScore{Cfar(2, 0)}, ConfigError);
   EXPECT_THROW(AdaptiveScore{Cfar(16, -1)}, ConfigError);
