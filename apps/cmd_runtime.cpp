@@ -128,7 +128,7 @@ void RegisterRuntimeCommands(CLI::App& app, GlobalOptions& global) {
     frontend.ComputeClip(wave.data(), clip.data_ptr<float>());
     const double d_re = model.Score(clip)[0].item<double>();
     std::printf("%.6f\n", d_re);
-    if (model.metadata().adaptive.enabled())  // one clip has no background before it to be measured against
+    if (!model.metadata().adaptive.identity())  // one clip has no stream before it to be measured against
       std::fprintf(stderr, "score: D_re %.6f for the first %.2f s of %s; D_th %.6f applies to the adaptive score (%s), "
                    "which needs a stream: use `skyear detect`\n", d_re, f.ClipSeconds(), score_input.c_str(),
                    model.metadata().threshold, model.metadata().adaptive.Describe().c_str());

@@ -47,6 +47,9 @@ struct CalibrateOptions {
   // lead-in).
   std::vector<std::string> adaptive_modes = {"none", "median", "cfar"};
   CfarOptions cfar;
+  // k-of-n candidates ("k/n"), each x adaptive mode: a window's score becomes the k-th largest
+  // of the last n, as the Sentinel's confirmation, so D_th is set on what it will compare.
+  std::vector<std::string> confirm = {"1/1", "2/3"};
   int64_t seed = 0;
   int batch_size = 64;               // windows per MAE call
 
@@ -68,12 +71,13 @@ struct CalibrateOptions {
     v("statistics_audios", statistics_audios);
     v("adaptive_modes", adaptive_modes);
     v("cfar", cfar);
+    v("confirm", confirm);
     v("seed", seed);
     v("batch_size", batch_size);
   }
   void Validate() const;
-  // The adaptive score of mode `mode` with this section's cfar options.
-  AdaptiveScoreOptions Adaptive(const std::string& mode) const { return {mode, cfar}; }
+  // Every adaptive_modes x confirm candidate, with this section's cfar options.
+  std::vector<AdaptiveScoreOptions> AdaptiveCandidates() const;
   // The most warm-up windows any candidate needs (the set's lead-in).
   int LeadInWindows() const;
 };

@@ -58,12 +58,27 @@ void CalibrateOptions::Validate() const {
   if (adaptive_modes.empty()) throw ConfigError("calibrate.adaptive_modes: expected at least one of none, cfar");
   for (const auto& m : adaptive_modes) RequireOneOf(m, {"none", "median", "cfar"}, "calibrate.adaptive_modes");
   cfar.Validate("calibrate.cfar");
+  if (confirm.empty()) throw ConfigError("calibrate.confirm: expected at least one k/n (1/1: each window on its own)");
+  for (const auto& a : AdaptiveCandidates()) a.Validate("calibrate");
   if (batch_size < 1) throw ConfigError("calibrate.batch_size: expected >= 1");
+}
+
+std::vector<AdaptiveScoreOptions> CalibrateOptions::AdaptiveCandidates() const {
+  std::vector<AdaptiveScoreOptions> out;
+  for (const auto& mode : adaptive_modes)
+    for (const auto& c : confirm) {
+      AdaptiveScoreOptions a;
+      a.mode = mode;
+      a.cfar = cfar;
+      ParseConfirm(c, "calibrate.confirm", &a.confirm_k, &a.confirm_n);
+      out.push_back(a);
+    }
+  return out;
 }
 
 int CalibrateOptions::LeadInWindows() const {
   int windows = 0;
-  for (const auto& m : adaptive_modes) windows = std::max(windows, Adaptive(m).warmup_windows());
+  for (const auto& a : AdaptiveCandidates()) windows = std::max(windows, a.warmup_windows());
   return windows;
 }
 
@@ -316,25 +331,25 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
   // Scoring by window-level AUC, every candidate with every adaptive mode.
   json candidate_auc = json::object();
   size_t best = 0;
-  std::string best_adaptive;
   std::vector<ScoredAudio> set;
   double best_auc = -1;
+  const std::vector<AdaptiveScoreOptions> adaptive_candidates = o.AdaptiveCandidates();
+  AdaptiveScoreOptions adaptive;
   for (size_t d = 0; d < sets.size(); ++d)
-    for (const auto& adaptive_mode : o.adaptive_modes) {
-      std::vector<ScoredAudio> adapted = WithAdaptiveScores(sets[d], o.Adaptive(adaptive_mode));
+    for (const auto& candidate : adaptive_candidates) {
+      std::vector<ScoredAudio> adapted = WithAdaptiveScores(sets[d], candidate);
       std::vector<double> sc;
       std::vector<int> l;
       WindowLabels(adapted, layout, o.window_overlap, &sc, &l);
       const double auc = RocAuc(sc, l);
-      candidate_auc[candidate_name(candidates[d]) + AdaptiveSuffix(adaptive_mode)] = auc;
+      candidate_auc[candidate_name(candidates[d]) + candidate.Suffix()] = auc;
       if (auc > best_auc) {
         best_auc = auc;
         best = d;
-        best_adaptive = adaptive_mode;
+        adaptive = candidate;
         set = std::move(adapted);
       }
     }
-  const AdaptiveScoreOptions adaptive = o.Adaptive(best_adaptive);
   const std::string mode = candidates[best].mode, space = candidates[best].scoring.space, norm = candidates[best].scoring.norm;
   const double score_ratio = candidates[best].ratio;
   const ThresholdChoice choice = ChooseThreshold(set, layout, o.threshold);
@@ -363,7 +378,8 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
   j["score_norm"] = norm;
   j["scoring_auc"] = candidate_auc;  // window AUC of every ([rho/]mode/space/norm[+adaptive]) candidate
   j["adaptive"] = AdaptiveToJson(adaptive);
-  j["adaptive_candidates"] = o.adaptive_modes;
+  j["adaptive_candidates"] = json::array();
+  for (const auto& a : adaptive_candidates) j["adaptive_candidates"].push_back(AdaptiveToJson(a));
   if (norm != "raw") {
     const ErrorStatistics& st = statistics.at(candidates[best].detector).at(candidates[best].scoring.statistics_key());
     j["score_statistics"] = st.ToJson();
@@ -446,7 +462,7 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
     WriteCalibrationPlot(png, set, layout, choice.threshold, o.window_overlap,
                          model.scenario.name + ", rho " + Fixed(model.model.mask_ratio, 3) + " (scored at " + Fixed(score_ratio, 2) +
                              "), " + mode + " masks, " + space + " space, " + norm + " norm" +
-                             (adaptive.enabled() ? ", " + adaptive.mode : std::string()) + ", D_{th} " + Fixed(choice.threshold));
+                             adaptive.Suffix() + ", D_{th} " + Fixed(choice.threshold));
   } catch (const OutputError& e) {
     spdlog::warn("calibrate: no plot ({})", e.what());
   }
@@ -457,8 +473,14 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
   std::ostringstream s;
   s << prov.str() << "\n"
     << "scoring " << mode << " masks at rho " << Fixed(score_ratio, 2) << ", " << space << " space, " << norm
-    << " norm, adaptive " << adaptive.Describe() << " (window AUC";
-  for (auto it = candidate_auc.begin(); it != candidate_auc.end(); ++it) s << " " << it.key() << " " << Fixed(it.value());
+    << " norm, adaptive " << adaptive.Describe() << " (window AUC of the best of " << candidate_auc.size()
+    << " candidates, all in calib.json's scoring_auc:";
+  {
+    std::vector<std::pair<double, std::string>> ranked;
+    for (auto it = candidate_auc.begin(); it != candidate_auc.end(); ++it) ranked.emplace_back(it.value().get<double>(), it.key());
+    std::sort(ranked.rbegin(), ranked.rend());
+    for (size_t i = 0; i < std::min<size_t>(6, ranked.size()); ++i) s << " " << ranked[i].second << " " << Fixed(ranked[i].first);
+  }
   s << "), policy " << choice.policy << ": " << choice.detail << "\n"
     << "D_th " << Fixed(choice.threshold) << "  AUC " << Fixed(m.auc) << "  pAUC(" << o.pauc_max_fpr << ") " << Fixed(m.pauc)
     << "  detection " << Fixed(m.counts.detection_rate(), 3) << "  false alarms " << Fixed(m.counts.false_alarm_rate(), 3)
@@ -505,8 +527,12 @@ CalibrationRecord ReadCalibration(const fs::path& file) {
     // Older records predate the adaptive scores: the score as is, and only that candidate.
     key = "adaptive";
     if (j.contains(key)) r.adaptive = AdaptiveFromJson(j.at(key), file.string());
-    key = "adaptive_candidates", r.adaptive_candidates = j.value(key, std::vector<std::string>{"none"});
-    for (const auto& m : r.adaptive_candidates) RequireOneOf(m, {"none", "median", "cfar"}, file.string() + ": adaptive_candidates");
+    key = "adaptive_candidates";
+    r.adaptive_candidates = {AdaptiveScoreOptions{}};
+    if (j.contains(key)) {
+      r.adaptive_candidates.clear();
+      for (const auto& a : j.at(key)) r.adaptive_candidates.push_back(AdaptiveFromJson(a, file.string() + ": adaptive_candidates"));
+    }
     key = "policy", r.policy = j.at(key);
     key = "mask_ratio", r.mask_ratio = j.at(key);
     key = "score_mask_ratio", r.score_mask_ratio = j.value(key, r.mask_ratio);
@@ -536,7 +562,7 @@ CalibrationRecord ReadCalibration(const fs::path& file) {
   }
   if (!std::isfinite(r.threshold)) throw InputError(file.string() + ": threshold is not a finite number");
   int needed = 0;
-  for (const auto& m : r.adaptive_candidates) needed = std::max(needed, AdaptiveScoreOptions{m, r.adaptive.cfar}.warmup_windows());
+  for (const auto& a : r.adaptive_candidates) needed = std::max(needed, a.warmup_windows());
   if (r.set.lead_in_windows < std::max(needed, r.adaptive.warmup_windows()))
     throw InputError(file.string() + ": set.lead_in_windows " + std::to_string(r.set.lead_in_windows) +
                      " is shorter than the adaptive scores' warm-up of " + std::to_string(std::max(needed, r.adaptive.warmup_windows())) +

@@ -82,7 +82,7 @@ struct CalibrationRecord {
   std::string config_hash, scenario, score_mode, score_space, policy;
   std::string score_norm = "raw";  // raw | zscore | mahalanobis
   AdaptiveScoreOptions adaptive;   // the chosen adaptive score (mode none before the key existed)
-  std::vector<std::string> adaptive_candidates = {"none"};  // the modes calibration chose from (the baselines' too)
+  std::vector<AdaptiveScoreOptions> adaptive_candidates = {AdaptiveScoreOptions{}};  // what calibration chose from (the baselines' too)
   ErrorStatistics statistics;      // of the chosen scoring (empty for raw)
   std::string manifest;  // the corpus the calibration audio was built from
   double mask_ratio = 0, threshold = 0;  // the training rho

@@ -9,7 +9,7 @@
 namespace skyear {
 
 std::vector<ScoredAudio> WithAdaptiveScores(const std::vector<ScoredAudio>& audios, const AdaptiveScoreOptions& adaptive) {
-  if (!adaptive.enabled()) return audios;
+  if (adaptive.identity()) return audios;
   std::vector<ScoredAudio> out = audios;
   for (auto& a : out) {
     if (static_cast<int>(a.lead_in_scores.size()) < adaptive.warmup_windows())

@@ -81,6 +81,7 @@ calibrate:
   cfar:
     history_windows: 16      # windows (8 s) before the guard whose median and MAD the score is measured against
     guard_windows: 2         # most recent windows left out: they overlap the current clip
+  confirm: [1/1, 2/3]        # k-of-n candidates, each x adaptive mode: the k-th largest of the last n window scores
   seed: 0
   batch_size: 64
 evaluate:

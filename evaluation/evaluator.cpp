@@ -418,18 +418,17 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
         std::vector<ScoredAudio> best_set;
         json candidates = json::object();
         for (size_t k = next_set; k < next_set + outputs; ++k)
-          for (const auto& adaptive_mode : cref.adaptive_candidates) {
-            const AdaptiveScoreOptions adaptive{adaptive_mode, cref.adaptive.cfar};
+          for (const auto& adaptive : cref.adaptive_candidates) {
             std::vector<ScoredAudio> adapted = WithAdaptiveScores(csets[k], adaptive);
             std::vector<double> sc;
             std::vector<int> l;
             WindowLabels(adapted, layout, cref.window_overlap, &sc, &l);
             const double auc = RocAuc(sc, l);
-            candidates[b->outputs()[k - next_set] + AdaptiveSuffix(adaptive_mode)] = auc;
+            candidates[b->outputs()[k - next_set] + adaptive.Suffix()] = auc;
             if (auc > best_auc) best_auc = auc, best = k, best_adaptive = adaptive, best_set = std::move(adapted);
           }
         const std::string chosen = b->outputs()[best - next_set];
-        baseline_scoring[b->name()] = {{"scoring_auc", candidates}, {"chosen", chosen + AdaptiveSuffix(best_adaptive.mode)},
+        baseline_scoring[b->name()] = {{"scoring_auc", candidates}, {"chosen", chosen + best_adaptive.Suffix()},
                                        {"adaptive", AdaptiveToJson(best_adaptive)}};
         if (auto* dae = dynamic_cast<DenseAutoencoderDetector*>(b)) {
           const size_t slash = chosen.find('/');
@@ -581,7 +580,7 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
         const std::string scoring =
             (mae ? mj["score_space"].get<std::string>() + "/" + mj["score_norm"].get<std::string>()
                  : mj.contains("scoring") ? mj["scoring"]["chosen"].get<std::string>() : mj["detector"].get<std::string>()) +
-            (mae ? AdaptiveSuffix(mj["adaptive"]["mode"].get<std::string>()) : std::string());
+            (mae ? AdaptiveFromJson(mj["adaptive"], "summary").Suffix() : std::string());
         std::snprintf(line, sizeof line, "%-12s %-7s %6s %10.2f  %-24s %-24s %s\n", mj["detector"].get<std::string>().c_str(),
                       scenario_name.c_str(), mae ? Num(mj["mask_ratio"].get<double>(), 3).c_str() : "-",
                       mj["false_alarms_per_hour"].get<double>(), crossing(mj, "snr50").c_str(), crossing(mj, "snr90").c_str(),

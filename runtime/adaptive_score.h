@@ -39,46 +39,69 @@ struct AdaptiveScoreOptions {
   // scaling cancels too, at the price of a 16-window spread estimate's noise.
   std::string mode = "none";
   CfarOptions cfar;
+  // k-of-n integration across overlapping windows: a window's final score is the k-th largest
+  // of the last n (adaptive) scores, so it exceeds D_th exactly when k of the last n windows
+  // do (the Sentinel's confirm rule, but calibrated). 1 of 1: the window's own score.
+  int confirm_k = 1, confirm_n = 1;
 
   template <class V>
   void Visit(V& v) {
     v("mode", mode);
     v("cfar", cfar);
+    v("confirm_k", confirm_k);
+    v("confirm_n", confirm_n);
   }
   void Validate(const std::string& where = "adaptive") const;
   bool enabled() const { return mode != "none"; }
-  // Windows a stream must have had before a window gets a score (history + guard; 0 for
-  // none): the Sentinel is not armed before them, and test audio is preceded by this many
-  // windows of its background.
-  int warmup_windows() const { return enabled() ? cfar.history_windows + cfar.guard_windows : 0; }
+  bool confirms() const { return confirm_n > 1; }
+  // The detector's score passes unchanged (mode none, 1 of 1).
+  bool identity() const { return !enabled() && !confirms(); }
+  // Windows a stream must have had before a window gets a score (history + guard, and n - 1
+  // for k of n): the Sentinel is not armed before them, and test audio is preceded by this
+  // many windows of its background.
+  int warmup_windows() const {
+    return (enabled() ? cfar.history_windows + cfar.guard_windows : 0) + (confirm_n - 1);
+  }
+  // "+cfar", "+median+2of3", "" for the identity: how candidate names show it.
+  std::string Suffix() const;
   std::string Describe() const;  // one line, for results and logs
 };
 
-// {"mode": ..., "cfar": {"history_windows": ..., "guard_windows": ...}}, as calib.json and
-// the exported model's metadata hold it. FromJson throws InputError naming `where` and the key.
+// {"mode": ..., "cfar": {"history_windows": ..., "guard_windows": ...}, "confirm_k": k,
+// "confirm_n": n}, as calib.json and the exported model's metadata hold it (without the
+// confirm keys: 1 of 1). FromJson throws InputError naming `where` and the key.
 nlohmann::json AdaptiveToJson(const AdaptiveScoreOptions& options);
 AdaptiveScoreOptions AdaptiveFromJson(const nlohmann::json& j, const std::string& where);
-// How a candidate scoring's name shows the adaptive mode: "" for none, "+median", "+cfar".
-inline std::string AdaptiveSuffix(const std::string& mode) { return mode == "none" ? std::string() : "+" + mode; }
+// "k/n" (a calibration candidate) -> k and n; throws ConfigError naming `key` unless
+// 1 <= k <= n <= 100.
+void ParseConfirm(const std::string& text, const std::string& key, int* k, int* n);
 
 // Streaming: Accept() each window's raw score in stream order; Reset() for a new stream.
 class AdaptiveScore {
  public:
   explicit AdaptiveScore(const AdaptiveScoreOptions& options);
 
-  // The window's adaptive score: mode none, `raw` itself; median, raw - median of the history
-  // windows before the guard; cfar, (raw - median) / spread, spread = 1.4826 x MAD of the
-  // history (the standard deviation for Gaussian scores), floored at 1e-6 x |median| + 1e-12
-  // so a constant history does not divide by zero. -infinity (never above a threshold) until
-  // warmup_windows() raw scores have been seen.
+  // The window's score: mode none, `raw` itself; median, raw - median of the history windows
+  // before the guard; cfar, (raw - median) / spread, spread = 1.4826 x MAD of the history (the
+  // standard deviation for Gaussian scores), floored at 1e-6 x |median| + 1e-12 so a constant
+  // history does not divide by zero; then the k-th largest of the last n of these.
+  // -infinity (never above a threshold) until warmup_windows() raw scores have been seen.
   double Accept(double raw);
-  bool armed() const { return static_cast<int>(recent_.size()) >= options_.warmup_windows(); }
-  void Reset() { recent_.clear(); }
+  bool armed() const { return seen_ >= options_.warmup_windows(); }
+  void Reset() {
+    recent_.clear();
+    confirm_.clear();
+    seen_ = 0;
+  }
   const AdaptiveScoreOptions& options() const { return options_; }
 
  private:
+  double Adapt(double raw);  // the mode's score of one window
+
   AdaptiveScoreOptions options_;
-  std::deque<double> recent_;  // the last warmup_windows() raw scores, oldest first
+  std::deque<double> recent_;   // the last history + guard raw scores, oldest first
+  std::deque<double> confirm_;  // the last n adapted scores
+  int64_t seen_ = 0;
   std::vector<double> work_;
 };
 

@@ -76,6 +76,9 @@ def main(argv):
         m = r["model"]
         det, aucs = detection(m), auc(m)
         scoring = m.get("score_norm") or m.get("scoring", {}).get("chosen", "")
+        adaptive = m.get("adaptive", {}).get("mode", "none")  # the background-adaptive score D_th applies to
+        if m.get("score_norm") and adaptive != "none":
+            scoring += "+" + adaptive
         lines.append(f"| {r['label']} | {r['detector']} ({scoring}) | {os.path.basename(r['manifest'])} | "
                      f"{m['false_alarms_per_hour']:.1f} | {db(m, 'snr50')} | {db(m, 'snr90')} | "
                      + " / ".join("-" if s not in det else f"{det[s]:.2f}" for s in snrs) + " | "

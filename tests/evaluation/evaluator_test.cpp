@@ -99,10 +99,11 @@ TEST_F(EvaluatorTest, CalibrationFileHasThresholdMetricsAndProvenance) {
   EXPECT_EQ(j["counts"]["false_alarm_events"], 0);
   EXPECT_TRUE(fs::is_regular_file(Run("desert") / "calib_scores.h5"));
   // The default candidates: every scoring as is, minus the running median and as a CFAR
-  // score, every audio after a lead-in of the warm-up (16 history + 2 guard windows).
-  EXPECT_EQ(j["adaptive_candidates"], json({"none", "median", "cfar"}));
-  EXPECT_EQ(j["set"]["lead_in_windows"], 18);
-  for (const std::string suffix : {"+median", "+cfar"}) {
+  // score, each on its own and 2 of 3; every audio after a lead-in of the longest warm-up
+  // (16 history + 2 guard windows, and 2 more for 2 of 3).
+  ASSERT_EQ(j["adaptive_candidates"].size(), 6u) << j["adaptive_candidates"].dump();
+  EXPECT_EQ(j["set"]["lead_in_windows"], 20);
+  auto ending = [&](const std::string& suffix) {
     size_t with = 0;
     for (auto it = j["scoring_auc"].begin(); it != j["scoring_auc"].end(); ++it) {
       const std::string key = it.key();
@@ -111,8 +112,11 @@ TEST_F(EvaluatorTest, CalibrationFileHasThresholdMetricsAndProvenance) {
         EXPECT_TRUE(j["scoring_auc"].contains(key.substr(0, key.size() - suffix.size()))) << key;
       }
     }
-    EXPECT_EQ(3 * with, j["scoring_auc"].size()) << suffix << " in " << j["scoring_auc"].dump();
-  }
+    return with;
+  };
+  EXPECT_EQ(6 * ending("+median"), j["scoring_auc"].size()) << j["scoring_auc"].dump();
+  EXPECT_EQ(6 * ending("+cfar"), j["scoring_auc"].size());
+  EXPECT_EQ(2 * ending("+2of3"), j["scoring_auc"].size());
   const std::string chosen = j["adaptive"]["mode"];
   EXPECT_TRUE(chosen == "none" || chosen == "median" || chosen == "cfar") << chosen;
   EXPECT_EQ(j["adaptive"]["cfar"]["history_windows"], 16);
@@ -128,7 +132,7 @@ TEST_F(EvaluatorTest, CalibrationAtSnrsChoosesAmongScoreMaskRatiosAndReportsEach
       Corpus().string() + " --out " + out.string() +
       " --set calibrate.victims_per_height=3 --set calibrate.victim_free=6 --set calibrate.score_modes=[complementary]"
       " --set calibrate.score_mask_ratios=[0.1,0.5] --set calibrate.score_norms=[raw,zscore,band-zscore]"
-      " --set calibrate.adaptive_modes=[none]");
+      " --set calibrate.adaptive_modes=[none] --set calibrate.confirm=[1/1]");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("victims scaled to span SNRs"), std::string::npos) << r.output;
   const json j = json::parse(ReadTextFile(out));
@@ -245,7 +249,7 @@ TEST_F(EvaluatorTest, CalibrationAndEvaluationShareNoSeedAndNoRecording) {
 
   // Every audio follows the calibration's lead-in, and the baselines chose among the same
   // adaptive candidates as the MAE.
-  EXPECT_EQ(summary["scenarios"]["desert"]["lead_in_windows"], 18);
+  EXPECT_EQ(summary["scenarios"]["desert"]["lead_in_windows"], 20);
   for (const auto& m : summary["scenarios"]["desert"]["models"]) {
     EXPECT_EQ(m["adaptive"]["cfar"]["guard_windows"], 2) << m.dump();
     if (m["detector"] == "mae") {
@@ -253,7 +257,7 @@ TEST_F(EvaluatorTest, CalibrationAndEvaluationShareNoSeedAndNoRecording) {
       continue;
     }
     EXPECT_EQ(m["scoring"]["adaptive"], m["adaptive"]) << m.dump();
-    for (const char* suffix : {"+median", "+cfar"})
+    for (const char* suffix : {"+median", "+cfar", "+2of3", "+cfar+2of3"})
       EXPECT_TRUE(m["scoring"]["scoring_auc"].contains(m["detector"].get<std::string>() + suffix)) << m.dump();
   }
 

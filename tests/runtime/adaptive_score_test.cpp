@@ -122,6 +122,45 @@ TEST(AdaptiveScoreTest, OfflineEqualsStreamingOnRandomSplits) {
   EXPECT_EQ(a.Accept(stream[0]), -std::numeric_limits<double>::infinity());
 }
 
+TEST(AdaptiveScoreTest, KOfNIsTheKthLargestOfTheLastN) {
+  AdaptiveScoreOptions o;
+  o.confirm_k = 2;
+  o.confirm_n = 3;
+  EXPECT_EQ(o.warmup_windows(), 2);
+  EXPECT_EQ(o.Suffix(), "+2of3");
+  const auto out = AdaptScores({}, {5, 1, 4, 2, 9, 3}, o);
+  const double inf = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(out, (std::vector<double>{-inf, -inf, 4, 2, 4, 3}));
+  // Above a threshold exactly when k of the last n raw scores are (the Sentinel's rule).
+  const auto raw = Noise(8, 400, 0.0, 1.0);
+  const auto kofn = AdaptScores({}, raw, o);
+  for (double th : {-0.5, 0.0, 0.7, 1.5})
+    for (size_t w = 2; w < raw.size(); ++w) {
+      const int above = (raw[w] > th) + (raw[w - 1] > th) + (raw[w - 2] > th);
+      EXPECT_EQ(kofn[w] > th, above >= 2) << w << " at " << th;
+    }
+  // After an adaptive score: its warm-up plus n - 1, and the same on any split.
+  AdaptiveScoreOptions c = Cfar(8, 1);
+  c.confirm_k = 2;
+  c.confirm_n = 4;
+  EXPECT_EQ(c.warmup_windows(), 12);
+  EXPECT_EQ(c.Suffix(), "+cfar+2of4");
+  // warmup_windows() bounds the lead-in; the first score comes once k of the last n windows
+  // have a CFAR score (window 9 + k - 1): the unscored ones count as below any threshold.
+  const auto whole = AdaptScores({}, raw, c);
+  for (int w = 0; w < 10; ++w) EXPECT_TRUE(std::isinf(whole[w])) << w;
+  EXPECT_TRUE(std::isfinite(whole[10]));
+  const std::vector<double> lead(raw.begin(), raw.begin() + 137), rest(raw.begin() + 137, raw.end());
+  const auto split = AdaptScores(lead, rest, c);
+  for (size_t i = 0; i < rest.size(); ++i) EXPECT_EQ(split[i], whole[137 + i]);
+  int k = 0, n = 0;
+  ParseConfirm("2/3", "calibrate.confirm", &k, &n);
+  EXPECT_EQ(k, 2);
+  EXPECT_EQ(n, 3);
+  for (const char* bad : {"3/2", "0/1", "2", "a/b", "2/3/4", "-1/2", "1/1000"})
+    EXPECT_THROW(ParseConfirm(bad, "calibrate.confirm", &k, &n), ConfigError) << bad;
+}
+
 TEST(AdaptiveScoreTest, AConstantHistoryDoesNotDivideByZero) {
   AdaptiveScore a(Cfar(4, 0));
   for (int i = 0; i < 4; ++i) a.Accept(2.0);

@@ -31,11 +31,13 @@ class SentinelTest : public ::testing::Test {
                    " --set train.samples_per_epoch=64 --set train.batch_size=32 --set train.validation_samples=32"
                    " --set train.warmup_epochs=1 --out " + run,
           skyear + "calibrate --checkpoint " + run + " --config " + cfg + " --manifest " + corpus +
-                   " --set calibrate.victims_per_height=2 --set calibrate.victim_free=4 --set calibrate.adaptive_modes=[none]",
+                   " --set calibrate.victims_per_height=2 --set calibrate.victim_free=4 --set calibrate.adaptive_modes=[none]"
+                   " --set calibrate.confirm=[1/1]",
           skyear + "export --checkpoint " + run + " --out " + (dir_->path() / "m.pt").string(),
           // The same weights with a threshold on the background-adaptive score.
           skyear + "calibrate --checkpoint " + run + " --config " + cfg + " --manifest " + corpus +
                    " --set calibrate.victims_per_height=2 --set calibrate.victim_free=4 --set calibrate.adaptive_modes=[cfar]"
+                   " --set calibrate.confirm=[1/1]"
                    " --out " + (dir_->path() / "cfar" / "calib.json").string(),
           skyear + "export --checkpoint " + run + " --calibration " + (dir_->path() / "cfar" / "calib.json").string() +
                    " --out " + (dir_->path() / "m_cfar.pt").string()}) {
