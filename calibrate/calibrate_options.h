@@ -45,11 +45,15 @@ struct CalibrateOptions {
   // the median of the windows before it; cfar, against their median and spread. With median
   // or cfar among them every test audio is preceded by the warm-up of its own background (a
   // lead-in).
-  std::vector<std::string> adaptive_modes = {"none", "median", "cfar"};
+  // Default none, 1/1: on the held-out split neither raised the calibration window AUC, and
+  // the AUC choice took none, 1/1 over them (docs/results: "Background-adaptive score"); cfar
+  // is what cut the false alarms on a held-out recording family, so it is the candidate to add
+  // when the threshold must hold on recordings calibration never heard.
+  std::vector<std::string> adaptive_modes = {"none"};
   CfarOptions cfar;
   // k-of-n candidates ("k/n"), each x adaptive mode: a window's score becomes the k-th largest
   // of the last n, as the Sentinel's confirmation, so D_th is set on what it will compare.
-  std::vector<std::string> confirm = {"1/1", "2/3"};
+  std::vector<std::string> confirm = {"1/1"};
   int64_t seed = 0;
   int batch_size = 64;               // windows per MAE call
 

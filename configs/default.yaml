@@ -76,12 +76,12 @@ calibrate:
   score_norms: [raw, zscore, mahalanobis]   # zscore/mahalanobis: complementary masks (or rho 0) only
   score_mask_ratios: []      # candidate rho of the score masks (each x mode x space x norm); []: the training rho
   statistics_audios: 50      # victim-free audios of the model's training recordings for the norms' statistics
-  adaptive_modes: [none, median, cfar]   # candidate background-adaptive scores, each x scoring (and the baselines');
-                                 # median/cfar: every audio follows a lead-in of its background (the warm-up)
+  adaptive_modes: [none]     # candidate background-adaptive scores (none, median, cfar), each x scoring (and the
+                             # baselines'); median/cfar: every audio follows a lead-in of its background (the warm-up)
   cfar:
     history_windows: 16      # windows (8 s) before the guard whose median and MAD the score is measured against
     guard_windows: 2         # most recent windows left out: they overlap the current clip
-  confirm: [1/1, 2/3]        # k-of-n candidates, each x adaptive mode: the k-th largest of the last n window scores
+  confirm: [1/1]             # k-of-n candidates ("k/n"), each x adaptive mode: the k-th largest of the last n window scores
   seed: 0
   batch_size: 64
 evaluate:

@@ -1,7 +1,8 @@
 // Tests for datasets/test_audio and test_audio_set on the dev corpus (or the synthetic one
 // where the dev recordings are absent, test::AnyCorpus): 12.0 s files, labels
 // that agree with the separately rendered components, attenuation by the configured law,
-// and the SNR mode (victim scaled to an asked victim-span SNR, measured from written WAVs).
+// the SNR mode (victim scaled to an asked victim-span SNR, measured from written WAVs) and
+// the lead-in of background before an audio.
 #include "datasets/test_audio.h"
 
 #include <gtest/gtest.h>
@@ -178,6 +179,38 @@ TEST_F(TestAudioTest, MakeAtSnrHitsTheSnrWithMakesClipsAndPosition) {
   // Without a victim it is Make's victim-free audio; a non-finite SNR is refused.
   EXPECT_EQ(gen.MakeAtSnr(9, 0.0, false).mix, gen.Make(9, 1.0, false).mix);
   EXPECT_THROW(gen.MakeAtSnr(9, NAN), ConfigError);
+}
+
+// A lead-in (for background-adaptive scores) is victim-free background before the audio, at
+// the audio's level; the audio and its victim keep their length, span and SNR.
+TEST_F(TestAudioTest, LeadInIsVictimFreeBackgroundBeforeTheAudio) {
+  const ScenarioConfig desert = config_.LoadScenario("desert");
+  const Corpus c = corpus_.ForScenario("desert");
+  const auto& co = config_.data.corpus;
+  const AudioPool uav(c.OfRole(Role::kUav), 16000, co), amb(c.OfRole(Role::kAmbience), 16000, co),
+      victims(c.OfRole(Role::kVictim), 16000, co);
+  const int64_t lead = 20 * 8000;  // 20 windows at the 0.5 s hop
+  const TestAudioGenerator plain(uav, amb, victims, desert, 120.0, config_.data.test_audio),
+      with_lead(uav, amb, victims, desert, 120.0, config_.data.test_audio, lead);
+  EXPECT_EQ(with_lead.lead_in_samples(), lead);
+  EXPECT_TRUE(plain.Make(3, 10.0, true).lead_in.empty());
+  auto rms_db = [](const std::vector<float>& x, size_t b, size_t e) {
+    double p = 0;
+    for (size_t i = b; i < e; ++i) p += static_cast<double>(x[i]) * x[i];
+    return 10 * std::log10(p / static_cast<double>(e - b) + 1e-30);
+  };
+  for (uint64_t seed : {4u, 40u, 400u}) {
+    const TestAudio t = with_lead.MakeAtSnr(seed, -5.0);
+    ASSERT_EQ(static_cast<int64_t>(t.lead_in.size()), lead);
+    EXPECT_EQ(t.mix.size(), static_cast<size_t>(12 * 16000));
+    EXPECT_GE(t.victim_start_s, 0.0);
+    EXPECT_LE(t.victim_end_s, 12.0);
+    EXPECT_NEAR(t.snr_db, -5.0, 1e-4);
+    // The same levels as the audio's background: within 6 dB (recordings differ; each is
+    // levelled to the scenario's level, so a lead-in at another level is a bug).
+    EXPECT_NEAR(rms_db(t.lead_in, 0, t.lead_in.size()), rms_db(t.background, 0, t.background.size()), 6.0) << seed;
+  }
+  EXPECT_THROW(TestAudioGenerator(uav, amb, victims, desert, 120.0, config_.data.test_audio, -1), ConfigError);
 }
 
 TEST_F(TestAudioTest, MixAtSnrWritesComponentsAtTheAskedSnr) {

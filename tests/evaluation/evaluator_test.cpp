@@ -44,8 +44,10 @@ class EvaluatorTest : public ::testing::Test {
   static fs::path Corpus() { return dir_->path() / "corpus" / "manifest.csv"; }
   static fs::path Run(const std::string& scenario) { return dir_->path() / ("run_" + scenario); }
   // Height mode (the bounds below were measured at the scenario heights).
+  // Every adaptive candidate (the defaults are none and 1/1 only).
   static constexpr const char* kSmall =
-      " --set calibrate.victims_per_height=3 --set calibrate.victim_free=6 --set calibrate.snr_db=[]";
+      " --set calibrate.victims_per_height=3 --set calibrate.victim_free=6 --set calibrate.snr_db=[]"
+      " --set calibrate.adaptive_modes=[none,median,cfar] --set calibrate.confirm=[1/1,2/3]";
   static constexpr const char* kFastBaselines = " --set evaluate.dense_ae.training_mixes=32 --set evaluate.dense_ae.epochs=1";
 
   static test::TempDir* dir_;
@@ -98,8 +100,8 @@ TEST_F(EvaluatorTest, CalibrationFileHasThresholdMetricsAndProvenance) {
   // No victim-free window fires at the threshold: 1 false alarm per hour allows none in 72 s.
   EXPECT_EQ(j["counts"]["false_alarm_events"], 0);
   EXPECT_TRUE(fs::is_regular_file(Run("desert") / "calib_scores.h5"));
-  // The default candidates: every scoring as is, minus the running median and as a CFAR
-  // score, each on its own and 2 of 3; every audio after a lead-in of the longest warm-up
+  // The candidates kSmall asks for: every scoring as is, minus the running median and as a
+  // CFAR score, each on its own and 2 of 3; every audio after a lead-in of the longest warm-up
   // (16 history + 2 guard windows, and 2 more for 2 of 3).
   ASSERT_EQ(j["adaptive_candidates"].size(), 6u) << j["adaptive_candidates"].dump();
   EXPECT_EQ(j["set"]["lead_in_windows"], 20);
