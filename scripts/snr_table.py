@@ -76,9 +76,14 @@ def main(argv):
         m = r["model"]
         det, aucs = detection(m), auc(m)
         scoring = m.get("score_norm") or m.get("scoring", {}).get("chosen", "")
-        adaptive = m.get("adaptive", {}).get("mode", "none")  # the background-adaptive score D_th applies to
-        if m.get("score_norm") and adaptive != "none":
-            scoring += "+" + adaptive
+        # The MAE's adaptive score and k of n, named as calibration names them (the baselines'
+        # chosen names already carry them).
+        adaptive = m.get("adaptive", {})
+        if m.get("score_norm"):
+            if adaptive.get("mode", "none") != "none":
+                scoring += "+" + adaptive["mode"]
+            if adaptive.get("confirm_n", 1) > 1:
+                scoring += f"+{adaptive['confirm_k']}of{adaptive['confirm_n']}"
         lines.append(f"| {r['label']} | {r['detector']} ({scoring}) | {os.path.basename(r['manifest'])} | "
                      f"{m['false_alarms_per_hour']:.1f} | {db(m, 'snr50')} | {db(m, 'snr90')} | "
                      + " / ".join("-" if s not in det else f"{det[s]:.2f}" for s in snrs) + " | "
