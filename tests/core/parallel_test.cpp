@@ -4,7 +4,9 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <chrono>
 #include <stdexcept>
+#include <thread>
 #include <vector>
 
 namespace skyear {
@@ -20,10 +22,14 @@ TEST(ParallelForTest, EveryIndexExactlyOnce) {
 
 TEST(ParallelForTest, FirstExceptionIsRethrownAndStopsTheRest) {
   std::atomic<int> ran{0};
+  // Every other item sleeps a little: with instant items the other thread could finish all
+  // of them while the failing one is preempted between its throw and the stop flag (seen on a
+  // loaded 2-core machine), which says nothing about whether the work stops.
   EXPECT_THROW(ParallelFor(100000, 2,
                            [&](int64_t i) {
                              ++ran;
                              if (i == 10) throw std::runtime_error("file 10 is bad");
+                             std::this_thread::sleep_for(std::chrono::microseconds(20));
                            }),
                std::runtime_error);
   EXPECT_LT(ran.load(), 100000) << "work stops after the error";
