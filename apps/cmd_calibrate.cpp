@@ -99,6 +99,11 @@ void RegisterCalibrateCommands(CLI::App& app, GlobalOptions& global) {
     std::string files;
     for (const auto& f : res.files) files += (files.empty() ? "" : ",") + f;
     std::cout << "evaluate: " << res.describe << "\n" << res.table << "wrote " << res.out.string() << "/{" << files << "}\n";
+    if (!res.missing_figures.empty()) {
+      std::string missing;
+      for (const auto& f : res.missing_figures) missing += (missing.empty() ? "" : ", ") + f;
+      std::cout << "evaluate: figures missing (see the warnings above): " << missing << "\n";
+    }
   });
 }
 
@@ -113,10 +118,6 @@ void RegisterPlotResultsCommand(CLI::App& app, GlobalOptions& global) {
   p->callback([] {
     std::vector<std::filesystem::path> dirs(inputs.begin(), inputs.end());
     const auto written = WriteEvaluationPlots(dirs, out);
-    if (written.empty()) {
-      std::cout << "plot-results: no plots (gnuplot is not on the PATH)\n";
-      return;
-    }
     std::string files;
     for (const auto& f : written) files += (files.empty() ? "" : ",") + f;
     std::cout << "plot-results: wrote " << out << "/{" << files << "}\n";

@@ -83,6 +83,7 @@ void RegisterTrainCommands(CLI::App& app, GlobalOptions& global) {
                   res.history.size(), res.describe.c_str(), first.val_loss, last.val_loss, res.best_val_loss,
                   res.best_epoch, 100.0 * (1.0 - res.best_val_loss / first.val_loss), last.samples_per_s,
                   PeakRssMib(), res.early_stopped ? "; early stop" : "", res.out.string().c_str());
+      if (!res.loss_plot_written) std::cout << "train: loss.png is missing or out of date (see the warning above)\n";
     }
   });
 }

@@ -55,7 +55,7 @@ void CalibrateOptions::Validate() const {
     if (!std::isfinite(v)) throw ConfigError("calibrate.snr_db: expected finite SNRs in dB");
   if (statistics_audios < 1)
     throw ConfigError("calibrate.statistics_audios: expected >= 1, got " + std::to_string(statistics_audios));
-  if (adaptive_modes.empty()) throw ConfigError("calibrate.adaptive_modes: expected at least one of none, cfar");
+  if (adaptive_modes.empty()) throw ConfigError("calibrate.adaptive_modes: expected at least one of none, median, cfar");
   for (const auto& m : adaptive_modes) RequireOneOf(m, {"none", "median", "cfar"}, "calibrate.adaptive_modes");
   cfar.Validate("calibrate.cfar");
   if (confirm.empty()) throw ConfigError("calibrate.confirm: expected at least one k/n (1/1: each window on its own)");
@@ -203,9 +203,13 @@ std::map<std::string, ErrorStatistics> FitStatistics(const StatisticsAudio& audi
   return out;
 }
 
-void WriteCalibrationPlot(const fs::path& png, const std::vector<ScoredAudio>& audios, const WindowLayout& layout,
+// Returns false (after a warning) when the plot could not be drawn.
+bool WriteCalibrationPlot(const fs::path& png, const std::vector<ScoredAudio>& audios, const WindowLayout& layout,
                           double threshold, double overlap, const std::string& title) {
-  if (!PlottingAvailable()) return;
+  if (!PlottingAvailable()) {
+    spdlog::warn("calibrate: {} not drawn (gnuplot is not on the PATH)", png.string());
+    return false;
+  }
   std::vector<double> scores;
   std::vector<int> labels;
   WindowLabels(audios, layout, overlap, &scores, &labels);
@@ -213,7 +217,7 @@ void WriteCalibrationPlot(const fs::path& png, const std::vector<ScoredAudio>& a
   PlotPanel roc_panel{"window-level ROC", "false-positive rate", "true-positive rate", false, {}};
   roc_panel.series.push_back({"ROC", roc.fpr, roc.tpr, "lines"});
   roc_panel.series.push_back({"chance", {0, 1}, {0, 1}, "lines dashtype 2"});
-  PlotPanel score_panel{"audio scores (sorted)", "rank", "D_{re}", true, {}};
+  PlotPanel score_panel{"audio scores (sorted)", "rank", "D_re", true, {}};
   PlotSeries pos{"with victim", {}, {}, "points"}, neg{"victim-free", {}, {}, "points"};
   std::vector<double> p, n;
   for (const auto& a : audios) (a.has_victim ? p : n).push_back(AudioScore(a, layout));
@@ -221,9 +225,9 @@ void WriteCalibrationPlot(const fs::path& png, const std::vector<ScoredAudio>& a
   std::sort(n.begin(), n.end());
   for (size_t i = 0; i < p.size(); ++i) pos.x.push_back(static_cast<double>(i) / std::max<size_t>(1, p.size() - 1)), pos.y.push_back(p[i]);
   for (size_t i = 0; i < n.size(); ++i) neg.x.push_back(static_cast<double>(i) / std::max<size_t>(1, n.size() - 1)), neg.y.push_back(n[i]);
-  score_panel.series = {pos, neg, {"D_{th}", {0, 1}, {threshold, threshold}, "lines dashtype 2"}};
+  score_panel.series = {pos, neg, {"D_th", {0, 1}, {threshold, threshold}, "lines dashtype 2"}};
   score_panel.xlabel = "rank (fraction)";
-  WritePlotPng(png, Figure{title, 900, 900, 1, {roc_panel, score_panel}});
+  return WritePlotOrWarn(png, Figure{title, 900, 900, 1, {roc_panel, score_panel}});
 }
 
 }  // namespace
@@ -458,14 +462,11 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
   else prov << model.scenario.propagation.law << " law, alpha " << model.scenario.propagation.alpha;
   if (spec.lead_in_windows > 0) prov << "; every audio after a lead-in of " << spec.lead_in_windows << " windows of its background";
   WriteScores(scores_file, set, layout, o.window_overlap, prov.str());
-  try {
-    WriteCalibrationPlot(png, set, layout, choice.threshold, o.window_overlap,
-                         model.scenario.name + ", rho " + Fixed(model.model.mask_ratio, 3) + " (scored at " + Fixed(score_ratio, 2) +
-                             "), " + mode + " masks, " + space + " space, " + norm + " norm" +
-                             adaptive.Suffix() + ", D_{th} " + Fixed(choice.threshold));
-  } catch (const OutputError& e) {
-    spdlog::warn("calibrate: no plot ({})", e.what());
-  }
+  const bool plotted = WriteCalibrationPlot(png, set, layout, choice.threshold, o.window_overlap,
+                       model.scenario.name + ", rho " + Fixed(model.model.mask_ratio, 3) + " (scored at " + Fixed(score_ratio, 2) +
+                           "), " + mode + " masks, " + space + " space, " + norm + " norm" +
+                           adaptive.Suffix() + ", D_th " + Fixed(choice.threshold));
+  j["plot_file"] = plotted ? json(png.filename().string()) : json(nullptr);  // null: not drawn (warned)
   WriteTextFileAtomic(out, j.dump(2) + "\n");
 
   CalibrationResult result;
@@ -490,6 +491,8 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
       << Fixed(hm.counts.detection_rate(), 3) << ", mean SNR " << Fixed(hm.mean_snr_db, 1) << " dB, window AUC "
       << Fixed(hm.auc) << "\n";
   s << "wrote " << out.string() << ", " << scores_file.string();
+  if (plotted) s << ", " << png.string();
+  else s << " (" << png.filename().string() << " is missing: see the warning above)";
   result.summary = s.str();
   return result;
 }

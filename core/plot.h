@@ -1,7 +1,7 @@
 // PNG plots for results a person would rather look at (loss curves, accuracy vs masking
-// ratio, flyover figures), drawn by gnuplot's pngcairo terminal (Debian gnuplot-nox). The
-// data and script are written to a temporary folder; the PNG is renamed into place when
-// complete.
+// ratio, flyover figures), drawn by gnuplot's pngcairo terminal (Debian gnuplot-nox). gnuplot
+// is started without a shell and reads its script (data inline) from standard input; the PNG
+// is written to a temporary file and renamed into place only when it is complete.
 #pragma once
 
 #include <cmath>
@@ -49,7 +49,13 @@ struct Figure {
 // True when gnuplot is on the PATH.
 bool PlottingAvailable();
 
-// Writes `figure` as a PNG. Throws OutputError if gnuplot fails or is missing.
+// Writes `figure` as a PNG. Throws OutputError if gnuplot is missing, fails, or leaves an
+// incomplete PNG (full disk); the target is then untouched.
 void WritePlotPng(const std::filesystem::path& png, const Figure& figure);
+
+// WritePlotPng for figures that are a view of results already written: a failure is logged as
+// a warning naming the file and the reason, and false is returned so the caller can say the
+// plot is missing.
+bool WritePlotOrWarn(const std::filesystem::path& png, const Figure& figure);
 
 }  // namespace skyear

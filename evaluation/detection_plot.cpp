@@ -22,7 +22,7 @@ PlotImage Image(const float* v, int rows, int cols, double x0, double dx, double
 
 void WriteDetectionPlot(const std::filesystem::path& png, const std::string& input, ExportedModel& model, const Sentinel& sentinel,
                      const std::vector<SentinelTrigger>& triggers, double seconds) {
-  PlotSeries score{"D_{re}", {}, {}, "lines"}, trig{"trigger", {}, {}, "points pt 7 ps 1.5"};
+  PlotSeries score{"D_re", {}, {}, "lines"}, trig{"trigger", {}, {}, "points pt 7 ps 1.5"};
   for (const auto& w : sentinel.windows()) score.x.push_back(w.end_s), score.y.push_back(w.d_re);
   for (const auto& t : triggers) trig.x.push_back(t.t_trig), trig.y.push_back(t.d_re);
   Figure fig;
@@ -30,10 +30,10 @@ void WriteDetectionPlot(const std::filesystem::path& png, const std::string& inp
   for (char c : input) name += c == '_' ? std::string("\\_") : std::string(1, c);
   char th[32];
   std::snprintf(th, sizeof th, "%.4f", sentinel.threshold());
-  fig.title = name + " (" + model.metadata().scenario + " model, D_{th} " + th + ")";
+  fig.title = name + " (" + model.metadata().scenario + " model, D_th " + th + ")";
   fig.columns = 3;
-  PlotPanel timeline{"Sentinel scores at clip end", "time (s)", "D_{re}", false,
-                     {score, {"D_{th}", {0, seconds}, {sentinel.threshold(), sentinel.threshold()}, "lines dashtype 2"}, trig}};
+  PlotPanel timeline{"Sentinel scores at clip end", "time (s)", "D_re", false,
+                     {score, {"D_th", {0, seconds}, {sentinel.threshold(), sentinel.threshold()}, "lines dashtype 2"}, trig}};
   timeline.span = 3;
   fig.panels.push_back(timeline);
   const auto& f = model.metadata().frontend;
@@ -50,7 +50,7 @@ void WriteDetectionPlot(const std::filesystem::path& png, const std::string& inp
     a.image = Image(t.logmel.data(), F, T, t.clip_start_s, frame_s, 0, 1);
     PlotPanel b{"reconstruction (dB)", "time (s)", "mel bin", false, {}};
     b.image = Image(rec.data_ptr<float>(), F, T, t.clip_start_s, frame_s, 0, 1);
-    std::snprintf(title, sizeof title, "per-patch error (D_{re} %.3f)", t.d_re);
+    std::snprintf(title, sizeof title, "per-patch error (D_re %.3f)", t.d_re);
     PlotPanel c{title, "time patch", "frequency patch", false, {}};
     c.image = Image(err.data_ptr<float>(), F / P, T / P, 0, 1, 0, 1);
     fig.panels.push_back(a);

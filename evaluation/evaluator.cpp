@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -131,11 +132,14 @@ void WriteRows(const fs::path& file, const std::vector<Row>& rows, bool baseline
   WriteTextFileAtomic(file, csv.str());
 }
 
+// Whether a figure was drawn, had nothing to show, or could not be drawn (warned).
+enum class Plotted { kWritten, kNothingToShow, kFailed };
+
 // One panel per scenario: detection rate or AUC vs masking ratio, a line per height (or per
 // SNR for SNR rows); baselines dashed (their mean over heights or SNRs).
-void WritePlot(const fs::path& png, const std::vector<ResultRow>& rows, const std::string& what, const std::string& ylabel,
-               bool auc) {
-  if (!PlottingAvailable()) return;
+
+Plotted WritePlot(const fs::path& png, const std::vector<ResultRow>& rows, const std::string& what, const std::string& ylabel,
+                  bool auc) {
   auto value = [auc](const ResultRow& r) { return auc ? r.auc : r.detection_rate; };
   // scenario -> (0 height | 1 SNR, value) -> series
   std::map<std::string, std::map<std::pair<int, double>, PlotSeries>> lines;
@@ -155,7 +159,7 @@ void WritePlot(const fs::path& png, const std::vector<ResultRow>& rows, const st
     }
   const std::string over = any_snr && any_height ? "heights and SNRs" : any_snr ? "SNRs" : "heights";
   Figure fig;
-  fig.title = what + " vs masking ratio (MAE at its calibrated D_{th}); dashed: baselines, mean over " + over;
+  fig.title = what + " vs masking ratio (MAE at its calibrated D_th); dashed: baselines, mean over " + over;
   fig.height = 420 * std::max<size_t>(1, lines.size());
   for (auto& [scenario, by_level] : lines) {
     PlotPanel p{scenario, "masking ratio rho", ylabel, false, {}};
@@ -175,13 +179,13 @@ void WritePlot(const fs::path& png, const std::vector<ResultRow>& rows, const st
     }
     fig.panels.push_back(p);
   }
-  WritePlotPng(png, fig);
+  return WritePlotOrWarn(png, fig) ? Plotted::kWritten : Plotted::kFailed;
 }
 
 // SNR mode: one panel per scenario, detection rate (or window AUC) vs victim-span SNR, a
 // line per detector (each model by its masking ratio; baselines dashed); the detection
-// figure marks the 50% and 90% levels. Returns false when there are no SNR rows.
-bool WriteSnrPlot(const fs::path& png, const std::vector<ResultRow>& rows, bool auc) {
+// figure marks the 50% and 90% levels.
+Plotted WriteSnrPlot(const fs::path& png, const std::vector<ResultRow>& rows, bool auc) {
   std::map<std::string, std::map<std::pair<int, std::string>, PlotSeries>> lines;  // scenario -> (baseline?, name)
   std::map<std::string, std::pair<double, double>> range;
   for (const auto& r : rows) {
@@ -197,11 +201,10 @@ bool WriteSnrPlot(const fs::path& png, const std::vector<ResultRow>& rows, bool 
     rg.first = std::min(rg.first, r.snr_db);
     rg.second = std::max(rg.second, r.snr_db);
   }
-  if (lines.empty()) return false;
-  if (!PlottingAvailable()) return false;
+  if (lines.empty()) return Plotted::kNothingToShow;
   Figure fig;
   fig.title = auc ? "Window-level ROC AUC vs victim-span SNR (victim scaled to span SNR; no propagation law)"
-                  : "Detection rate vs victim-span SNR at the calibrated D_{th} (victim scaled to span SNR; no propagation law)";
+                  : "Detection rate vs victim-span SNR at the calibrated D_th (victim scaled to span SNR; no propagation law)";
   fig.height = 420 * std::max<size_t>(1, lines.size());
   for (auto& [scenario, by_detector] : lines) {
     PlotPanel p{scenario, "victim-span SNR (dB)", auc ? "AUC" : "detection rate", false, {}};
@@ -226,8 +229,29 @@ bool WriteSnrPlot(const fs::path& png, const std::vector<ResultRow>& rows, bool 
     }
     fig.panels.push_back(p);
   }
-  WritePlotPng(png, fig);
-  return true;
+  return WritePlotOrWarn(png, fig) ? Plotted::kWritten : Plotted::kFailed;
+}
+
+// Draws the evaluation figures into `out`; the names of those drawn go to `files`, of those
+// that could not be drawn to `missing`.
+void WriteEvaluationFigures(const fs::path& out, const std::vector<ResultRow>& rows, std::vector<std::string>* files,
+                            std::vector<std::string>* missing) {
+  const std::vector<std::pair<std::string, std::function<Plotted(const fs::path&)>>> figures = {
+      {"accuracy_vs_rho.png", [&](const fs::path& p) { return WritePlot(p, rows, "Detection accuracy", "detection rate", false); }},
+      {"auc_vs_rho.png", [&](const fs::path& p) { return WritePlot(p, rows, "Window-level ROC AUC", "AUC", true); }},
+      {"detection_vs_snr.png", [&](const fs::path& p) { return WriteSnrPlot(p, rows, false); }},
+      {"auc_vs_snr.png", [&](const fs::path& p) { return WriteSnrPlot(p, rows, true); }},
+  };
+  if (!PlottingAvailable()) {
+    spdlog::warn("evaluate: no figures drawn in {} (gnuplot is not on the PATH)", out.string());
+    for (const auto& f : figures) missing->push_back(f.first);
+    return;
+  }
+  for (const auto& [name, draw] : figures) {
+    const Plotted p = draw(out / name);
+    if (p == Plotted::kWritten) files->push_back(name);
+    if (p == Plotted::kFailed) missing->push_back(name);
+  }
 }
 
 std::vector<std::string> SplitCsvLine(const std::string& line) {
@@ -336,7 +360,7 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
       if (m.calib.set.lead_in_windows != cref.set.lead_in_windows)
         throw InputError(m.calib.file.string() + ": calibrated after a lead-in of " + std::to_string(m.calib.set.lead_in_windows) +
                          " windows, " + cref.file.string() + " after " + std::to_string(cref.set.lead_in_windows) +
-                         "; recalibrate with the same calibrate.adaptive_modes");
+                         "; recalibrate with the same calibrate.adaptive_modes, calibrate.cfar and calibrate.confirm");
     const TestAudioGenerator generator(uav, amb, victim_pool, scenario, first.info.full_scale_db_spl, h.config.data.test_audio,
                                        LeadInSamples(cref.set.lead_in_windows, layout));
     std::map<std::string, std::string> canonical;
@@ -535,22 +559,11 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
   EvaluateResult result;
   result.out = request.out;
   result.files = {"results.csv", "baselines.csv", "evaluation_audio.csv", "summary.json"};
-  try {
+  {
     std::vector<ResultRow> plotted;
     for (const auto& r : rows)
       plotted.push_back({r.detector, r.scenario, r.mask_ratio, r.height_m, r.metrics.counts.detection_rate(), r.metrics.auc, r.snr_db});
-    if (PlottingAvailable()) {
-      WritePlot(request.out / "accuracy_vs_rho.png", plotted, "Detection accuracy", "detection rate", false);
-      WritePlot(request.out / "auc_vs_rho.png", plotted, "Window-level ROC AUC", "AUC", true);
-      result.files.push_back("accuracy_vs_rho.png");
-      result.files.push_back("auc_vs_rho.png");
-      if (WriteSnrPlot(request.out / "detection_vs_snr.png", plotted, false)) result.files.push_back("detection_vs_snr.png");
-      if (WriteSnrPlot(request.out / "auc_vs_snr.png", plotted, true)) result.files.push_back("auc_vs_snr.png");
-    } else {
-      spdlog::warn("evaluate: no plots (gnuplot is not on the PATH)");
-    }
-  } catch (const OutputError& e) {
-    spdlog::warn("evaluate: no plots ({})", e.what());
+    WriteEvaluationFigures(request.out, plotted, &result.files, &result.missing_figures);
   }
 
   std::ostringstream t;
@@ -659,12 +672,11 @@ std::vector<std::string> WriteEvaluationPlots(const std::vector<fs::path>& resul
     rows.insert(rows.end(), r.begin(), r.end());
   }
   EnsureDirectory(out);
-  if (!PlottingAvailable()) return {};
-  WritePlot(out / "accuracy_vs_rho.png", rows, "Detection accuracy", "detection rate", false);
-  WritePlot(out / "auc_vs_rho.png", rows, "Window-level ROC AUC", "AUC", true);
-  std::vector<std::string> files = {"accuracy_vs_rho.png", "auc_vs_rho.png"};
-  if (WriteSnrPlot(out / "detection_vs_snr.png", rows, false)) files.push_back("detection_vs_snr.png");
-  if (WriteSnrPlot(out / "auc_vs_snr.png", rows, true)) files.push_back("auc_vs_snr.png");
+  std::vector<std::string> files, missing;
+  WriteEvaluationFigures(out, rows, &files, &missing);
+  if (!missing.empty())
+    throw OutputError(out.string() + ": could not draw " + std::to_string(missing.size()) + " figure(s), first " + missing.front() +
+                      " (see the warnings)");
   return files;
 }
 

@@ -47,7 +47,8 @@ struct EvaluateResult {
   std::string table;     // the results as a text table
   std::string describe;  // how they were obtained
   std::filesystem::path out;
-  std::vector<std::string> files;  // names of the files written into `out`
+  std::vector<std::string> files;            // names of the files written into `out`
+  std::vector<std::string> missing_figures;  // figures that could not be drawn (each warned)
 };
 
 // One row of results.csv or baselines.csv, as the plots need it. Height rows have snr_db
@@ -64,7 +65,8 @@ std::vector<ResultRow> ReadResultRows(const std::filesystem::path& dir);
 // Redraws accuracy_vs_rho.png and auc_vs_rho.png (and, when there are SNR rows,
 // detection_vs_snr.png and auc_vs_snr.png) into `out` from the results.csv and
 // baselines.csv of one or more evaluation folders (e.g. one per scenario: one panel each).
-// Returns the names of the files written (none when gnuplot is not on the PATH).
+// Drawing them is the command's whole job, so a figure that cannot be drawn (gnuplot missing
+// or failing) is an OutputError. Returns the names of the files written.
 std::vector<std::string> WriteEvaluationPlots(const std::vector<std::filesystem::path>& result_dirs,
                                               const std::filesystem::path& out);
 

@@ -13,6 +13,8 @@
 #include "core/error.h"
 #include "core/files.h"
 #include "core/plot.h"
+
+#include <spdlog/spdlog.h>
 #include "skyear/version.h"
 
 namespace skyear {
@@ -162,7 +164,8 @@ std::string Cell(double v, const char* fmt = "%.4f") {
   return b;
 }
 
-void WriteFlyoverPlot(const fs::path& png, const Truth& truth, const Events& ev, const std::vector<double>& obs_max_dre,
+// Returns false (after a warning) when the figure could not be drawn: the numbers stand without it.
+bool WriteFlyoverPlot(const fs::path& png, const Truth& truth, const Events& ev, const std::vector<double>& obs_max_dre,
                       const std::vector<double>& obs_error, double threshold, const std::string& title) {
   // Route, triggers and rays (top view) around where the Responder observed.
   double lo = truth.victim.x() - 50, hi = truth.victim.x() + 50;
@@ -172,7 +175,7 @@ void WriteFlyoverPlot(const fs::path& png, const Truth& truth, const Events& ev,
   PlotSeries trig{"trigger", {}, {}, "points pt 7 ps 1.2"}, victim{"victim", {truth.victim.x()}, {truth.victim.y()}, "points pt 3 ps 2.5"};
   // A trigger's D_re where the UAV was: triggers during a recorded transit fall between the
   // hover points the max-D_re curve is drawn at.
-  PlotSeries trig_dre{"trigger D_{re}", {}, {}, "points pt 7 ps 1.0"};
+  PlotSeries trig_dre{"trigger D_re", {}, {}, "points pt 7 ps 1.0"};
   for (const auto& o : truth.observations)
     if (o.uav.x() >= lo && o.uav.x() <= hi) route.x.push_back(o.uav.x()), route.y.push_back(o.uav.y());
   for (const auto& d : ev.doas) {
@@ -197,7 +200,7 @@ void WriteFlyoverPlot(const fs::path& png, const Truth& truth, const Events& ev,
   PlotPanel map("Route, Responder observations, triggers and usable rays (top view)", "x (m)", "y (m)", false, top);
 
   PlotSeries snr{"victim SNR at mic 0 (dB)", {}, {}, "linespoints pt 7 ps 0.5"};
-  PlotSeries dre{"max D_{re}", {}, {}, "linespoints pt 7 ps 0.5"};
+  PlotSeries dre{"max D_re", {}, {}, "linespoints pt 7 ps 0.5"};
   PlotSeries err{"localisation error (m)", {}, {}, "linespoints pt 7 ps 0.6"};
   double x_min = 1e300, x_max = -1e300;
   for (size_t i = 0; i < truth.observations.size(); ++i) {
@@ -208,14 +211,14 @@ void WriteFlyoverPlot(const fs::path& png, const Truth& truth, const Events& ev,
     if (std::isfinite(obs_error[i])) err.x.push_back(x), err.y.push_back(std::max(obs_error[i], 1e-2));
   }
   PlotPanel snr_panel("Received SNR along the route", "UAV x (m)", "SNR (dB)", false, {snr});
-  std::vector<PlotSeries> dre_series = {dre, {"D_{th}", {x_min, x_max}, {threshold, threshold}, "lines dashtype 2"}};
+  std::vector<PlotSeries> dre_series = {dre, {"D_th", {x_min, x_max}, {threshold, threshold}, "lines dashtype 2"}};
   if (!trig_dre.x.empty()) dre_series.push_back(trig_dre);
-  PlotPanel dre_panel("Sentinel score along the route (max D_{re} per hover point)", "UAV x (m)", "D_{re}", false, dre_series);
+  PlotPanel dre_panel("Sentinel score along the route (max D_re per hover point)", "UAV x (m)", "D_re", false, dre_series);
   const bool any_fix = !err.x.empty();
   if (!any_fix) err = {"no position fix", {x_min, x_max}, {-1, -1}, "lines"};  // keeps gnuplot's ranges defined
   PlotPanel err_panel("Localisation error along the route", "UAV x (m)", "error (m)", any_fix, {err});
   if (!any_fix) err_panel.y_min = 0, err_panel.y_max = 1;
-  WritePlotPng(png, Figure{title, 1000, 1300, 1, {map, snr_panel, dre_panel, err_panel}});
+  return WritePlotOrWarn(png, Figure{title, 1000, 1300, 1, {map, snr_panel, dre_panel, err_panel}});
 }
 
 }  // namespace
@@ -300,12 +303,9 @@ FlightEvaluation EvaluateFlight(const fs::path& events_file, const fs::path& tru
   std::ostringstream title;
   title << truth.scenario << " flyover (" << truth.law << " law, alpha " << truth.alpha << ", seed " << truth.seed
         << "): final error " << (std::isfinite(final_error) ? Cell(final_error, "%.2f") + " m" : std::string("no fix"));
-  try {
-    WriteFlyoverPlot(out_dir / "flyover.png", truth, ev, obs_max_dre, obs_error, threshold, title.str());
-  } catch (const OutputError& e) {
-    // The numbers stand without the picture.
-    std::fprintf(stderr, "evaluate-flight: no plot (%s)\n", e.what());
-  }
+  const bool plotted = PlottingAvailable()
+                           ? WriteFlyoverPlot(out_dir / "flyover.png", truth, ev, obs_max_dre, obs_error, threshold, title.str())
+                           : (spdlog::warn("evaluate-flight: flyover.png not drawn (gnuplot is not on the PATH)"), false);
 
   FlightEvaluation r;
   r.out = out_dir;
@@ -318,7 +318,8 @@ FlightEvaluation EvaluateFlight(const fs::path& events_file, const fs::path& tru
     << Cell(Median(usable_errors), "%.2f") << "), " << ev.positions.size() << " position fixes\n"
     << "  final localisation error "
     << (std::isfinite(final_error) ? Cell(final_error, "%.2f") + " m" : std::string("none (no fix)")) << " -> "
-    << out_dir.string() << "/{observations.csv,summary.json,flyover.png}\n";
+    << out_dir.string() << (plotted ? "/{observations.csv,summary.json,flyover.png}\n"
+                                    : "/{observations.csv,summary.json} (flyover.png is missing: see the warning above)\n");
   r.summary = t.str();
   return r;
 }

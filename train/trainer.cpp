@@ -99,8 +99,9 @@ Setup Resolve(const TrainRequest& r) {
 }
 
 // loss.png: train and validation loss per epoch (log scale) and the learning rate.
-void WriteLossPlot(const fs::path& png, const std::vector<EpochRecord>& history, const std::string& describe) {
-  if (!PlottingAvailable()) return;
+// Returns false (after a warning) when it could not be drawn; the numbers are in metrics.jsonl.
+bool WriteLossPlot(const fs::path& png, const std::vector<EpochRecord>& history, const std::string& describe) {
+  if (!PlottingAvailable()) return false;
   PlotSeries train{"train loss", {}, {}}, val{"validation loss", {}, {}}, lr{"learning rate", {}, {}, "lines"};
   for (const auto& e : history) {
     train.x.push_back(e.epoch);
@@ -115,11 +116,7 @@ void WriteLossPlot(const fs::path& png, const std::vector<EpochRecord>& history,
   f.height = 700;
   f.panels.push_back({"loss", "epoch", "per-patch MSE (normalised)", true, {train, val}});
   f.panels.push_back({"learning rate (end of epoch)", "epoch", "lr", false, {lr}});
-  try {
-    WritePlotPng(png, f);
-  } catch (const OutputError& e) {
-    spdlog::warn("{}", e.what());
-  }
+  return WritePlotOrWarn(png, f);
 }
 
 // Adds <run>/train.log to the default logger for the duration of a run.
@@ -457,15 +454,16 @@ bool RecordEpoch(CheckpointState& state, const EpochRecord& rec) {
   return false;
 }
 
-// best/ (when improved) and last/ checkpoints, metrics.jsonl and loss.png.
-void WriteEpochOutputs(const fs::path& out, Mae& mae, torch::optim::AdamW& optimizer, const CheckpointState& state,
+// best/ (when improved) and last/ checkpoints, metrics.jsonl and loss.png. Returns whether
+// loss.png was drawn; a checkpoint or metrics file that cannot be written throws.
+bool WriteEpochOutputs(const fs::path& out, Mae& mae, torch::optim::AdamW& optimizer, const CheckpointState& state,
                        bool improved, const std::string& describe) {
   if (improved) WriteCheckpointDir(out, "best", mae, nullptr, state);
   WriteCheckpointDir(out, "last", mae, &optimizer, state);
   std::string lines;
   for (const auto& e : state.history) lines += EpochRecordJson(e) + "\n";
   WriteTextFileAtomic(out / "metrics.jsonl", lines);
-  WriteLossPlot(out / "loss.png", state.history, describe);
+  return WriteLossPlot(out / "loss.png", state.history, describe);
 }
 
 }  // namespace
@@ -548,7 +546,7 @@ TrainResult Train(const TrainRequest& request) {
     const bool improved = RecordEpoch(state, rec);
     spdlog::info("epoch {}/{}: train_loss {:.4f} val_loss {:.4f} lr {:.3g} {:.1f} samples/s{}", rec.epoch, t.epochs,
                  rec.train_loss, rec.val_loss, rec.lr, rec.samples_per_s, improved ? " (best)" : "");
-    if (ranks.writer()) WriteEpochOutputs(folder.out, mae, optimizer, state, improved, result.describe);
+    if (ranks.writer()) result.loss_plot_written = WriteEpochOutputs(folder.out, mae, optimizer, state, improved, result.describe);
     if (t.early_stop_patience > 0 && state.epochs_without_improvement >= t.early_stop_patience) {
       result.early_stopped = true;
       stop = true;

@@ -45,6 +45,7 @@ struct TrainResult {
   std::string describe;  // how the result was obtained (config, seed, data, model)
   int rank = 0;          // this process's rank (0 unless distributed)
   int world_size = 1;
+  bool loss_plot_written = false;  // loss.png is up to date (false: gnuplot missing or failed, warned)
 };
 
 // Throws ConfigError / InputError naming the culprit (DistributedError when a peer is
