@@ -9,6 +9,7 @@
 #include <set>
 #include <sstream>
 
+#include "core/csv.h"
 #include "core/error.h"
 #include "core/files.h"
 #include "core/options.h"
@@ -57,42 +58,6 @@ Corpus Corpus::ForScenario(const std::string& scenario) const {
 
 namespace {
 
-// RFC 4180 fields of one line; quotes may enclose commas and doubled quotes.
-std::vector<std::string> SplitCsvLine(const std::string& line) {
-  std::vector<std::string> fields;
-  std::string cur;
-  bool quoted = false;
-  for (size_t i = 0; i < line.size(); ++i) {
-    const char c = line[i];
-    if (quoted) {
-      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
-        cur += '"';
-        ++i;
-      } else if (c == '"') {
-        quoted = false;
-      } else {
-        cur += c;
-      }
-    } else if (c == '"') {
-      quoted = true;
-    } else if (c == ',') {
-      fields.push_back(cur);
-      cur.clear();
-    } else if (c != '\r') {
-      cur += c;
-    }
-  }
-  fields.push_back(cur);
-  return fields;
-}
-
-std::string CsvQuote(const std::string& s) {
-  if (s.find_first_of(",\"\n") == std::string::npos) return s;
-  std::string out = "\"";
-  for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return out + "\"";
-}
-
 bool IsAudioExtension(std::string ext) {
   std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
   static const std::set<std::string> kExt = {".wav", ".flac", ".ogg", ".oga", ".aif", ".aiff", ".au", ".caf", ".w64", ".mp3", ".opus"};
@@ -102,23 +67,24 @@ bool IsAudioExtension(std::string ext) {
 }  // namespace
 
 Corpus LoadManifest(const fs::path& manifest) {
-  std::ifstream in(manifest);
-  if (!in) throw InputError(manifest.string() + ": cannot open manifest");
+  std::error_code ec;
+  if (!fs::is_regular_file(manifest, ec)) throw InputError(manifest.string() + ": cannot open manifest (not a file)");
+  const CsvTable table = ReadCsvFile(manifest);
   Corpus corpus;
   corpus.origin = manifest.string();
   const fs::path base = manifest.parent_path();
-  std::string line;
-  if (!std::getline(in, line)) throw InputError(manifest.string() + ": empty manifest, expected a header line");
-  const auto header = SplitCsvLine(line);
+  if (table.records.empty()) throw InputError(manifest.string() + ": empty manifest, expected a header line");
+  const CsvRecord& header = table.records.front();
   const std::vector<std::string> expected = {"file", "role", "scenario", "source", "licence"};
-  if (header != expected)
-    throw InputError(manifest.string() + ":1: header '" + line + "', expected 'file,role,scenario,source,licence'");
-  int line_no = 1;
-  while (std::getline(in, line)) {
-    ++line_no;
-    if (line.empty() || line == "\r") continue;
-    const std::string where = manifest.string() + ":" + std::to_string(line_no);
-    const auto f = SplitCsvLine(line);
+  if (header.fields != expected) {
+    std::string got;
+    for (size_t k = 0; k < header.fields.size(); ++k) got += (k ? "," : "") + header.fields[k];
+    throw InputError(table.Where(header) + ": header '" + got + "', expected 'file,role,scenario,source,licence'");
+  }
+  for (size_t r = 1; r < table.records.size(); ++r) {
+    const CsvRecord& rec = table.records[r];
+    const std::string where = table.Where(rec);
+    const auto& f = rec.fields;
     if (f.size() != 5)
       throw InputError(where + ": " + std::to_string(f.size()) + " fields, expected 5 (file,role,scenario,source,licence)");
     CorpusEntry e;
@@ -131,7 +97,6 @@ Corpus LoadManifest(const fs::path& manifest) {
     e.licence = f[4];
     if (e.role == Role::kAmbience && e.scenario.empty())
       throw InputError(where + ": ambience row without a scenario ('" + e.file + "')");
-    std::error_code ec;
     if (!fs::is_regular_file(e.path, ec))
       throw InputError(where + ": file '" + e.file + "' does not exist (looked for " + e.path.string() + ")");
     corpus.entries.push_back(std::move(e));

@@ -20,6 +20,7 @@
 #include "calibrate/mae_detector.h"
 #include "calibrate/metrics.h"
 #include "calibrate/set_metrics.h"
+#include "core/csv.h"
 #include "core/error.h"
 #include "core/files.h"
 #include "core/options.h"
@@ -254,13 +255,6 @@ void WriteEvaluationFigures(const fs::path& out, const std::vector<ResultRow>& r
   }
 }
 
-std::vector<std::string> SplitCsvLine(const std::string& line) {
-  std::vector<std::string> cols;
-  std::string col;
-  std::istringstream in(line);
-  while (std::getline(in, col, ',')) cols.push_back(col);
-  return cols;
-}
 
 }  // namespace
 
@@ -621,10 +615,11 @@ std::vector<ResultRow> ReadResultRows(const fs::path& dir) {
   std::vector<ResultRow> rows;
   for (const char* name : {"results.csv", "baselines.csv"}) {
     const fs::path file = dir / name;
-    std::istringstream in(ReadTextFile(file));
-    std::string line;
-    std::getline(in, line);
-    const auto header = SplitCsvLine(line);
+    std::error_code ec;
+    if (!fs::is_regular_file(file, ec)) throw InputError(file.string() + ": cannot open the file (not a file)");
+    const CsvTable table = ReadCsvFile(file);
+    if (table.records.empty()) throw InputError(file.string() + ": empty, expected a header line");
+    const auto& header = table.records.front().fields;
     const bool baselines = std::string(name) == "baselines.csv";
     const std::vector<std::string> tail = {"detection_rate", "false_alarm_rate", "balanced_accuracy", "auc", "pauc"};
     std::vector<std::string> expected = baselines ? std::vector<std::string>{"detector", "scenario", "height_m"}
@@ -634,32 +629,38 @@ std::vector<ResultRow> ReadResultRows(const fs::path& dir) {
     expected.push_back("snr_db");
     expected.insert(expected.end(), tail.begin(), tail.end());
     const bool has_snr = header == expected;
-    if (!has_snr && header != before_snr) throw InputError(file.string() + ": unexpected header '" + line + "'");
+    if (!has_snr && header != before_snr) {
+      std::string got;
+      for (size_t k = 0; k < header.size(); ++k) got += (k ? "," : "") + header[k];
+      throw InputError(table.Where(table.records.front()) + ": unexpected header '" + got + "'");
+    }
     const size_t columns = has_snr ? expected.size() : before_snr.size();
     const size_t k = has_snr ? 4 : 3;  // detection_rate
-    int n = 1;
-    while (std::getline(in, line)) {
-      ++n;
-      auto c = SplitCsvLine(line);
-      if (!line.empty() && line.back() == ',') c.push_back("");
+    const std::vector<std::string>& names = has_snr ? expected : before_snr;
+    for (size_t n = 1; n < table.records.size(); ++n) {
+      const CsvRecord& rec = table.records[n];
+      const auto& c = rec.fields;
       if (c.size() != columns)
-        throw InputError(file.string() + ":" + std::to_string(n) + ": expected " + std::to_string(columns) + " columns");
-      auto number = [](const std::string& v) { return v.empty() ? NAN : std::stod(v); };
-      try {
-        ResultRow r;
-        r.detector = baselines ? c[0] : "mae";
-        r.scenario = baselines ? c[1] : c[0];
-        r.mask_ratio = baselines ? 0.0 : std::stod(c[1]);
-        r.height_m = number(c[2]);
-        if (has_snr) r.snr_db = number(c[3]);
-        if (std::isnan(r.height_m) == std::isnan(r.snr_db)) throw std::invalid_argument("height or SNR");
-        r.detection_rate = std::stod(c[k]);
-        r.auc = std::stod(c[k + 3]);
-        rows.push_back(r);
-      } catch (const std::exception&) {
-        throw InputError(file.string() + ":" + std::to_string(n) + ": not a number where one is expected (a row has either "
-                         "height_m or snr_db)");
-      }
+        throw InputError(table.Where(rec) + ": " + std::to_string(c.size()) + " columns, expected " + std::to_string(columns));
+      // An empty cell is NaN (the unused one of height_m and snr_db); anything else must be a number.
+      auto number = [&](size_t col, bool may_be_empty) {
+        if (may_be_empty && c[col].empty()) return static_cast<double>(NAN);
+        const auto v = ParseCsvNumber(c[col]);
+        if (!v) throw InputError(table.Where(rec) + ", column " + names[col] + ": expected a number, got '" + c[col] + "'");
+        return *v;
+      };
+      ResultRow r;
+      r.detector = baselines ? c[0] : "mae";
+      r.scenario = baselines ? c[1] : c[0];
+      r.mask_ratio = baselines ? 0.0 : number(1, false);
+      r.height_m = number(2, true);
+      if (has_snr) r.snr_db = number(3, true);
+      if (std::isnan(r.height_m) == std::isnan(r.snr_db))
+        throw InputError(table.Where(rec) + ": expected either height_m or snr_db, not " +
+                         (std::isnan(r.height_m) ? "neither" : "both"));
+      r.detection_rate = number(k, false);
+      r.auc = number(k + 3, false);
+      rows.push_back(r);
     }
   }
   return rows;

@@ -3,11 +3,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
-#include <fstream>
 #include <functional>
 #include <sstream>
 
+#include "core/csv.h"
 #include "core/error.h"
 #include "runtime/doa.h"
 
@@ -84,30 +83,24 @@ PoseLog PoseLog::FromPoses(std::vector<Pose> poses, const std::string& source) {
 
 PoseLog PoseLog::Load(const std::filesystem::path& path) {
   const std::string source = path.string();
-  std::ifstream in(path);
-  if (!in) throw InputError("pose log " + source + ": cannot open the file");
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) throw InputError("pose log " + source + ": cannot open the file (not a file)");
+  const CsvTable table = ReadCsvFile(path);  // its errors name the file and line
   std::vector<Pose> poses;
   std::vector<int> lines;  // file line of each pose, for messages
-  std::string line;
-  int number = 0;
   bool header_seen = false;
-  while (std::getline(in, line)) {
-    ++number;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (number == 1 && line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);  // UTF-8 byte order mark
-    if (Trim(line).empty()) continue;
-    const std::string where = "line " + std::to_string(number);
+  for (const CsvRecord& record : table.records) {
+    if (record.fields.size() == 1 && Trim(record.fields[0]).empty()) continue;  // blanks only
+    const std::string where = "line " + std::to_string(record.line);
     if (!header_seen) {
-      if (line != kHeader)
-        throw InputError("pose log " + source + ": " + where + ": expected the header '" + kHeader + "', got '" +
-                         line + "'");
+      std::string got;
+      for (size_t k = 0; k < record.fields.size(); ++k) got += (k ? "," : "") + Trim(record.fields[k]);
+      if (got != kHeader)
+        throw InputError("pose log " + source + ": " + where + ": expected the header '" + kHeader + "', got '" + got + "'");
       header_seen = true;
       continue;
     }
-    std::vector<std::string> cells;
-    std::stringstream split(line);
-    for (std::string cell; std::getline(split, cell, ',');) cells.push_back(cell);
-    if (!line.empty() && line.back() == ',') cells.push_back("");
+    const auto& cells = record.fields;
     if (cells.size() != 7)
       throw InputError("pose log " + source + ": " + where + ": expected 7 values (" + kHeader + "), got " +
                        std::to_string(cells.size()));
@@ -115,13 +108,13 @@ PoseLog PoseLog::Load(const std::filesystem::path& path) {
     for (int c = 0; c < 7; ++c) {
       const std::string text = Trim(cells[c]);
       const std::string column = "column " + std::to_string(c + 1) + " (" + kColumns[c] + ")";
-      char* end = nullptr;
-      values[c] = text.empty() ? 0.0 : std::strtod(text.c_str(), &end);
-      if (text.empty() || end != text.c_str() + text.size())
+      const std::optional<double> v = ParseCsvNumber(text);
+      if (!v)
         throw InputError("pose log " + source + ": " + where + ", " + column + ": expected a number, got '" + text + "'");
-      if (!std::isfinite(values[c]))
+      if (!std::isfinite(*v))
         throw InputError("pose log " + source + ": " + where + ", " + column + ": expected a finite number, got '" +
                          text + "'");
+      values[c] = *v;
     }
     Pose p;
     p.t = values[0];
@@ -130,9 +123,8 @@ PoseLog PoseLog::Load(const std::filesystem::path& path) {
     p.pitch = values[5];
     p.yaw = values[6];
     poses.push_back(p);
-    lines.push_back(number);
+    lines.push_back(record.line);
   }
-  if (in.bad()) throw InputError("pose log " + source + ": read error");
   if (!header_seen) throw InputError("pose log " + source + ": the file is empty; expected the header '" + std::string(kHeader) + "'");
   CheckPoses(poses, source, [&lines](size_t i) { return "line " + std::to_string(lines[i]); });
   return PoseLog(std::move(poses), source);

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <clocale>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -64,6 +65,34 @@ TempDir::~TempDir() {
   std::error_code ec;
   fs::remove_all(path_, ec);
 }
+
+ScopedCommaDecimalLocale::ScopedCommaDecimalLocale() {
+  const char* now = std::setlocale(LC_NUMERIC, nullptr);
+  previous_ = now ? now : "C";
+  if (std::setlocale(LC_NUMERIC, "de_DE.UTF-8") == nullptr) {
+    // Compiled once per test process into a folder kept until exit (glibc maps its files).
+    struct LocaleDir {
+      fs::path path = fs::temp_directory_path() / ("skyear-locale-" + std::to_string(::getpid()));
+      ~LocaleDir() {
+        std::error_code ec;
+        fs::remove_all(path, ec);
+      }
+    };
+    static const LocaleDir locale_dir;
+    const fs::path& dir = locale_dir.path;
+    std::error_code ec;
+    if (!fs::exists(dir / "de_DE.UTF-8", ec)) {
+      fs::create_directories(dir, ec);
+      RunCommand("localedef -i de_DE -f UTF-8 '" + (dir / "de_DE.UTF-8").string() + "'");
+    }
+    ::setenv("LOCPATH", dir.c_str(), 1);
+    if (std::setlocale(LC_NUMERIC, "de_DE.UTF-8") == nullptr) return;
+  }
+  // Only a locale whose decimal point really is ',' makes the test mean anything.
+  available_ = std::strtod("1,5", nullptr) == 1.5;
+}
+
+ScopedCommaDecimalLocale::~ScopedCommaDecimalLocale() { std::setlocale(LC_NUMERIC, previous_.c_str()); }
 
 CommandResult RunCommand(const std::string& command) {
   CommandResult r;

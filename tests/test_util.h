@@ -75,6 +75,24 @@ void ExpectThrowNaming(const std::function<void()>& f, const char* text) {
   ExpectThrowNaming<E>(f, std::vector<std::string>{text});
 }
 
+// Switches the C library's LC_NUMERIC (what strtod and printf read) to a comma-decimal
+// locale for the object's lifetime, so readers can be shown not to depend on it. de_DE.UTF-8
+// is used if the system has it, else compiled into a temporary folder with `localedef`
+// (Debian's `locales` package) and found through LOCPATH. available() is false when neither
+// works; the test should then skip.
+class ScopedCommaDecimalLocale {
+ public:
+  ScopedCommaDecimalLocale();
+  ~ScopedCommaDecimalLocale();
+  ScopedCommaDecimalLocale(const ScopedCommaDecimalLocale&) = delete;
+  ScopedCommaDecimalLocale& operator=(const ScopedCommaDecimalLocale&) = delete;
+  bool available() const { return available_; }
+
+ private:
+  std::string previous_;
+  bool available_ = false;
+};
+
 void WriteBytes(const std::filesystem::path& path, const std::string& bytes);
 std::vector<float> ReadFloat32File(const std::filesystem::path& path);
 void WriteFloat32File(const std::filesystem::path& path, const std::vector<float>& values);

@@ -46,6 +46,27 @@ TEST(CorpusTest, ParsesQuotedFieldsAndResolvesPaths) {
   EXPECT_EQ(c.entries[1].scenario, "desert");
 }
 
+// The same manifest written by a spreadsheet on another system (BOM, CRLF, a quoted line break,
+// blank lines), read under a comma-decimal locale, gives the same corpus.
+TEST(CorpusTest, SpreadsheetManifestUnderACommaLocaleReadsTheSame) {
+  test::TempDir dir;
+  Touch(dir / "uav" / "a 1.5.wav");
+  Touch(dir / "ambience" / "desert" / "w.wav");
+  WriteTextFileAtomic(dir / "m.csv",
+                      "\xEF\xBB\xBF" "file,role,scenario,source,licence\r\n\r\n"
+                      "\"uav/a 1.5.wav\",uav,,\"lab\r\nbench 3\",CC0\r\n"
+                      "ambience/desert/w.wav,ambience,desert,x,y\r\n");
+  test::ScopedCommaDecimalLocale locale;
+  if (!locale.available()) GTEST_SKIP() << "no comma-decimal locale (install Debian's locales for localedef)";
+  const Corpus c = LoadManifest(dir / "m.csv");
+  ASSERT_EQ(c.entries.size(), 2u);
+  EXPECT_EQ(c.entries[0].file, "uav/a 1.5.wav");
+  EXPECT_EQ(c.entries[0].source, "lab\r\nbench 3");
+  EXPECT_EQ(c.entries[0].licence, "CC0");
+  EXPECT_EQ(c.entries[1].scenario, "desert");
+  EXPECT_EQ(c.entries[1].licence, "y");
+}
+
 TEST(CorpusTest, RowPointingNowhereNamesLineAndFile) {
   test::TempDir dir;
   Touch(dir / "uav" / "a.wav");

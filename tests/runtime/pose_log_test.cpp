@@ -27,6 +27,25 @@ std::filesystem::path WriteLog(const test::TempDir& dir, const std::string& body
 
 const double kDeg = M_PI / 180.0;
 
+// A flight computer set to de_DE must not read 12.5 m as 12 m (strtod would).
+TEST(PoseLogTest, DecimalsAreReadTheSameUnderACommaLocale) {
+  test::TempDir dir;
+  const auto path = WriteLog(dir, std::string("\xEF\xBB\xBF") + PoseLog::kHeader +
+                                      "\r\n0,0.5,-1.25,15.75,0.125,0,1.5\r\n2.5,12.5,1e-1,15,0,0,1.5\r\n");
+  test::ScopedCommaDecimalLocale locale;
+  if (!locale.available()) GTEST_SKIP() << "no comma-decimal locale (install Debian's locales for localedef)";
+  const PoseLog log = PoseLog::Load(path);
+  EXPECT_DOUBLE_EQ(log.t_last(), 2.5);
+  const Pose p = log.At(0);
+  EXPECT_DOUBLE_EQ(p.position.x(), 0.5);
+  EXPECT_DOUBLE_EQ(p.position.y(), -1.25);
+  EXPECT_DOUBLE_EQ(p.position.z(), 15.75);
+  EXPECT_DOUBLE_EQ(p.roll, 0.125);
+  EXPECT_NEAR(log.At(2.5).position.y(), 0.1, 1e-12);  // the end of the last interval: one rounding
+  ExpectThrowNaming<InputError>([&] { PoseLog::Load(WriteLog(dir, std::string(PoseLog::kHeader) + "\n0,0,0,1,5,0,0,0\n", "c.csv")); },
+                                {"line 2", "expected 7 values"});
+}
+
 TEST(PoseLogTest, LinearMotionIsInterpolatedExactly) {
   // x, y, z and every angle linear in t, sampled at uneven times: interpolation must
   // reproduce the motion at any time in between.
