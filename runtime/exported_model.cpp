@@ -38,39 +38,7 @@ ExportedModel ExportedModel::Load(const fs::path& path) {
   if (text.empty())
     throw InputError(name + ": a TorchScript archive without " + kExportMetadataFile +
                      " metadata; only models written by `skyear export` can be loaded");
-  ExportMetadata m;
-  m.json = text;
-  std::string key;
-  try {
-    const json j = json::parse(text);
-    key = "format_version", m.format_version = j.at(key);
-    if (m.format_version > kExportFormatVersion)
-      throw InputError(name + ": metadata format_version " + std::to_string(m.format_version) +
-                       " is newer than this runtime reads (" + std::to_string(kExportFormatVersion) + "); update skyear");
-    if (m.format_version < 1) throw InputError(name + ": metadata format_version " + std::to_string(m.format_version) + " is not valid");
-    key = "scenario", m.scenario = j.at(key);
-    key = "score_mode", m.score_mode = j.at(key);
-    key = "score_space", m.score_space = j.at(key);
-    key = "config_hash", m.config_hash = j.at(key);
-    key = "toolkit_version", m.toolkit_version = j.at(key);
-    key = "mask_ratio", m.mask_ratio = j.at(key);
-    key = "top_k_percent", m.top_k_percent = j.at(key);
-    key = "threshold", m.threshold = j.at(key);
-    key = "adaptive";
-    if (j.contains(key)) m.adaptive = AdaptiveFromJson(j.at(key), name + ":" + kExportMetadataFile);
-    key = "norm_mean", m.norm_mean = j.at(key);
-    key = "norm_std", m.norm_std = j.at(key);
-    key = "patch_size", m.patch_size = j.at(key);
-    key = "frontend_yaml";
-    ReadOptions(YAML::Load(j.at(key).get<std::string>()), name + ":" + kExportMetadataFile, m.frontend);
-    m.frontend.Validate();
-  } catch (const json::exception& e) {
-    throw InputError(name + ": " + kExportMetadataFile + " key '" + key + "' missing or malformed (" + e.what() + ")");
-  } catch (const YAML::Exception& e) {
-    throw InputError(name + ": " + kExportMetadataFile + " frontend_yaml is not YAML (" + e.what() + ")");
-  } catch (const ConfigError& e) {
-    throw InputError(name + ": " + kExportMetadataFile + " frontend: " + e.what());
-  }
+  ExportMetadata m = ParseExportMetadata(text, name);
   for (const char* method : {"forward", "error_map", "logmel", "score_waveform", "reconstruct"})
     if (!module.find_method(method)) throw InputError(name + ": archive lacks the method '" + std::string(method) + "'");
   return ExportedModel(std::move(module), std::move(m));

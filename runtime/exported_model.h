@@ -14,23 +14,9 @@
 #include <string>
 
 #include "frontend/frontend_options.h"
-#include "runtime/adaptive_score.h"
+#include "runtime/export_metadata.h"
 
 namespace skyear {
-
-inline constexpr int kExportFormatVersion = 1;
-inline constexpr const char* kExportMetadataFile = "skyear_meta.json";
-
-struct ExportMetadata {
-  int format_version = 0;
-  std::string scenario, score_mode, score_space, config_hash, toolkit_version;
-  double mask_ratio = 0, top_k_percent = 0, threshold = 0;
-  double norm_mean = 0, norm_std = 1;
-  int patch_size = 0;
-  AdaptiveScoreOptions adaptive;  // what D_th applies to (mode none when the key is absent: older exports)
-  FrontendOptions frontend;
-  std::string json;  // the whole metadata text
-};
 
 class ExportedModel {
  public:

@@ -74,6 +74,7 @@ skyear_test(evaluation/snr_evaluation_test LIBS skyear_datasets nlohmann_json::n
 add_dependencies(snr_evaluation_test skyear)
 skyear_test(runtime/ring_buffer_test LIBS skyear_runtime)
 skyear_test(runtime/adaptive_score_test LIBS skyear_runtime)
+skyear_test(runtime/export_metadata_test LIBS skyear_runtime)
 skyear_test(runtime/gcc_phat_test LIBS skyear_runtime PkgConfig::FFTW3F)
 skyear_test(runtime/doa_test LIBS skyear_runtime PkgConfig::FFTW3F)
 skyear_test(runtime/localizer_test LIBS skyear_runtime)
