@@ -5,6 +5,9 @@
 
 #include <cmath>
 #include <memory>
+#include <sstream>
+
+#include <spdlog/spdlog.h>
 
 #include "core/error.h"
 #include "core/files.h"
@@ -29,6 +32,19 @@ SndfilePtr OpenForRead(const fs::path& path, SF_INFO* info) {
   if (!f) {
     throw InputError(path.string() + ": not a readable audio file (libsndfile: " + sf_strerror(nullptr) + ")");
   }
+  // libsndfile trusts the file over a header that promises more (a cut recording) and says so
+  // in its log as "(should be N)"; the user hears of it here instead of getting less audio
+  // than they think.
+  char log[4096] = {};
+  sf_command(f, SFC_GET_LOG_INFO, log, sizeof log);
+  std::istringstream lines(log);
+  std::string discrepancies;
+  for (std::string line; std::getline(lines, line);)
+    if (line.find("should be") != std::string::npos) discrepancies += (discrepancies.empty() ? "" : "; ") + line;
+  if (!discrepancies.empty())
+    spdlog::warn("{}: truncated or mislabelled: the header disagrees with the file ({}); reading the {} frames it holds ({:.3f} s)",
+                 path.string(), discrepancies, static_cast<int64_t>(info->frames),
+                 info->samplerate > 0 ? static_cast<double>(info->frames) / info->samplerate : 0.0);
   return SndfilePtr(f);
 }
 
@@ -42,29 +58,52 @@ std::string FormatName(int format) {
   return major + " " + sub;
 }
 
+// The header's promises, checked before anything is sized from them. Rates outside what any
+// microphone or codec records would make resampling to the model's rate unbounded work.
+void CheckHeader(const fs::path& path, const SF_INFO& info) {
+  if (info.frames <= 0) throw InputError(path.string() + ": no audio frames (truncated or empty data chunk)");
+  if (info.channels <= 0 || info.channels > kMaxChannels)
+    throw InputError(path.string() + ": header claims " + std::to_string(info.channels) + " channels, expected 1 to " +
+                     std::to_string(kMaxChannels));
+  if (info.samplerate < kMinSampleRate || info.samplerate > kMaxSampleRate)
+    throw InputError(path.string() + ": header claims a sample rate of " + std::to_string(info.samplerate) +
+                     " Hz, expected " + std::to_string(kMinSampleRate) + " to " + std::to_string(kMaxSampleRate) + " Hz");
+}
+
 }  // namespace
 
 AudioInfo ProbeAudio(const fs::path& path) {
   SF_INFO info;
   auto f = OpenForRead(path, &info);
+  CheckHeader(path, info);
   return AudioInfo{info.samplerate, info.channels, static_cast<int64_t>(info.frames), FormatName(info.format)};
 }
 
 AudioBuffer ReadAudio(const fs::path& path) {
   SF_INFO info;
   auto f = OpenForRead(path, &info);
-  if (info.frames <= 0) throw InputError(path.string() + ": no audio frames (truncated or empty data chunk)");
-  if (info.channels <= 0 || info.samplerate <= 0)
-    throw InputError(path.string() + ": invalid header (channels " + std::to_string(info.channels) +
-                     ", sample rate " + std::to_string(info.samplerate) + ")");
+  CheckHeader(path, info);
   AudioBuffer audio;
   audio.sample_rate = info.samplerate;
   audio.channels = info.channels;
-  audio.samples.resize(static_cast<size_t>(info.frames) * info.channels);
-  const sf_count_t got = sf_readf_float(f.get(), audio.samples.data(), info.frames);
-  if (got <= 0) throw InputError(path.string() + ": cannot decode samples (" + sf_strerror(f.get()) + ")");
-  // A header that promises more frames than the file holds: keep what decodes.
-  audio.samples.resize(static_cast<size_t>(got) * info.channels);
+  // Decoded in blocks, so a header that promises more frames than the file holds costs only
+  // what really decodes (one reserve of the promise would be a bad_alloc or gigabytes).
+  constexpr sf_count_t kBlock = 1 << 16;
+  std::vector<float> block(static_cast<size_t>(kBlock) * info.channels);
+  sf_count_t total = 0;
+  for (;;) {
+    const sf_count_t got = sf_readf_float(f.get(), block.data(), kBlock);
+    if (got < 0) throw InputError(path.string() + ": cannot decode samples (" + sf_strerror(f.get()) + ")");
+    if (got == 0) break;
+    audio.samples.insert(audio.samples.end(), block.begin(), block.begin() + static_cast<std::ptrdiff_t>(got * info.channels));
+    total += got;
+    if (total >= info.frames) break;
+  }
+  if (total <= 0) throw InputError(path.string() + ": cannot decode samples (" + std::string(sf_strerror(f.get())) + ")");
+  if (total < info.frames)
+    spdlog::warn("{}: truncated: the header promises {} frames, the file holds {} ({:.3f} of {:.3f} s); using what it holds",
+                 path.string(), static_cast<int64_t>(info.frames), static_cast<int64_t>(total),
+                 static_cast<double>(total) / info.samplerate, static_cast<double>(info.frames) / info.samplerate);
   for (size_t i = 0; i < audio.samples.size(); ++i) {
     if (!std::isfinite(audio.samples[i])) {
       throw InputError(path.string() + ": sample " + std::to_string(i / info.channels) + " channel " +
@@ -77,10 +116,7 @@ AudioBuffer ReadAudio(const fs::path& path) {
 AudioReader::AudioReader(const fs::path& path) : path_(path) {
   SF_INFO info;
   SndfilePtr f = OpenForRead(path, &info);
-  if (info.frames <= 0) throw InputError(path.string() + ": no audio frames (truncated or empty data chunk)");
-  if (info.channels <= 0 || info.samplerate <= 0)
-    throw InputError(path.string() + ": invalid header (channels " + std::to_string(info.channels) +
-                     ", sample rate " + std::to_string(info.samplerate) + ")");
+  CheckHeader(path, info);
   info_ = AudioInfo{info.samplerate, info.channels, static_cast<int64_t>(info.frames), FormatName(info.format)};
   file_ = f.release();
 }
@@ -98,6 +134,11 @@ int64_t AudioReader::Read(int64_t frames, std::vector<float>* out) {
     if (!std::isfinite((*out)[i]))
       throw InputError(path_.string() + ": sample " + std::to_string(position_ + static_cast<int64_t>(i) / info_.channels) +
                        " channel " + std::to_string(i % info_.channels) + " is NaN or infinite, expected finite samples");
+  if (got < frames && position_ + got < info_.frames && !warned_truncated_) {
+    warned_truncated_ = true;
+    spdlog::warn("{}: truncated: the header promises {} frames, the file ends after {}", path_.string(), info_.frames,
+                 position_ + got);
+  }
   position_ += got;
   return got;
 }

@@ -24,11 +24,17 @@ struct AudioInfo {
   std::string format;  // e.g. "WAV PCM_16"
 };
 
+// What a header may claim and still be read: wider than any recorder or codec, narrow enough
+// that sizes and resampling work derived from it stay bounded.
+inline constexpr int kMinSampleRate = 1000, kMaxSampleRate = 768000, kMaxChannels = 256;
+
 // Header only. Throws InputError naming the file when it is missing or not decodable.
 AudioInfo ProbeAudio(const std::filesystem::path& path);
 
 // Whole file as float32 in [-1, 1] for PCM. Throws InputError naming the file when it is
-// missing, not decodable, empty (no frames), or holds NaN/Inf samples.
+// missing, not decodable, empty (no frames), claims a sample rate or channel count outside the
+// limits above, or holds NaN/Inf samples. A file shorter than its header promises (a truncated
+// recording) is read as far as it goes, with a warning naming the file and both lengths.
 AudioBuffer ReadAudio(const std::filesystem::path& path);
 
 // Reads a file in chunks, for streams longer than memory should hold (`skyear detect`).
@@ -48,6 +54,7 @@ class AudioReader {
   AudioInfo info_;
   void* file_ = nullptr;  // SNDFILE*
   int64_t position_ = 0;
+  bool warned_truncated_ = false;
 };
 
 // Sample encodings for WriteAudio.

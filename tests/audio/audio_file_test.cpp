@@ -6,6 +6,10 @@
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <sstream>
+
+#include <spdlog/sinks/ostream_sink.h>
+#include <spdlog/spdlog.h>
 
 #include "core/error.h"
 #include "tests/test_util.h"
@@ -105,6 +109,80 @@ TEST(AudioFileTest, HeaderWithoutData) {
   const std::string e = ReadErrorOf(dir / "nodata.wav");
   EXPECT_NE(e.find("nodata.wav"), std::string::npos) << e;
   EXPECT_FALSE(e.empty());
+}
+
+std::string WavBytes(const AudioBuffer& a, const test::TempDir& dir) {
+  WriteAudio(dir / "src.wav", a, SampleEncoding::kPcm16);
+  std::ifstream in(dir / "src.wav", std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), {});
+}
+
+void PutLe32(std::string& bytes, size_t at, uint32_t v) {
+  for (int k = 0; k < 4; ++k) bytes[at + k] = static_cast<char>((v >> (8 * k)) & 0xff);
+}
+
+// Collects what the default logger says while alive.
+class LogCapture {
+ public:
+  LogCapture() : previous_(spdlog::default_logger()) {
+    auto sink = std::make_shared<spdlog::sinks::ostream_sink_mt>(text_);
+    spdlog::set_default_logger(std::make_shared<spdlog::logger>("capture", sink));
+  }
+  ~LogCapture() { spdlog::set_default_logger(previous_); }
+  std::string text() const { return text_.str(); }
+
+ private:
+  std::ostringstream text_;
+  std::shared_ptr<spdlog::logger> previous_;
+};
+
+// A header claiming 1 Hz made resampling to the model's rate run for minutes; such rates and
+// absurd channel counts are refused before anything is sized from them.
+TEST(AudioFileTest, HeaderRatesAndChannelsOutsideTheLimitsAreRefused) {
+  test::TempDir dir;
+  std::string bytes = WavBytes(Sine(16000, 1, 0.05), dir);
+  PutLe32(bytes, 24, 1);  // fmt sample rate
+  PutLe32(bytes, 28, 2);  // byte rate
+  test::WriteBytes(dir / "1hz.wav", bytes);
+  const std::string e = ReadErrorOf(dir / "1hz.wav");
+  EXPECT_NE(e.find("1hz.wav: header claims a sample rate of 1 Hz, expected 1000 to 768000 Hz"), std::string::npos) << e;
+  EXPECT_THROW(ProbeAudio(dir / "1hz.wav"), InputError);
+  EXPECT_THROW(AudioReader{dir / "1hz.wav"}, InputError);
+}
+
+// A data chunk claiming 2 GB in a 1.6 kB file: read as far as it goes (no allocation of the
+// promise), with a warning naming the file and both lengths; same for a cut 7-channel file.
+TEST(AudioFileTest, ADataChunkPromisingMoreThanTheFileIsReadWithAWarning) {
+  test::TempDir dir;
+  std::string bytes = WavBytes(Sine(16000, 1, 0.05), dir);  // 800 frames, data chunk size at byte 40
+  PutLe32(bytes, 40, 0x7ffffff0u);
+  test::WriteBytes(dir / "liar.wav", bytes);
+  {
+    LogCapture log;
+    const AudioBuffer a = ReadAudio(dir / "liar.wav");
+    EXPECT_EQ(a.frames(), 800);
+    EXPECT_NE(log.text().find("liar.wav: truncated or mislabelled: the header disagrees with the file (data : 2147483632 "
+                              "(should be 1600)); reading the 800 frames it holds (0.050 s)"),
+              std::string::npos)
+        << log.text();
+  }
+  const std::string seven = WavBytes(Sine(16000, 7, 0.1), dir);
+  test::WriteBytes(dir / "cut7.wav", seven.substr(0, 44 + 7 * 2 * 600));  // 600 of 1600 frames
+  LogCapture log;
+  const AudioBuffer a = ReadAudio(dir / "cut7.wav");
+  EXPECT_EQ(a.channels, 7);
+  EXPECT_EQ(a.frames(), 600);
+  EXPECT_NE(log.text().find("cut7.wav: truncated or mislabelled"), std::string::npos) << log.text();
+  EXPECT_NE(log.text().find("data : 22400 (should be 8400)"), std::string::npos) << log.text();
+  AudioReader reader(dir / "cut7.wav");  // what `skyear detect` and `run` stream through
+  std::vector<float> chunk;
+  int64_t total = 0;
+  while (const int64_t got = reader.Read(256, &chunk)) total += got;
+  EXPECT_EQ(total, 600);
+  const std::string said = log.text();
+  size_t warnings = 0;
+  for (size_t at = said.find("cut7.wav: truncated"); at != std::string::npos; at = said.find("cut7.wav: truncated", at + 1)) ++warnings;
+  EXPECT_EQ(warnings, 2u) << "once for ReadAudio, once for the streaming reader: " << said;
 }
 
 TEST(AudioFileTest, NanSamplesAreRejectedWithTheirPosition) {
