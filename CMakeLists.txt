@@ -11,10 +11,19 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(SKYEAR_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(SKYEAR_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(SKYEAR_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+# libFuzzer harnesses (tests/fuzz) instead of the test suite; needs clang. Preset `fuzz`.
+option(SKYEAR_FUZZ "Build the libFuzzer harnesses (clang, with ASan + UBSan)" OFF)
 # As whisper.cpp's GGML_NATIVE: tune for the build machine (AVX2/FMA here). Turn off to
 # build binaries for other machines.
 option(SKYEAR_NATIVE "Compile with -march=native" ON)
 
+if(SKYEAR_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "SKYEAR_FUZZ needs clang (libFuzzer); use the `fuzz` preset")
+  endif()
+  set(SKYEAR_SANITIZE ON)
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 if(SKYEAR_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
@@ -56,7 +65,9 @@ add_subdirectory(evaluation) # detection experiment, unseen corpus, flight evalu
 add_subdirectory(export)     # calibrated checkpoint -> frozen TorchScript archive + metadata
 add_subdirectory(apps)       # the `skyear` program
 
-if(SKYEAR_BUILD_TESTS)
+if(SKYEAR_FUZZ)
+  add_subdirectory(tests/fuzz)
+elseif(SKYEAR_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()

@@ -18,6 +18,9 @@ std::vector<float> Resample(const std::vector<float>& input, int channels, int i
   const size_t in_frames = input.size() / channels;
   const size_t out_frames =
       static_cast<size_t>(std::llround(static_cast<double>(in_frames) * out_rate / in_rate));
+  // soxr writes through a null output pointer when asked for 0 frames (a 1-frame file at
+  // 48 kHz, found by tests/fuzz/audio_fuzzer): nothing to resample, nothing to ask.
+  if (in_frames == 0 || out_frames == 0) return {};
   std::vector<float> output(out_frames * channels);
   const soxr_io_spec_t io = soxr_io_spec(SOXR_FLOAT32_I, SOXR_FLOAT32_I);
   const soxr_quality_spec_t quality = soxr_quality_spec(SOXR_HQ, 0);

@@ -100,7 +100,8 @@ std::optional<double> ParseCsvNumber(std::string_view text) {
 
 std::string CsvQuote(const std::string& field) {
   const bool outer_blank = !field.empty() && (field.front() == ' ' || field.back() == ' ');
-  if (field.find_first_of(",\"\r\n") == std::string::npos && !outer_blank) return field;
+  const bool bom = field.rfind("\xEF\xBB\xBF", 0) == 0;  // would be taken for the file's byte order mark
+  if (field.find_first_of(",\"\r\n") == std::string::npos && !outer_blank && !bom) return field;
   std::string out = "\"";
   for (char c : field) out += c == '"' ? std::string("\"\"") : std::string(1, c);
   return out + "\"";

@@ -1,6 +1,7 @@
 // YAML option reading, writing and overrides (see options.h).
 #include "core/options.h"
 
+#include <map>
 #include <sstream>
 
 #include "core/files.h"
@@ -37,16 +38,54 @@ std::string YamlToString(const YAML::Node& node) {
   return std::string(e.c_str()) + "\n";
 }
 
-YAML::Node LoadYamlFile(const std::filesystem::path& path) {
-  const std::string text = ReadTextFile(path);
+namespace {
+
+// yaml-cpp keeps both entries of a repeated key and finds the first, so `n_mels: 64` then
+// `n_mels: 32` silently meant 64. Every mapping is checked; the walk is bounded because aliases
+// can make a small file a huge tree (a "billion laughs").
+void CheckNoDuplicateKeys(const YAML::Node& node, const std::string& source, int depth, size_t* visited) {
+  constexpr int kMaxDepth = 64;
+  constexpr size_t kMaxNodes = 1'000'000;
+  if (++*visited > kMaxNodes)
+    throw ConfigError(source + ": more than " + std::to_string(kMaxNodes) + " YAML nodes (aliases expanding?); expected a config file");
+  if (depth > kMaxDepth)
+    throw ConfigError(source + ":" + std::to_string(node.Mark().line + 1) + ": YAML nested deeper than " +
+                      std::to_string(kMaxDepth) + " levels");
+  if (node.IsMap()) {
+    std::map<std::string, int> first_line;
+    for (const auto& kv : node) {
+      if (kv.first.IsScalar()) {
+        const std::string key = kv.first.Scalar();
+        const int line = kv.first.Mark().line + 1;
+        const auto [it, fresh] = first_line.emplace(key, line);
+        if (!fresh)
+          throw ConfigError(source + ":" + std::to_string(line) + ": duplicate key '" + key + "' (first at line " +
+                            std::to_string(it->second) + ")");
+      }
+      CheckNoDuplicateKeys(kv.second, source, depth + 1, visited);
+    }
+  } else if (node.IsSequence()) {
+    for (const auto& item : node) CheckNoDuplicateKeys(item, source, depth + 1, visited);
+  }
+}
+
+}  // namespace
+
+YAML::Node LoadYamlText(const std::string& text, const std::string& source) {
   try {
     YAML::Node root = YAML::Load(text);
     if (!root.IsDefined() || root.IsNull()) return YAML::Node(YAML::NodeType::Map);
+    size_t visited = 0;
+    CheckNoDuplicateKeys(root, source, 0, &visited);
     return root;
   } catch (const YAML::ParserException& e) {
-    throw ConfigError(path.string() + ":" + std::to_string(e.mark.line + 1) + ": YAML syntax error: " + e.msg);
+    throw ConfigError(source + ":" + std::to_string(e.mark.line + 1) + ": YAML syntax error: " + e.msg);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(source + ": YAML error: " + e.msg);
   }
 }
+
+YAML::Node LoadYamlFile(const std::filesystem::path& path) { return LoadYamlText(ReadTextFile(path), path.string()); }
 
 void ApplyOverride(YAML::Node& root, const std::string& assignment) {
   const auto eq = assignment.find('=');
@@ -54,12 +93,20 @@ void ApplyOverride(YAML::Node& root, const std::string& assignment) {
     throw ConfigError("--set '" + assignment + "': expected section.key=value");
   const std::string path = assignment.substr(0, eq);
   const std::string value = assignment.substr(eq + 1);
+  // An empty value parsed as YAML null, which every reader treats as "absent": the option
+  // silently kept its default.
+  if (value.find_first_not_of(" \t") == std::string::npos)
+    throw ConfigError("--set '" + assignment + "': empty value; expected a value after '=' (write '' for an empty string)");
   std::vector<std::string> parts;
   std::stringstream ss(path);
   for (std::string part; std::getline(ss, part, '.');) {
     if (part.empty()) throw ConfigError("--set '" + assignment + "': empty key in '" + path + "'");
     parts.push_back(part);
   }
+  // Sections are mappings all the way down; yaml-cpp throws BadSubscript (not one of ours)
+  // when asked to index a file whose top level is a scalar or a list.
+  if (!root.IsMap())
+    throw ConfigError("--set '" + assignment + "': the config file's top level is not a mapping of sections");
   YAML::Node parsed;
   try {
     parsed = YAML::Load(value);

@@ -125,6 +125,9 @@ std::string OptionsToString(const T& options) {
 // Parses a YAML file; throws ConfigError with the file and line on a syntax error and
 // InputError when the file cannot be read.
 YAML::Node LoadYamlFile(const std::filesystem::path& path);
+// The same for text read elsewhere (`source` names it in messages). Both refuse duplicate
+// keys in any mapping, naming both lines, and trees nested or aliased beyond reason.
+YAML::Node LoadYamlText(const std::string& text, const std::string& source);
 
 // Applies "a.b.c=value" to `root` (value parsed as YAML). Unknown keys are caught later,
 // when the options are read.

@@ -62,7 +62,7 @@ ExportMetadata ParseExportMetadata(const std::string& text, const std::string& s
     if (!(m.norm_std > 0)) fail("a standard deviation > 0", std::to_string(m.norm_std));
     key = "frontend_yaml";
     try {
-      ReadOptions(YAML::Load(j.at(key).get<std::string>()), where + " frontend_yaml", m.frontend);
+      ReadOptions(LoadYamlText(j.at(key).get<std::string>(), where + " frontend_yaml"), where + " frontend_yaml", m.frontend);
       m.frontend.Validate();
     } catch (const YAML::Exception& e) {
       throw InputError(where + " frontend_yaml is not YAML (" + e.what() + ")");

@@ -92,3 +92,6 @@ skyear_test(runtime/search_pipeline_test LIBS skyear_runtime TORCH LABELS slow)
 add_dependencies(search_pipeline_test skyear)
 skyear_test(evaluation/flight_evaluation_test LIBS skyear_evaluation nlohmann_json::nlohmann_json LABELS slow)
 add_dependencies(flight_evaluation_test skyear)
+
+# Fuzz harnesses, replaying their seeds and past findings (tests/fuzz/CMakeLists.txt).
+add_subdirectory(fuzz)

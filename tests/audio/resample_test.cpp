@@ -45,5 +45,14 @@ TEST(ResampleTest, EqualRatesReturnInputAndMultichannelKeepsChannelsApart) {
   EXPECT_LT(right, 1e-5) << "silent right channel stays silent";
 }
 
+// Found by tests/fuzz/audio_fuzzer (regressions/audio_fuzzer/one_frame_48k_soxr_null_output.wav):
+// one frame at 48 kHz is 0 frames at 16 kHz, and soxr wrote through the null output pointer.
+TEST(ResampleTest, TooFewFramesForOneOutputFrameGiveNoneNotACrash) {
+  EXPECT_TRUE(Resample({0.5f}, 1, 48000, 16000).empty());
+  EXPECT_TRUE(Resample(std::vector<float>(7, 0.1f), 7, 48000, 16000).empty());
+  EXPECT_TRUE(Resample({}, 1, 16000, 48000).empty());
+  EXPECT_EQ(Resample({0.5f, 0.5f, 0.5f}, 1, 48000, 16000).size(), 1u);
+}
+
 }  // namespace
 }  // namespace skyear

@@ -100,6 +100,45 @@ TEST(OptionsTest, PrintableFormRoundTrips) {
   EXPECT_EQ(OptionsToString(back), text);
 }
 
+// yaml-cpp keeps both entries of a repeated key and reads the first: 64 was used silently.
+TEST(OptionsTest, DuplicateKeysAreErrorsNamingBothLines) {
+  std::string e = ErrorOf("x: 1\ninner:\n  n: 64\n  mode: a\n  n: 32\n");
+  EXPECT_NE(e.find("c.yaml:5: duplicate key 'n' (first at line 3)"), std::string::npos) << e;
+  e = ErrorOf("x: 1\nflag: true\nx: 2\n");
+  EXPECT_NE(e.find("c.yaml:3: duplicate key 'x' (first at line 1)"), std::string::npos) << e;
+  // The same key in two different mappings is not a duplicate.
+  EXPECT_NO_THROW(LoadYamlText("a: {n: 1}\nb: {n: 2}\n", "t"));
+}
+
+// Nine levels of aliases doubling make 2^9 x 10^... nodes from a few lines: refused, bounded.
+TEST(OptionsTest, AliasBombsAreRefusedNotExpanded) {
+  std::string bomb = "a: &a [x, x, x, x, x, x, x, x, x, x]\n";
+  std::string prev = "a";
+  for (char c = 'b'; c <= 'j'; ++c) {
+    const std::string me(1, c);
+    bomb += me + ": &" + me + " [";
+    for (int k = 0; k < 10; ++k) bomb += (k ? ", *" : "*") + prev;
+    bomb += "]\n";
+    prev = me;
+  }
+  test::ExpectThrowNaming<ConfigError>([&] { LoadYamlText(bomb, "bomb.yaml"); }, {"bomb.yaml", "YAML nodes"});
+}
+
+TEST(OptionsTest, AnEmptySetValueIsAnErrorNotTheDefault) {
+  const std::string e = ErrorOf("x: 1\n", {"inner.n="});
+  EXPECT_NE(e.find("--set 'inner.n=': empty value"), std::string::npos) << e;
+  // An empty string, said so, reaches the option (and its validation).
+  EXPECT_NE(ErrorOf("x: 1\n", {"inner.mode=''"}).find("inner.mode: expected a|b, got ''"), std::string::npos);
+}
+
+// Found by tests/fuzz/config_fuzzer (regressions/config_fuzzer/scalar_top_level_with_set.yaml):
+// a file whose top level is a scalar made --set die of yaml-cpp's BadSubscript.
+TEST(OptionsTest, SetOnAFileThatIsNotAMappingIsAConfigError) {
+  EXPECT_NE(ErrorOf("just a scalar\n", {"x=2"}).find("--set 'x=2': the config file's top level is not a mapping"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf("- a\n- b\n", {"x=2"}).find("not a mapping"), std::string::npos);
+}
+
 TEST(OptionsTest, SyntaxErrorNamesLine) {
   const std::string e = ErrorOf("x: 1\ninner: [1, 2\n");
   EXPECT_NE(e.find("YAML syntax error"), std::string::npos) << e;

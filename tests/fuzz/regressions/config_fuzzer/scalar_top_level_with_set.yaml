@@ -1,0 +1,6 @@
+gccfrodn
+u "(.*)_[0-9]+$"
+
+#--set
+mixer.snr_db=[0, 5]
+frontend.n_frames=64
