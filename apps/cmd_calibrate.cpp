@@ -2,6 +2,7 @@
 // skyear::Evaluate.
 #include <iostream>
 
+#include "apps/cli_checks.h"
 #include "apps/commands.h"
 #include "calibrate/calibrator.h"
 #include "evaluation/evaluator.h"
@@ -38,7 +39,7 @@ void RegisterCalibrateCommands(CLI::App& app, GlobalOptions& global) {
   c.policy_opt = cal->add_option("--policy", c.policy, "target-far | max-balanced-accuracy | gamma-quantile (default: calibrate.policy)")
                      ->check(CLI::IsMember({"target-far", "max-balanced-accuracy", "gamma-quantile"}));
   c.far_opt = cal->add_option("--target-far", c.target_far, "target-far: false alarms per hour of victim-free audio (default: 1)")
-                  ->check(CLI::NonNegativeNumber);
+                  ->check(NonNegative("per hour"));
   cal->add_option("--out", c.out, "calibration file (default: <run>/calib.json); scores go beside it as <stem>_scores.h5");
   cal->callback([&global] {
     CalibrateRequest r;
@@ -51,7 +52,8 @@ void RegisterCalibrateCommands(CLI::App& app, GlobalOptions& global) {
     if (c.far_opt->count()) r.target_far_per_hour = c.target_far;
     r.out = c.out;
     r.threads = global.threads;
-    std::cout << "calibrate: " << Calibrate(r).summary << "\n";
+    const std::string summary = Calibrate(r).summary;  // nothing is printed before it succeeds
+    std::cout << "calibrate: " << summary << "\n";
   });
 
   static EvaluateArgs e;
@@ -68,7 +70,8 @@ void RegisterCalibrateCommands(CLI::App& app, GlobalOptions& global) {
   ev->get_option("--config")->required();
   ev->add_option("--manifest", e.manifest, "evaluation corpus manifest CSV (may be a different corpus from training's)")->required();
   e.count_opt = ev->add_option("--count", e.count,
-                               "victim audios per height (or per SNR), and victim-free audios (default: evaluate.count)");
+                               "victim audios per height (or per SNR), and victim-free audios (default: evaluate.count)")
+                    ->check(Positive("", 1e6));
   ev->add_option("--heights", e.heights, "heights in m (default: the scenario's); mutually exclusive with --snr-db");
   ev->add_option("--snr-db", e.snr_db,
                  "detection against SNR: victim audio at each of these victim-span SNRs in dB (e.g. -15 -10 -5 0 5 10 15), "

@@ -6,6 +6,7 @@
 #include <optional>
 #include <nlohmann/json.hpp>
 
+#include "apps/cli_checks.h"
 #include "apps/commands.h"
 #include "core/error.h"
 #include "core/files.h"
@@ -101,11 +102,13 @@ void RunFeatures(const FeatureArgs& a, const GlobalOptions& g) {
   prov["config"] = config.file.string();
   prov["overrides"] = config.overrides;
   if (!a.input.empty()) {
+    RefuseOutputOverInput(a.input, a.output);
     store = FeaturesFromAudioFile(*frontend, a.input, a.channel, a.hop);
     prov["input"] = a.input;
     prov["channel"] = a.channel;
     prov["hop_seconds"] = a.hop > 0 ? a.hop : config.data.frontend.ClipSeconds();
   } else {
+    RefuseOutputOverInput(a.manifest, a.output);
     if (a.scenario.empty()) throw ConfigError("features --manifest: --scenario is required to mix training samples");
     const ScenarioConfig scenario = config.LoadScenario(a.scenario);
     scenario_used = scenario;
@@ -167,7 +170,7 @@ void RegisterDataCommands(CLI::App& app, GlobalOptions& global) {
   auto* s = app.add_subcommand("synth-corpus", "write the built-in synthetic corpus (WAV + manifest.csv)");
   s->add_option("--out", synth.out, "output folder")->required();
   s->add_option("--seconds", synth.seconds, "seconds per sound class (uav, wind, birds, insects, cry, shout)")
-      ->check(CLI::PositiveNumber)->capture_default_str();
+      ->check(Positive("s", 3600))->capture_default_str();
   s->add_option("--seed", synth.seed, "random seed")->capture_default_str();
   s->callback([] { RunSynth(synth); });
 
@@ -194,12 +197,13 @@ void RegisterDataCommands(CLI::App& app, GlobalOptions& global) {
   in->excludes(man);
   f->add_option("--output", feat.output, "output HDF5 file")->required();
   f->add_option("--scenario", feat.scenario, "scenario (with --manifest)");
-  f->add_option("--count", feat.count, "mixed samples (with --manifest)")->check(CLI::PositiveNumber)->capture_default_str();
+  f->add_option("--count", feat.count, "mixed samples (with --manifest)")->check(Positive("", 1e6))->capture_default_str();
   f->add_option("--first-index", feat.first_index, "first mixer sample index (with --manifest)")->capture_default_str();
   f->add_option("--split", feat.split, "corpus side (with --manifest)")->check(CLI::IsMember({"train", "validation"}))
       ->capture_default_str();
   f->add_option("--channel", feat.channel, "channel of --input; -1 averages channels")->capture_default_str();
-  f->add_option("--hop", feat.hop, "seconds between clips of --input; 0: one clip length")->capture_default_str();
+  f->add_option("--hop", feat.hop, "seconds between clips of --input; 0: one clip length")
+      ->check(NumberIn(0, 3600, false, "s"))->capture_default_str();
   f->callback([&global] {
     if (feat.input.empty() && feat.manifest.empty()) throw CLI::RequiredError("--input or --manifest");
     RunFeatures(feat, global);
@@ -212,12 +216,12 @@ void RegisterDataCommands(CLI::App& app, GlobalOptions& global) {
   x->add_option("--manifest", mix.manifest, "corpus manifest")->required()->check(CLI::ExistingFile);
   x->add_option("--scenario", mix.scenario, "scenario name (configs/scenarios/<name>.yaml) or YAML path")->required();
   auto* height = x->add_option("--height", mix.height, "flight height in m (victim directly below); or --snr-db")
-                     ->check(CLI::PositiveNumber);
+                     ->check(Positive("m", 10000));
   auto* snr = x->add_option("--snr-db", mix.snr_value,
                             "instead of --height: the victim scaled so that its victim-span SNR is this many dB (no "
                             "propagation law; labels.csv leaves distance_m empty)");
   height->excludes(snr);
-  x->add_option("--count", mix.count, "number of test audios")->required()->check(CLI::PositiveNumber);
+  x->add_option("--count", mix.count, "number of test audios")->required()->check(Positive("", 1e6));
   x->add_flag("--victim-free", mix.victim_free, "background only, for false-alarm measurement");
   x->add_option("--seed", mix.seed, "random seed")->capture_default_str();
   x->add_option("--out", mix.out, "output folder")->required();

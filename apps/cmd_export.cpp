@@ -17,7 +17,8 @@ void RegisterExportCommand(CLI::App& app, GlobalOptions& global) {
     r.checkpoint = checkpoint;
     r.calibration = calibration;
     r.out = out;
-    std::cout << "export: wrote " << ExportModel(r).describe << "\n";
+    const std::string describe = ExportModel(r).describe;  // nothing is printed before it succeeds
+    std::cout << "export: wrote " << describe << "\n";
   });
 }
 

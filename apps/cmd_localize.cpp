@@ -10,6 +10,7 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
+#include "apps/cli_checks.h"
 #include "apps/commands.h"
 #include "audio/audio_file.h"
 #include "evaluation/flight_evaluation.h"
@@ -48,6 +49,7 @@ void RunSearch(const RunArgs& a, const GlobalOptions& g) {
   ExportedModel model = ExportedModel::Load(a.model);
   const PoseLog poses = PoseLog::Load(a.poses);
 
+  for (const std::string& in : {a.input, a.model, a.poses, a.array}) RefuseOutputOverInput(in, a.out);
   AudioReader reader(a.input);
   const AudioInfo& info = reader.info();
   if (info.channels != array.num_mics())
@@ -168,7 +170,7 @@ void RegisterLocalizeCommands(CLI::App& app, GlobalOptions& global) {
   run->add_option("--config", r.config, "config whose search: section sets Sentinel, Responder and localiser options")
       ->check(CLI::ExistingFile);
   run->add_option("--set", global.overrides, "override a config value: search.responder.weighting=phat (repeatable)");
-  run->add_option("--chunk", r.chunk, "seconds of audio per AcceptWaveform call")->capture_default_str()->check(CLI::PositiveNumber);
+  run->add_option("--chunk", r.chunk, "seconds of audio per AcceptWaveform call")->capture_default_str()->check(NumberIn(0.001, 3600, false, "s"));
   run->add_flag("--no-always-on", r.no_always_on, "skip measuring an always-on Responder (the compute comparison)");
   run->callback([&global] { RunSearch(r, global); });
 

@@ -5,10 +5,12 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
+#include "apps/cli_checks.h"
 #include "apps/commands.h"
 #include "audio/audio_file.h"
 #include "audio/resample.h"
 #include "core/error.h"
+#include "core/files.h"
 #include "core/resources.h"
 #include "frontend/log_mel.h"
 #include "runtime/exported_model.h"
@@ -41,11 +43,11 @@ void RegisterRuntimeCommands(CLI::App& app, GlobalOptions& global) {
   det->add_option("--model", d.model, "exported model (skyear export)")->required();
   det->add_option("--input", d.input, "audio file (any rate; resampled to the model's)")->required();
   det->add_option("--channel", d.channel, "channel to listen to (the array's mic 0 by default)")->capture_default_str();
-  det->add_option("--hop", d.hop, "seconds between clips")->capture_default_str()->check(CLI::PositiveNumber);
+  det->add_option("--hop", d.hop, "seconds between clips")->capture_default_str()->check(NumberIn(0.001, 3600, false, "s"));
   det->add_option("--refractory", d.refractory, "seconds without a new trigger after one")->capture_default_str();
   det->add_option("--confirm-k", d.confirm_k, "trigger when k of the last n windows exceed D_th")->capture_default_str();
   det->add_option("--confirm-n", d.confirm_n, "n of k-of-n confirmation")->capture_default_str();
-  det->add_option("--chunk", d.chunk, "seconds of audio per AcceptWaveform call")->capture_default_str()->check(CLI::PositiveNumber);
+  det->add_option("--chunk", d.chunk, "seconds of audio per AcceptWaveform call")->capture_default_str()->check(NumberIn(0.001, 3600, false, "s"));
   det->add_option("--plot", d.plot, "PNG of the score timeline with D_th and the triggers");
   det->callback([] {
     ExportedModel model = ExportedModel::Load(d.model);
@@ -55,6 +57,7 @@ void RegisterRuntimeCommands(CLI::App& app, GlobalOptions& global) {
     o.confirm_k = d.confirm_k;
     o.confirm_n = d.confirm_n;
     Sentinel sentinel(model, o);
+    if (!d.plot.empty()) RefuseOutputOverInput(d.input, d.plot);
     // The file is read in chunks as a live stream would arrive: memory does not grow with it.
     AudioReader reader(d.input);
     const AudioInfo& info = reader.info();

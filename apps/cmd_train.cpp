@@ -5,6 +5,7 @@
 #include <iostream>
 #include <map>
 
+#include "apps/cli_checks.h"
 #include "apps/commands.h"
 #include "core/error.h"
 #include "core/files.h"
@@ -41,7 +42,7 @@ void RegisterTrainCommands(CLI::App& app, GlobalOptions& global) {
   t->add_option("--scenario", a.scenario, "scenario (configs/scenarios/<name>.yaml; default: train.scenario)");
   a.mask_ratio_opt = t->add_option("--mask-ratio", a.mask_ratio, "masking ratio rho in [0, 1) (default: the model preset's)");
   t->add_option("--model", a.model, "model preset: tiny | small | ref (configs/model/)");
-  a.epochs_opt = t->add_option("--epochs", a.epochs, "epochs (default: train.epochs)")->check(CLI::PositiveNumber);
+  a.epochs_opt = t->add_option("--epochs", a.epochs, "epochs (default: train.epochs)")->check(Positive("", 1e6));
   a.seed_opt = t->add_option("--seed", a.seed, "seed for initialisation, masking and mixing (default: train.seed)");
   t->add_option("--out", a.out, "run folder (default: checkpoints/<scenario>_<preset>_rho<rho>)");
   t->add_flag("--resume", a.resume, "continue the run in --out from its last checkpoint");
@@ -113,8 +114,8 @@ void RegisterSweepCommand(CLI::App& app, GlobalOptions& global) {
   s->get_option("--set")->description("override a value of the base training config: section.key=value");
   s->add_option("--manifest", a.manifest, "corpus manifest CSV")->check(CLI::ExistingFile);
   s->add_flag("--list", a.list, "print one line per run and exit");
-  s->add_option("--index", a.index, "run only run I (for a scheduler's job array)")->check(CLI::NonNegativeNumber);
-  s->add_option("--jobs", a.jobs, "runs at once locally (threads are split between them)")->check(CLI::PositiveNumber)
+  s->add_option("--index", a.index, "run only run I (for a scheduler's job array)")->check(NonNegative());
+  s->add_option("--jobs", a.jobs, "runs at once locally (threads are split between them)")->check(Positive("", 1024))
       ->capture_default_str();
   s->callback([&global] {
     const LoadedSweep sweep = LoadSweep(a.config);
@@ -170,7 +171,7 @@ void RegisterLaunchCommand(CLI::App& app, GlobalOptions& global) {
       "launch",
       "start N local ranks of a skyear command with the torchrun environment: skyear launch --nproc 2 -- train "
       "... --distributed");
-  l->add_option("--nproc", a.options.nproc, "processes (ranks) to start")->check(CLI::PositiveNumber)->capture_default_str();
+  l->add_option("--nproc", a.options.nproc, "processes (ranks) to start")->check(Positive("", 1024))->capture_default_str();
   l->add_option("--master-addr", a.options.master_addr, "MASTER_ADDR given to the ranks")->capture_default_str();
   l->add_option("--master-port", a.options.master_port, "MASTER_PORT given to the ranks; 0: a free port")
       ->capture_default_str();

@@ -4,9 +4,11 @@
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
+#include <csignal>
 #include <iostream>
 #include <thread>
 
+#include "apps/cli_checks.h"
 #include "apps/commands.h"
 #include "core/allocator.h"
 #include "core/error.h"
@@ -14,15 +16,22 @@
 #include "skyear/version.h"
 
 int main(int argc, char** argv) {
+  // Past a file size limit (ulimit -f) the kernel kills the process mid-write with SIGXFSZ;
+  // ignored, the write fails with EFBIG and is reported like a full disk, with no partial
+  // file left under its final name.
+  std::signal(SIGXFSZ, SIG_IGN);
   skyear::TuneAllocatorForTensors();
   CLI::App app{"Sky-Ear: acoustic search and rescue from drones (MAE Sentinel, GCC-PHAT Responder)", "skyear"};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("skyear ") + SKYEAR_VERSION);
+  // Global options may also follow the subcommand (`skyear train --threads 1 ...`), as people
+  // type them: subcommands created after this pass options they do not know to the app.
+  app.fallthrough();
   skyear::GlobalOptions global;
   app.add_option("--log-level", global.log_level, "trace|debug|info|warn|error|off")->capture_default_str();
   app.add_option("--log-file", global.log_file, "also log to this file");
   app.add_option("--threads", global.threads, "threads for LibTorch intra-op work and data jobs; 0: all cores")
-      ->check(CLI::NonNegativeNumber)->capture_default_str();
+      ->check(skyear::NonNegative())->capture_default_str();
   skyear::RegisterDataCommands(app, global);
   skyear::RegisterTrainCommands(app, global);
   skyear::RegisterSweepCommand(app, global);
@@ -35,7 +44,14 @@ int main(int argc, char** argv) {
   skyear::RegisterLocalizeCommands(app, global);
   app.parse_complete_callback([&global] {
     skyear::SetupLogging(global.log_level, global.log_file);
-    if (global.threads <= 0) global.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    if (global.threads <= 0) global.threads = cores;
+    // More threads than 4x the cores only adds contention (and 100000 made every command hang
+    // starting them).
+    if (global.threads > 4 * cores) {
+      spdlog::warn("--threads {}: more than 4x this machine's {} cores; using {}", global.threads, cores, 4 * cores);
+      global.threads = 4 * cores;
+    }
     at::set_num_threads(global.threads);
   });
 

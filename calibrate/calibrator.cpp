@@ -155,9 +155,9 @@ void WriteScores(const fs::path& path, const std::vector<ScoredAudio>& audios, c
     }
   }
   AtomicFile out(path);
-  {
-    hdf5::H5Id file(H5Fcreate(out.temp_path().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
-    if (file < 0) throw OutputError(path.string() + ": cannot create HDF5 file");
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // failures are reported as OutputError naming the file
+  try {
+    hdf5::H5Id file = hdf5::CreateInMemory(out.temp_path().string());
     hdf5::WriteVector(file, "/window_score", scores);
     hdf5::WriteVector(file, "/window_start_s", starts);
     hdf5::WriteVector(file, "/window_audio", audio_of);
@@ -171,6 +171,11 @@ void WriteScores(const fs::path& path, const std::vector<ScoredAudio>& audios, c
     hdf5::WriteAttr(file, "clip_seconds", layout.ClipSeconds());
     hdf5::WriteAttr(file, "hop_seconds", static_cast<double>(layout.hop_samples) / layout.sample_rate);
     hdf5::WriteAttr(file, "provenance", provenance);
+    hdf5::WriteImageAndClose(file, out.temp_path().string(), path.string());
+  } catch (const OutputError& e) {
+    const std::string inner = StripErrorKind(e.what());
+    if (inner.rfind(path.string(), 0) == 0) throw;
+    throw OutputError(path.string() + ": " + inner);
   }
   out.Commit();
 }

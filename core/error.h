@@ -31,4 +31,12 @@ class OutputError : public Error {
   explicit OutputError(const std::string& what) : Error("output error: " + what) {}
 };
 
+// `what` without the leading "config error: " / "input error: " / "output error: ", for
+// messages that wrap another error's text.
+inline std::string StripErrorKind(const std::string& what) {
+  for (const char* kind : {"config error: ", "input error: ", "output error: "})
+    if (what.rfind(kind, 0) == 0) return what.substr(std::string(kind).size());
+  return what;
+}
+
 }  // namespace skyear

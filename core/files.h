@@ -8,7 +8,8 @@
 namespace skyear {
 
 // A temporary path beside `target` ("<target>.tmp-<pid>-<n>"); commit renames it onto `target`.
-// If Commit() is never called the destructor removes the temporary file.
+// If Commit() is never called the destructor removes the temporary file. A target that is (or
+// links to) a folder or a special file (FIFO, device, socket) is refused with OutputError.
 class AtomicFile {
  public:
   explicit AtomicFile(std::filesystem::path target);
@@ -25,6 +26,10 @@ class AtomicFile {
   std::filesystem::path temp_;
   bool committed_ = false;
 };
+
+// Throws OutputError when `output` is the same file as `input` (also through links): writing
+// it would destroy the input (`features --input X.wav --output X.wav`).
+void RefuseOutputOverInput(const std::filesystem::path& input, const std::filesystem::path& output);
 
 // Writes `contents` to `path` atomically. Creates parent folders.
 void WriteTextFileAtomic(const std::filesystem::path& path, const std::string& contents);

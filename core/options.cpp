@@ -2,17 +2,46 @@
 #include "core/options.h"
 
 #include <map>
+#include <mutex>
 #include <sstream>
 
 #include "core/files.h"
 
 namespace skyear {
 
+namespace {
+
+// The value nodes that `--set` put into a config, with the assignment, so that a bad value or
+// an unknown key that came from the command line is blamed on the `--set` the user typed, not
+// on line 1 of the config file (a value parsed on its own has no line in the file). Nodes are
+// matched by identity (YAML::Node::is), so another config's key of the same name is not.
+std::mutex g_override_mutex;
+std::vector<std::pair<YAML::Node, std::string>>& Overrides() {
+  static std::vector<std::pair<YAML::Node, std::string>> overrides;
+  return overrides;
+}
+
+std::string OverrideFor(const YAML::Node& value) {
+  std::lock_guard<std::mutex> lock(g_override_mutex);
+  for (const auto& [node, assignment] : Overrides())
+    if (node.is(value)) return assignment;
+  return std::string();
+}
+
+}  // namespace
+
 void YamlOptionReader::CheckNoUnknownKeys() const {
   std::string unknown;
   for (const auto& kv : node_) {
     const std::string key = kv.first.as<std::string>();
     if (!used_.count(key)) {
+      const std::string from_set = OverrideFor(kv.second);
+      if (!from_set.empty()) {
+        std::string known;
+        for (const auto& k : used_) known += (known.empty() ? "" : ", ") + k;
+        throw ConfigError("--set '" + from_set + "': unknown key " + (prefix_.empty() ? key : prefix_ + "." + key) +
+                          "; expected one of: " + known);
+      }
       if (!unknown.empty()) unknown += ", ";
       unknown += (prefix_.empty() ? key : prefix_ + "." + key) + " (line " +
                  std::to_string(kv.first.Mark().line + 1) + ")";
@@ -26,9 +55,12 @@ void YamlOptionReader::CheckNoUnknownKeys() const {
 }
 
 void YamlOptionReader::Fail(const YAML::Node& child, const char* key, const char* expected) const {
-  const std::string line = child.Mark().line >= 0 ? ":" + std::to_string(child.Mark().line + 1) : "";
   YAML::Emitter e;
   e << YAML::Flow << child;
+  const std::string from_set = OverrideFor(child);
+  if (!from_set.empty())
+    throw ConfigError("--set '" + from_set + "': " + Path(key) + ": expected " + expected + ", got '" + e.c_str() + "'");
+  const std::string line = child.Mark().line >= 0 ? ":" + std::to_string(child.Mark().line + 1) : "";
   throw ConfigError(source_ + line + ": " + Path(key) + ": expected " + expected + ", got '" + e.c_str() + "'");
 }
 
@@ -126,6 +158,9 @@ void ApplyOverride(YAML::Node& root, const std::string& assignment) {
     node.reset(next);
   }
   node[parts.back()] = parsed;
+  std::lock_guard<std::mutex> lock(g_override_mutex);
+  if (Overrides().size() >= 4096) Overrides().erase(Overrides().begin());
+  Overrides().emplace_back(parsed, assignment);
 }
 
 void RequirePositive(double value, const std::string& key) {

@@ -146,10 +146,50 @@ void WriteManifest(const fs::path& manifest, const std::vector<CorpusEntry>& ent
   WriteTextFileAtomic(manifest, out.str());
 }
 
+namespace {
+
+// std::regex backtracks: a quantified group that itself holds an unbounded quantifier, such
+// as (a+)+ or (.*)*, takes exponential time on a name that almost matches (18 s on one file
+// name). Group names are short and flat, so such patterns are refused rather than timed out.
+void RefuseNestedQuantifiers(const std::string& pattern, const std::string& key) {
+  std::vector<bool> inner_unbounded;  // per open group: holds an unbounded quantifier
+  bool last_group_unbounded = false;  // the group that just closed did
+  for (size_t i = 0; i < pattern.size(); ++i) {
+    const char c = pattern[i];
+    const bool after_group = i > 0 && pattern[i - 1] == ')';
+    if (c == '\\') {
+      ++i;
+      continue;
+    }
+    if (c == '[') {  // a class: quantifier characters inside are literal
+      for (++i; i < pattern.size() && pattern[i] != ']'; ++i)
+        if (pattern[i] == '\\') ++i;
+      continue;
+    }
+    const size_t close = c == '{' ? pattern.find('}', i) : std::string::npos;
+    const bool open_range = close != std::string::npos && close > i + 1 && pattern[close - 1] == ',';  // {n,}
+    const bool unbounded = c == '*' || c == '+' || open_range;
+    const bool quantifier = unbounded || c == '?' || c == '{';
+    if (quantifier && after_group && last_group_unbounded && (unbounded || c == '{'))
+      throw ConfigError(key + ": '" + pattern + "' repeats a group that holds a repetition (such as (a+)+); std::regex "
+                        "takes exponential time on it. Expected a flat pattern, e.g. (.+)_[0-9]+$");
+    if (unbounded && !inner_unbounded.empty()) inner_unbounded.back() = true;
+    if (c == '(') inner_unbounded.push_back(false);
+    if (c == ')' && !inner_unbounded.empty()) {
+      last_group_unbounded = inner_unbounded.back();
+      inner_unbounded.pop_back();
+      if (last_group_unbounded && !inner_unbounded.empty()) inner_unbounded.back() = true;
+    }
+  }
+}
+
+}  // namespace
+
 void SplitOptions::Validate() const {
   if (!(validation_fraction >= 0 && validation_fraction < 1))
     throw ConfigError("corpus.split.validation_fraction: expected 0 <= f < 1, got " +
                       std::to_string(validation_fraction));
+  RefuseNestedQuantifiers(group_regex, "corpus.split.group_regex");
   try {
     std::regex re(group_regex);
     if (re.mark_count() < 1) throw ConfigError("corpus.split.group_regex: expected one capture group in '" + group_regex + "'");

@@ -91,9 +91,9 @@ void WriteFeatureStore(const fs::path& path, const FeatureStore& store) {
     throw OutputError(path.string() + ": logmel holds " + std::to_string(store.logmel.size()) + " values, expected " +
                       std::to_string(store.clips * store.clip_values()));
   AtomicFile out(path);
-  {
-    H5Id file(H5Fcreate(out.temp_path().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
-    if (file < 0) throw OutputError(path.string() + ": cannot create HDF5 file");
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // failures are reported as OutputError naming the file
+  try {
+    H5Id file = hdf5::CreateInMemory(out.temp_path().string());
     const hsize_t dims[3] = {static_cast<hsize_t>(store.clips), static_cast<hsize_t>(f.mel.n_mels),
                              static_cast<hsize_t>(f.n_frames)};
     H5Id space(H5Screate_simple(3, dims, nullptr), H5Sclose);
@@ -121,7 +121,12 @@ void WriteFeatureStore(const fs::path& path, const FeatureStore& store) {
     H5Id ispace(H5Screate_simple(1, &n, nullptr), H5Sclose);
     H5Id idx(H5Dcreate2(file, "/clip_index", H5T_STD_I64LE, ispace, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose);
     if (store.clips > 0) Check(H5Dwrite(idx, H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, store.clip_index.data()), "write /clip_index");
-    Check(H5Fflush(file, H5F_SCOPE_GLOBAL), "flush");
+    idx.Close(), ispace.Close(), dset.Close(), space.Close();
+    hdf5::WriteImageAndClose(file, out.temp_path().string(), path.string());
+  } catch (const OutputError& e) {
+    const std::string inner = StripErrorKind(e.what());
+    if (inner.rfind(path.string(), 0) == 0) throw;
+    throw OutputError(path.string() + ": " + inner);
   }
   out.Commit();
 }

@@ -1,9 +1,36 @@
 // HDF5 helpers (see hdf5_util.h).
 #include "datasets/hdf5_util.h"
 
+#include <fstream>
+#include <vector>
+
 #include "core/error.h"
 
 namespace skyear::hdf5 {
+
+H5Id CreateInMemory(const std::string& name) {
+  H5Id fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
+  if (fapl < 0 || H5Pset_fapl_core(fapl, 1 << 20, 0) < 0) throw OutputError(name + ": cannot set up an in-memory HDF5 file");
+  H5Id file(H5Fcreate(name.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl), H5Fclose);
+  if (file < 0) throw OutputError(name + ": cannot create an HDF5 file");
+  const hid_t id = file.id;
+  file.id = -1;  // ownership moves to the returned handle
+  return H5Id(id, H5Fclose);
+}
+
+void WriteImageAndClose(H5Id& file, const std::string& out, const std::string& shown) {
+  if (H5Fflush(file, H5F_SCOPE_GLOBAL) < 0) throw OutputError(shown + ": cannot finish the HDF5 image");
+  const ssize_t size = H5Fget_file_image(file, nullptr, 0);
+  if (size <= 0) throw OutputError(shown + ": cannot size the HDF5 image");
+  std::vector<char> image(static_cast<size_t>(size));
+  if (H5Fget_file_image(file, image.data(), image.size()) != size) throw OutputError(shown + ": cannot copy the HDF5 image");
+  if (file.Close() < 0) throw OutputError(shown + ": cannot close the in-memory HDF5 file");
+  std::ofstream f(out, std::ios::binary | std::ios::trunc);
+  if (!f) throw OutputError(shown + ": cannot open " + out + " for writing");
+  f.write(image.data(), static_cast<std::streamsize>(image.size()));
+  f.flush();
+  if (!f) throw OutputError(shown + ": cannot write " + std::to_string(image.size()) + " bytes (disk full or file size limit?)");
+}
 
 void Check(herr_t status, const std::string& what) {
   if (status < 0) throw OutputError("HDF5: " + what);

@@ -21,7 +21,25 @@ struct H5Id {
   H5Id(const H5Id&) = delete;
   H5Id& operator=(const H5Id&) = delete;
   operator hid_t() const { return id; }
+  // Closes now and returns HDF5's status: closing a file writes what is still buffered, so
+  // a full disk shows here and the file must not be committed.
+  herr_t Close() {
+    const herr_t status = id >= 0 ? close(id) : 0;
+    id = -1;
+    return status;
+  }
 };
+
+// A new HDF5 file held in memory (the core driver, no backing store). Files the toolkit
+// writes are built there and written out by WriteImageAndClose, so a full disk or a file size
+// limit is met by our own checked write, never inside libhdf5 (whose exit handler crashed
+// on a file it could not finish).
+H5Id CreateInMemory(const std::string& name);
+
+// Takes the image of `file` (every object in it closed already), closes it, and writes the
+// image to `out`; throws OutputError naming `shown` when any step fails. Call before
+// AtomicFile::Commit().
+void WriteImageAndClose(H5Id& file, const std::string& out, const std::string& shown);
 
 // Throws OutputError("HDF5: what") when status < 0.
 void Check(herr_t status, const std::string& what);

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
@@ -48,13 +49,34 @@ struct Events {
   json summary = json::object();  // the run's summary line, if any
 };
 
+// A unit vector from `j`, or an InputError naming `where`: a zero or non-finite direction
+// normalised to NaN and was counted as a usable 90 degree ray.
+Eigen::Vector3d UnitVec(const json& j, const std::string& where, const char* key);
+
 Eigen::Vector3d Vec(const json& j) { return {j.at(0).get<double>(), j.at(1).get<double>(), j.at(2).get<double>()}; }
+
+Eigen::Vector3d UnitVec(const json& j, const std::string& where, const char* key) {
+  const Eigen::Vector3d v = Vec(j);
+  if (!v.allFinite() || v.norm() < 1e-9)
+    throw InputError(where + ": key '" + key + "': expected a non-zero finite direction, got " + j.dump());
+  return v.normalized();
+}
+
+// Events logged twice (a log appended to itself, two runs concatenated) doubled every count:
+// an event identical to an earlier one, field for field, is refused.
+void RefuseRepeats(std::map<std::string, int>* seen, const json& event, int line, const std::string& file) {
+  const auto [it, fresh] = seen->emplace(event.dump(), line);
+  if (!fresh)
+    throw InputError(file + ":" + std::to_string(line) + ": repeats the " + event.value("type", std::string("?")) +
+                     " event of line " + std::to_string(it->second) + "; expected each event once (was the log appended to itself?)");
+}
 
 Events ReadEvents(const fs::path& file) {
   std::istringstream in(ReadTextFile(file));
   Events ev;
   std::string line;
   int n = 0;
+  std::map<std::string, int> seen;
   while (std::getline(in, line)) {
     ++n;
     if (line.empty()) continue;
@@ -68,6 +90,7 @@ Events ReadEvents(const fs::path& file) {
     std::string key = "type";
     try {
       const std::string type = j.at(key);
+      if (type != "summary") RefuseRepeats(&seen, j, n, file.string());
       if (type == "window") {
         key = "clip_start_s";
         ev.windows.push_back({j.at("clip_start_s"), j.at("clip_end_s"), j.at("d_re")});
@@ -78,7 +101,7 @@ Events ReadEvents(const fs::path& file) {
         key = "world_direction";
         const double start = j.at("window_start_s"), end = j.at("window_end_s");
         ev.doas.push_back({j.at("t_trig"), 0.5 * (start + end), j.at("quality"), Vec(j.at("origin")),
-                           Vec(j.at("world_direction")).normalized(), j.at("usable")});
+                           UnitVec(j.at("world_direction"), where, "world_direction"), j.at("usable")});
       } else if (type == "position") {
         key = "x";
         ev.positions.push_back({j.at("t"), Eigen::Vector3d(j.at("x").get<double>(), j.at("y").get<double>(), j.at("z").get<double>()),
@@ -110,6 +133,8 @@ struct Truth {
   double alpha = 0;
   uint64_t seed = 0;
   std::string flight_config;
+  double audio_seconds = kNan;  // the recording the truth describes (NaN: older truth files)
+  std::string audio_file;
 };
 
 Truth ReadTruth(const fs::path& file) {
@@ -136,6 +161,11 @@ Truth ReadTruth(const fs::path& file) {
     key = "propagation", t.law = j.at("propagation").at("law"), t.alpha = j.at("propagation").at("alpha");
     key = "seed", t.seed = j.at("seed");
     key = "flight_config", t.flight_config = j.at("flight_config");
+    key = "audio";
+    if (j.contains(key)) {
+      t.audio_seconds = j.at(key).at("duration_s");
+      t.audio_file = j.at(key).value("file", "");
+    }
   } catch (const json::exception& e) {
     throw InputError(file.string() + ": key '" + key + "' missing or malformed (" + e.what() + ")");
   }
@@ -223,9 +253,33 @@ bool WriteFlyoverPlot(const fs::path& png, const Truth& truth, const Events& ev,
 
 }  // namespace
 
+// Events scored against the truth of another flight gave numbers for nothing: the run's audio
+// must be the truth's (length, and the file name when both say it), and no window may lie
+// outside it.
+void CheckBelongTogether(const Events& ev, const Truth& truth, const fs::path& events_file, const fs::path& truth_file) {
+  if (!std::isfinite(truth.audio_seconds)) return;
+  const std::string pair = events_file.string() + " and " + truth_file.string();
+  if (ev.summary.contains("audio_seconds") && ev.summary["audio_seconds"].is_number()) {
+    const double run = ev.summary["audio_seconds"].get<double>();
+    if (std::abs(run - truth.audio_seconds) > 1e-3 * std::max(1.0, truth.audio_seconds))
+      throw InputError(pair + ": do not belong together: the run read " + std::to_string(run) + " s of audio, the truth describes " +
+                       std::to_string(truth.audio_seconds) + " s");
+  }
+  if (!truth.audio_file.empty() && ev.summary.contains("input") && ev.summary["input"].is_string()) {
+    const std::string input = fs::path(ev.summary["input"].get<std::string>()).filename().string();
+    if (input != truth.audio_file)
+      spdlog::warn("{}: the run read '{}', the truth describes '{}' (renamed, or another flight?)", pair, input, truth.audio_file);
+  }
+  for (const auto& w : ev.windows)
+    if (w.end_s > truth.audio_seconds + 1e-6)
+      throw InputError(pair + ": do not belong together: a window ends at " + std::to_string(w.end_s) + " s, after the " +
+                       std::to_string(truth.audio_seconds) + " s the truth describes");
+}
+
 FlightEvaluation EvaluateFlight(const fs::path& events_file, const fs::path& truth_file, const fs::path& out_dir) {
   const Events ev = ReadEvents(events_file);
   const Truth truth = ReadTruth(truth_file);
+  CheckBelongTogether(ev, truth, events_file, truth_file);
   const double threshold = ev.triggers.empty() ? ev.summary.value("d_th", kNan) : ev.triggers.front().d_th;
 
   // A trigger is true when its clip overlaps the arrival of a victim call at the array.

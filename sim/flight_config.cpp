@@ -63,6 +63,29 @@ void TrajectoryOptions::Validate() const {
   for (const auto& [key, value] : {std::pair<const char*, double>{"trajectory.yaw_rad", yaw_rad},
                                    {"trajectory.roll_rad", roll_rad}, {"trajectory.pitch_rad", pitch_rad}})
     if (!std::isfinite(value)) throw ConfigError(std::string(key) + ": expected a finite angle in radians");
+  // Bounds on the work a flight file can ask for: spacing_m 1e-6 asked for billions of hover
+  // points (4.5 GB and growing), waypoints 1e7 m apart for days of audio.
+  constexpr double kMaxCoordinate = 100e3, kMaxPoints = 10000, kMaxAudioSeconds = 3600;
+  double route = 0;
+  for (size_t i = 0; i < waypoints_m.size(); ++i) {
+    for (double c : waypoints_m[i])
+      if (std::abs(c) > kMaxCoordinate)
+        throw ConfigError("trajectory.waypoints_m[" + std::to_string(i) + "]: expected coordinates within +-100 km, got " +
+                          std::to_string(c) + " m");
+    if (i > 0) route += (Vec3FromTriple(waypoints_m[i]) - Vec3FromTriple(waypoints_m[i - 1])).norm();
+  }
+  double seconds = route / speed_mps;
+  if (kind == "hover-points") {
+    const double points = std::floor(route / spacing_m) + waypoints_m.size();
+    if (points > kMaxPoints)
+      throw ConfigError("trajectory.spacing_m: " + std::to_string(spacing_m) + " m along a " + std::to_string(route) +
+                        " m route makes about " + std::to_string(static_cast<long long>(points)) +
+                        " hover points; expected at most 10000 (a larger spacing or a shorter route)");
+    seconds = points * hover_seconds + (transit_speed_mps > 0 ? route / transit_speed_mps : 0);
+  }
+  if (seconds > kMaxAudioSeconds)
+    throw ConfigError("trajectory: the flight would record about " + std::to_string(static_cast<long long>(seconds)) +
+                      " s of array audio; expected at most 3600 s (split the route into several flights)");
 }
 
 void RotorOptions::Validate() const {

@@ -18,11 +18,26 @@ void WriteCheckpointDir(const fs::path& dir, const std::string& name, Mae& mae, 
   std::error_code ec;
   fs::remove_all(tmp, ec);
   EnsureDirectory(tmp);
-  mae.module().save((tmp / "model.pt").string());
-  if (optimizer) {
-    torch::serialize::OutputArchive archive;
-    optimizer->save(archive);
-    archive.save_to((tmp / "optimizer.pt").string());
+  // A failed write (full disk, file size limit) must leave the previous checkpoint as it was
+  // and no <name>.tmp/ behind; LibTorch reports it as c10::Error, which no caller expects.
+  struct RemoveUnlessDone {
+    const fs::path& dir;
+    bool done = false;
+    ~RemoveUnlessDone() {
+      std::error_code e;
+      if (!done) fs::remove_all(dir, e);
+    }
+  } cleanup{tmp};
+  try {
+    mae.module().save((tmp / "model.pt").string());
+    if (optimizer) {
+      torch::serialize::OutputArchive archive;
+      optimizer->save(archive);
+      archive.save_to((tmp / "optimizer.pt").string());
+    }
+  } catch (const c10::Error& e) {
+    throw OutputError(target.string() + ": cannot write the checkpoint (disk full or file size limit?): " +
+                      e.what_without_backtrace());
   }
   json j;
   j["format"] = kCheckpointFormat;
@@ -45,6 +60,7 @@ void WriteCheckpointDir(const fs::path& dir, const std::string& name, Mae& mae, 
   fs::remove_all(old, ec);
   if (fs::exists(target)) fs::rename(target, old);
   fs::rename(tmp, target);
+  cleanup.done = true;
   fs::remove_all(old, ec);
 }
 

@@ -45,12 +45,20 @@ LoadedSweep LoadSweep(const fs::path& file, const std::vector<std::string>& over
 }
 
 namespace {
-// The run's last checkpoint state; empty history when it has none or it is unreadable.
+// The run's last checkpoint state; empty history when the run has not written one yet. A
+// state that exists but cannot be read is an error naming the run: reading it as "0 epochs
+// done" restarted the run from scratch over its checkpoints.
 CheckpointState ReadState(const SweepRun& run) {
+  const fs::path state = run.out / "last" / "state.json";
+  std::error_code ec;
+  if (!fs::exists(run.out / "last", ec) || (!fs::exists(state, ec) && fs::is_empty(run.out / "last", ec)))
+    return CheckpointState{};
   try {
     return ReadCheckpointState(run.out / "last");
-  } catch (const InputError&) {
-    return CheckpointState{};
+  } catch (const InputError& e) {
+    throw InputError("sweep run " + std::to_string(run.index) + " (" + run.scenario + ", rho " + std::to_string(run.mask_ratio) +
+                     ", " + run.out.string() + "): its checkpoint state cannot be read, so it cannot be resumed or skipped; "
+                     "move the folder away to retrain it (" + e.what() + ")");
   }
 }
 }  // namespace

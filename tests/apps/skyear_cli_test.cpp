@@ -37,6 +37,28 @@ TEST(SkyearCliTest, HelpVersionAndUsageErrors) {
   EXPECT_NE(r.exit_code, 0);
 }
 
+// Global options after the subcommand, as people type them; range errors in words.
+TEST(SkyearCliTest, GlobalOptionsAfterTheSubcommandAndReadableRangeErrors) {
+  test::TempDir dir;
+  auto r = test::RunCommand(Skyear() + " synth-corpus --threads 1 --log-level warn --seconds 1 --out " + (dir / "c").string());
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_TRUE(fs::exists(dir / "c" / "manifest.csv"));
+  r = test::RunCommand(Skyear() + " synth-corpus --seconds 0 --out " + (dir / "d").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_TRUE(Contains(r.output, "expected a number in (0, 3600] s, got 0")) << r.output;
+  EXPECT_FALSE(Contains(r.output, "1797693134862315")) << r.output;
+  r = test::RunCommand(Skyear() + " synth-corpus --seconds abc --out " + (dir / "d").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_TRUE(Contains(r.output, "got 'abc'")) << r.output;
+  r = test::RunCommand(Skyear() + " mix --config x --manifest y --scenario desert --height abc --count 1 --out z");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_FALSE(Contains(r.output, "1797693134862315")) << r.output;
+  // 100000 threads made every command hang starting them: capped, with a warning.
+  r = test::RunCommand(Skyear() + " --threads 100000 synth-corpus --seconds 1 --out " + (dir / "e").string());
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_TRUE(Contains(r.output, "--threads 100000: more than 4x this machine's")) << r.output;
+}
+
 class CliDataTest : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -97,6 +119,32 @@ TEST_F(CliDataTest, BadAudioInCorpusIsReportedNotFatal) {
   EXPECT_EQ(r.exit_code, 0) << r.output;
   EXPECT_TRUE(Contains(r.output, "unreadable: uav/broken.wav")) << r.output;
   EXPECT_TRUE(Contains(r.output, "ambience/desert")) << r.output;
+}
+
+// The input recording was overwritten by `features --input X.wav --output X.wav`.
+TEST_F(CliDataTest, FeaturesRefuseToWriteOverTheirInput) {
+  const fs::path wav = dir_ / "corpus" / "uav" / "synth_quad" / "synth_uav_r000.wav";
+  ASSERT_TRUE(fs::exists(wav));
+  const auto before = fs::file_size(wav);
+  const auto r = test::RunCommand(Skyear() + " features --config " + Config() + " --input " + wav.string() + " --output " +
+                                  wav.string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_TRUE(Contains(r.output, "is the input")) << r.output;
+  EXPECT_EQ(fs::file_size(wav), before);
+}
+
+// Past the file size limit: SIGSEGV in HDF5's exit handler before. Now exit 1 naming the file,
+// and nothing under the final name or left as a temporary.
+TEST_F(CliDataTest, FeaturesPastTheFileSizeLimitFailCleanly) {
+  const fs::path out = dir_ / "limited" / "f.h5";
+  const auto r = test::RunCommand("ulimit -f 64; exec " + Skyear() + " --threads 1 features --config " + Config() +
+                                  " --manifest " + manifest_ + " --scenario desert --count 64 --output " + out.string());
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_TRUE(Contains(r.output, "f.h5")) << r.output;
+  EXPECT_FALSE(Contains(r.output, "Segmentation")) << r.output;
+  EXPECT_FALSE(fs::exists(out));
+  if (fs::exists(out.parent_path()))
+    EXPECT_TRUE(fs::is_empty(out.parent_path())) << "no temporary file left";
 }
 
 TEST_F(CliDataTest, MixThenFeaturesEndToEnd) {

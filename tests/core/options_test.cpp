@@ -124,6 +124,18 @@ TEST(OptionsTest, AliasBombsAreRefusedNotExpanded) {
   test::ExpectThrowNaming<ConfigError>([&] { LoadYamlText(bomb, "bomb.yaml"); }, {"bomb.yaml", "YAML nodes"});
 }
 
+// A bad --set value was blamed on "c.yaml:1" (the value has no line in the file).
+TEST(OptionsTest, ABadSetValueIsBlamedOnTheSet) {
+  std::string e = ErrorOf("x: 1\n", {"inner.n=abc"});
+  EXPECT_NE(e.find("--set 'inner.n=abc': inner.n: expected an integer, got 'abc'"), std::string::npos) << e;
+  EXPECT_EQ(e.find("c.yaml:1"), std::string::npos) << e;
+  e = ErrorOf("x: 1\n", {"inner.typo=3"});
+  EXPECT_NE(e.find("--set 'inner.typo=3': unknown key inner.typo"), std::string::npos) << e;
+  // The file's own mistakes keep their file and line.
+  e = ErrorOf("x: 1\ninner:\n  n: abc\n", {"x=2"});
+  EXPECT_NE(e.find("c.yaml:3: inner.n: expected an integer"), std::string::npos) << e;
+}
+
 TEST(OptionsTest, AnEmptySetValueIsAnErrorNotTheDefault) {
   const std::string e = ErrorOf("x: 1\n", {"inner.n="});
   EXPECT_NE(e.find("--set 'inner.n=': empty value"), std::string::npos) << e;

@@ -118,6 +118,22 @@ TEST(CorpusTest, RecordingGroupsJoinNumberedSlices) {
   EXPECT_EQ(group("victim/take7.wav"), "victim/take7");
 }
 
+// A nested quantifier took 18 s of backtracking on one file name; such patterns are refused.
+TEST(CorpusTest, GroupRegexWithNestedRepetitionIsRefused) {
+  for (const char* bad : {"((a+)+)_x", "(.*)*_([0-9]+)", "((ab*){2,})", "(x(y+))+"}) {
+    SplitOptions o;
+    o.group_regex = bad;
+    test::ExpectThrowNaming<ConfigError>([&] { o.Validate(); }, {"corpus.split.group_regex", "exponential time"});
+  }
+  for (const char* good : {"(.+)_[0-9]+$", "([a-z]+)(_[0-9]+)?", "(ab){2}", "([+*]+)_x", "(\\(+)"}) {
+    SplitOptions o;
+    o.group_regex = good;
+    EXPECT_NO_THROW(o.Validate()) << good;
+  }
+  SplitOptions o;
+  EXPECT_NO_THROW(o.Validate()) << "the default: " << o.group_regex;
+}
+
 TEST(CorpusTest, SplitIsByRecordingSeededAndStratified) {
   std::vector<CorpusEntry> entries;
   for (int rec = 0; rec < 30; ++rec)

@@ -315,9 +315,8 @@ TEST_F(EvaluatorTest, EmptyVictimSetIsRefused) {
 TEST_F(EvaluatorTest, CountOfZeroIsRefused) {
   const auto r = test::RunCommand(Skyear() + " evaluate --checkpoint " + Run("desert").string() + " --config " + Config() +
                                   " --manifest " + Corpus().string() + " --count 0 --out " + (dir_->path() / "e4").string());
-  EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.output.find("--count"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("expected >= 1"), std::string::npos) << r.output;
+  EXPECT_EQ(r.exit_code, 2) << "a usage error, refused by the command line";
+  EXPECT_NE(r.output.find("--count: expected a number in (0, 1000000], got 0"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(dir_->path() / "e4" / "results.csv"));
 }
 

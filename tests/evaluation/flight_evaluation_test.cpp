@@ -173,5 +173,39 @@ TEST_F(FlightEvaluationTest, MalformedEventsNameFileAndLineAndWriteNothing) {
   EXPECT_FALSE(fs::exists(out));
 }
 
+// Each of these gave exit 0: doubled counts, a NaN direction counted as a usable 90 degree
+// ray, scores against another flight's truth.
+TEST_F(FlightEvaluationTest, EventsThatDoNotBelongToTheTruthAreRefused) {
+  const json truth = json::parse(ReadTextFile(Truth()));
+  const double seconds = truth["audio"]["duration_s"];
+  const std::string window = json{{"type", "window"}, {"t", 1.0}, {"clip_start_s", 0.04}, {"clip_end_s", 1.0}, {"d_re", 2.0}}.dump();
+  const std::string doa = json{{"type", "doa"}, {"t", 1.0}, {"t_trig", 1.0}, {"window_start_s", 0.0}, {"window_end_s", 1.0},
+                               {"origin", {0, 0, 10}}, {"world_direction", {0, 0, -1}}, {"quality", 1.0}, {"usable", true}}.dump();
+  auto error_of = [&](const std::string& name, const std::string& text) {
+    const fs::path events = dir_->path() / (name + ".jsonl"), out = dir_->path() / (name + "_eval");
+    WriteTextFileAtomic(events, text);
+    try {
+      EvaluateFlight(events, Truth(), out);
+    } catch (const InputError& e) {
+      EXPECT_FALSE(fs::exists(out)) << name << ": nothing written";
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  std::string e = error_of("twice", window + "\n" + doa + "\n" + window + "\n" + doa + "\n");
+  EXPECT_NE(e.find("twice.jsonl:3: repeats the window event of line 1"), std::string::npos) << e;
+  std::string zero = doa;
+  zero.replace(zero.find("[0,0,-1]"), 8, "[0,0,0]");
+  e = error_of("zero", window + "\n" + zero + "\n");
+  EXPECT_NE(e.find("zero.jsonl:2: key 'world_direction': expected a non-zero finite direction"), std::string::npos) << e;
+  const std::string late = json{{"type", "window"}, {"t", seconds + 5}, {"clip_start_s", seconds + 4}, {"clip_end_s", seconds + 5},
+                                {"d_re", 2.0}}.dump();
+  e = error_of("late", window + "\n" + late + "\n");
+  EXPECT_NE(e.find("do not belong together: a window ends at"), std::string::npos) << e;
+  const std::string summary = json{{"type", "summary"}, {"audio_seconds", seconds * 2}, {"input", "array.wav"}}.dump();
+  e = error_of("longer", window + "\n" + summary + "\n");
+  EXPECT_NE(e.find("do not belong together: the run read"), std::string::npos) << e;
+}
+
 }  // namespace
 }  // namespace skyear

@@ -58,6 +58,23 @@ TEST(PlanFlightTest, PaperFlyoverHasAHoverPointEveryTenMetres) {
   EXPECT_EQ(flown.trajectory.PositionAt(mid_transit).z(), 15.0);
 }
 
+// spacing_m 1e-6 planned billions of hover points (4.5 GB and growing); waypoints 1e7 m apart
+// asked for days of audio. Both are refused before anything is planned.
+TEST(PlanFlightTest, FlightsBeyondTheWorkBoundsAreRefusedByKey) {
+  TrajectoryOptions t = PaperRoute(15);
+  t.spacing_m = 1e-6;
+  test::ExpectThrowNaming<ConfigError>([&] { t.Validate(); }, {"trajectory.spacing_m", "hover points; expected at most 10000"});
+  t = PaperRoute(15);
+  t.waypoints_m.back()[0] = 1e7;
+  test::ExpectThrowNaming<ConfigError>([&] { t.Validate(); }, {"trajectory.waypoints_m[2]", "within +-100 km"});
+  t = PaperRoute(15);
+  t.kind = "continuous";
+  t.waypoints_m = {{0, 0, 15}, {90e3, 0, 15}};
+  t.speed_mps = 5;
+  test::ExpectThrowNaming<ConfigError>([&] { t.Validate(); }, {"trajectory", "at most 3600 s"});
+  EXPECT_NO_THROW(PaperRoute(15).Validate());
+}
+
 TEST(PlanFlightTest, ContinuousFlightAndAlongTrackYaw) {
   TrajectoryOptions t = PaperRoute(5);
   t.kind = "continuous";

@@ -6,6 +6,7 @@
 
 #include <fstream>
 
+#include "core/error.h"
 #include "core/files.h"
 #include "tests/test_util.h"
 
@@ -25,6 +26,17 @@ TEST(SweepTest, ShippedGridIsThePapers34Runs) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 35) << r.output;
   EXPECT_NE(r.output.find(" 33 forest   0.900"), std::string::npos) << r.output;
+}
+
+// A corrupt state.json was read as "0 epochs done" and the run silently retrained over itself.
+TEST(SweepTest, ACorruptCheckpointStateIsAnErrorNamingTheRun) {
+  test::TempDir dir;
+  const SweepRun run{3, "forest", 0.5, dir / "forest_rho0.500"};
+  EXPECT_EQ(CompletedEpochs(run), 0) << "no folder yet: nothing done";
+  fs::create_directories(run.out / "last");
+  EXPECT_EQ(CompletedEpochs(run), 0) << "an empty last/: nothing done";
+  WriteTextFileAtomic(run.out / "last" / "state.json", "{\"epoch\": 4, \"hist");
+  test::ExpectThrowNaming<InputError>([&] { CompletedEpochs(run); }, {"sweep run 3", "forest", "forest_rho0.500", "cannot be read"});
 }
 
 TEST(SweepTest, IndexAndJobsOnATinyGrid) {
