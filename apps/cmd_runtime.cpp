@@ -64,6 +64,12 @@ void RegisterRuntimeCommands(CLI::App& app, GlobalOptions& global) {
     if (d.channel < 0 || d.channel >= info.channels)
       throw InputError(d.input + ": --channel " + std::to_string(d.channel) + " but the file has " +
                        std::to_string(info.channels) + " channel(s)");
+    // A file shorter than one clip gives no window: exit 0 with nothing scored told the user
+    // nothing was heard.
+    const double clip_s = model.metadata().frontend.ClipSeconds(), file_s = static_cast<double>(info.frames) / info.sample_rate;
+    if (file_s + 1e-9 < clip_s)
+      throw InputError(d.input + ": " + std::to_string(info.frames) + " frames (" + std::to_string(file_s) +
+                       " s) is shorter than one clip of the model (" + std::to_string(clip_s) + " s); nothing to score");
     const int64_t chunk = std::max<int64_t>(1, std::llround(d.chunk * info.sample_rate));
     const double cpu0 = ProcessCpuSeconds();
     std::vector<SentinelTrigger> triggers;

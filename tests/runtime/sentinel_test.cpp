@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "audio/audio_file.h"
 #include "core/error.h"
 #include "core/rng.h"
 #include "tests/test_util.h"
@@ -173,6 +174,20 @@ TEST_F(SentinelTest, AnAdaptiveModelComparesItsThresholdWithTheCfarScore) {
     EXPECT_GE(tr.window, warmup);
     EXPECT_DOUBLE_EQ(tr.score, score[tr.window]);
   }
+}
+
+// `skyear detect` on a 1-sample WAV said exit 0 with zero windows.
+TEST_F(SentinelTest, DetectOnAudioShorterThanOneClipIsAnError) {
+  AudioBuffer one;
+  one.sample_rate = 16000;
+  one.channels = 1;
+  one.samples = {0.1f};
+  WriteAudio(dir_->path() / "one.wav", one);
+  const auto r = test::RunCommand(test::SkyearBinary().string() + " detect --model " + (dir_->path() / "m.pt").string() +
+                                  " --input " + (dir_->path() / "one.wav").string());
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("one.wav: 1 frames"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("is shorter than one clip of the model"), std::string::npos) << r.output;
 }
 
 TEST_F(SentinelTest, MemoryStaysFlatWithStreamLength) {
