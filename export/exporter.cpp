@@ -5,6 +5,7 @@
 #include <torch/script.h>
 
 #include <cmath>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -137,7 +138,17 @@ ExportResult ExportModel(const ExportRequest& request) {
 
   if (!request.out.parent_path().empty()) EnsureDirectory(request.out.parent_path());
   AtomicFile out(request.out);
-  frozen.save(out.temp_path().string(), {{kExportMetadataFile, meta.dump(2)}});
+  {
+    // Built in memory and written with a checked stream: LibTorch writing to a failing file
+    // throws again from its writer's destructor, which terminates the process.
+    std::ostringstream archive;
+    frozen.save(archive, {{kExportMetadataFile, meta.dump(2)}});
+    const std::string bytes = archive.str();
+    std::ofstream file(out.temp_path(), std::ios::binary | std::ios::trunc);
+    file.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    file.flush();
+    if (!file) throw OutputError(request.out.string() + ": cannot write the model archive (disk full or file size limit?)");
+  }
 
   // Parity before the file is put in place: the archive as loaded equals the in-memory model.
   ExportedModel loaded = ExportedModel::Load(out.temp_path());

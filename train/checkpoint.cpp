@@ -3,6 +3,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include <fstream>
+#include <sstream>
+
 #include "core/error.h"
 #include "core/files.h"
 #include "core/rng.h"
@@ -28,16 +31,28 @@ void WriteCheckpointDir(const fs::path& dir, const std::string& name, Mae& mae, 
       if (!done) fs::remove_all(dir, e);
     }
   } cleanup{tmp};
+  // LibTorch writing to a file that fails throws again from its writer's destructor (a
+  // terminate, past a file size limit): archives are built in memory and written here.
+  auto write = [&target](const fs::path& file, const std::string& bytes) {
+    std::ofstream out(file, std::ios::binary | std::ios::trunc);
+    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    out.flush();
+    if (!out)
+      throw OutputError(target.string() + ": cannot write the checkpoint (disk full or file size limit?): " + file.string());
+  };
   try {
-    mae.module().save((tmp / "model.pt").string());
+    std::ostringstream model;
+    mae.module().save(model);
+    write(tmp / "model.pt", model.str());
     if (optimizer) {
       torch::serialize::OutputArchive archive;
       optimizer->save(archive);
-      archive.save_to((tmp / "optimizer.pt").string());
+      std::ostringstream opt;
+      archive.save_to(opt);
+      write(tmp / "optimizer.pt", opt.str());
     }
   } catch (const c10::Error& e) {
-    throw OutputError(target.string() + ": cannot write the checkpoint (disk full or file size limit?): " +
-                      e.what_without_backtrace());
+    throw OutputError(target.string() + ": cannot serialise the checkpoint: " + e.what_without_backtrace());
   }
   json j;
   j["format"] = kCheckpointFormat;

@@ -105,6 +105,16 @@ TEST_F(TrainerTest, BadInputFailsClearlyAndKeepsTheGoodCheckpoint) {
   EXPECT_NE(r.output.find("no scenario file"), std::string::npos) << r.output;
 }
 
+// Past the file size limit LibTorch's save threw c10::Error: an abort, and best.tmp/ was left.
+TEST_F(TrainerTest, ACheckpointPastTheFileSizeLimitFailsCleanly) {
+  const fs::path out = dir_ / "limited";
+  const auto r = test::RunCommand("ulimit -f 32; exec " + Train(out, "--epochs 1"));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("cannot write the checkpoint (disk full or file size limit?)"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("terminate called"), std::string::npos) << r.output;
+  for (const char* left : {"best.tmp", "last.tmp", "best", "last"}) EXPECT_FALSE(fs::exists(out / left)) << left;
+}
+
 TEST_F(TrainerTest, ScenarioWithoutAmbienceAndEmptyCorpusAreErrors) {
   // A corpus with UAV recordings only.
   std::ifstream in(corpus_->path() / "c" / "manifest.csv");
