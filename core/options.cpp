@@ -33,7 +33,12 @@ std::string OverrideFor(const YAML::Node& value) {
 void YamlOptionReader::CheckNoUnknownKeys() const {
   std::string unknown;
   for (const auto& kv : node_) {
-    const std::string key = kv.first.as<std::string>();
+    // A complex key (`? [a, b]` or `? {x: 1}`) is valid YAML but no option's name; as<string>
+    // threw yaml-cpp's BadConversion, which nothing caught (found by tests/fuzz/config_fuzzer).
+    if (!kv.first.IsScalar())
+      throw ConfigError(source_ + ":" + std::to_string(kv.first.Mark().line + 1) + ": " +
+                        (prefix_.empty() ? std::string("top level") : prefix_) + ": a key that is not a plain name");
+    const std::string key = kv.first.Scalar();
     if (!used_.count(key)) {
       const std::string from_set = OverrideFor(kv.second);
       if (!from_set.empty()) {

@@ -151,6 +151,15 @@ TEST(OptionsTest, SetOnAFileThatIsNotAMappingIsAConfigError) {
   EXPECT_NE(ErrorOf("- a\n- b\n", {"x=2"}).find("not a mapping"), std::string::npos);
 }
 
+// Found by tests/fuzz/config_fuzzer (regressions/config_fuzzer/complex_key.yaml): a complex
+// key made CheckNoUnknownKeys die of yaml-cpp's BadConversion.
+TEST(OptionsTest, AComplexKeyIsAConfigErrorNamingTheLine) {
+  std::string e = ErrorOf("x: 1\n? [a, b]\n: 3\n");
+  EXPECT_NE(e.find("c.yaml:2: top level: a key that is not a plain name"), std::string::npos) << e;
+  e = ErrorOf("inner:\n  ? {k: v}\n  : 3\n");
+  EXPECT_NE(e.find("c.yaml:2: inner: a key that is not a plain name"), std::string::npos) << e;
+}
+
 TEST(OptionsTest, SyntaxErrorNamesLine) {
   const std::string e = ErrorOf("x: 1\ninner: [1, 2\n");
   EXPECT_NE(e.find("YAML syntax error"), std::string::npos) << e;
