@@ -164,7 +164,10 @@ void ApplyOverride(YAML::Node& root, const std::string& assignment) {
   }
   node[parts.back()] = parsed;
   std::lock_guard<std::mutex> lock(g_override_mutex);
-  if (Overrides().size() >= 4096) Overrides().erase(Overrides().begin());
+  // A held value node keeps its whole config tree alive (yaml-cpp merges the documents'
+  // memory on assignment), so only the latest few are remembered; an older one's error falls
+  // back to naming the file.
+  if (Overrides().size() >= 64) Overrides().erase(Overrides().begin());
   Overrides().emplace_back(parsed, assignment);
 }
 
