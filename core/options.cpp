@@ -11,20 +11,33 @@ namespace skyear {
 
 namespace {
 
-// The value nodes that `--set` put into a config, with the assignment, so that a bad value or
-// an unknown key that came from the command line is blamed on the `--set` the user typed, not
-// on line 1 of the config file (a value parsed on its own has no line in the file). Nodes are
-// matched by identity (YAML::Node::is), so another config's key of the same name is not.
+// The `--set` assignments applied in this process, by key path and value, so that a bad value
+// or an unknown key that came from the command line is blamed on the `--set` the user typed,
+// not on line 1 of the config file (a value parsed on its own has no line in the file). Held as
+// text: holding the YAML value nodes kept every config tree they had been assigned into alive
+// (yaml-cpp merges the documents' memory; 21 KB a load, found by config_fuzzer's RSS).
+struct AppliedOverride {
+  std::string path, value, assignment;
+};
 std::mutex g_override_mutex;
-std::vector<std::pair<YAML::Node, std::string>>& Overrides() {
-  static std::vector<std::pair<YAML::Node, std::string>> overrides;
+std::vector<AppliedOverride>& Overrides() {
+  static std::vector<AppliedOverride> overrides;
   return overrides;
 }
 
-std::string OverrideFor(const YAML::Node& value) {
+std::string Flow(const YAML::Node& node) {
+  YAML::Emitter e;
+  e << YAML::Flow << node;
+  return e.c_str();
+}
+
+// The assignment that put `value` at `path`, or "" when the file did.
+std::string OverrideFor(const std::string& path, const YAML::Node& value) {
   std::lock_guard<std::mutex> lock(g_override_mutex);
-  for (const auto& [node, assignment] : Overrides())
-    if (node.is(value)) return assignment;
+  if (Overrides().empty()) return std::string();
+  const std::string text = Flow(value);
+  for (auto it = Overrides().rbegin(); it != Overrides().rend(); ++it)
+    if (it->path == path && it->value == text) return it->assignment;
   return std::string();
 }
 
@@ -40,7 +53,7 @@ void YamlOptionReader::CheckNoUnknownKeys() const {
                         (prefix_.empty() ? std::string("top level") : prefix_) + ": a key that is not a plain name");
     const std::string key = kv.first.Scalar();
     if (!used_.count(key)) {
-      const std::string from_set = OverrideFor(kv.second);
+      const std::string from_set = OverrideFor(prefix_.empty() ? key : prefix_ + "." + key, kv.second);
       if (!from_set.empty()) {
         std::string known;
         for (const auto& k : used_) known += (known.empty() ? "" : ", ") + k;
@@ -62,7 +75,7 @@ void YamlOptionReader::CheckNoUnknownKeys() const {
 void YamlOptionReader::Fail(const YAML::Node& child, const char* key, const char* expected) const {
   YAML::Emitter e;
   e << YAML::Flow << child;
-  const std::string from_set = OverrideFor(child);
+  const std::string from_set = OverrideFor(Path(key), child);
   if (!from_set.empty())
     throw ConfigError("--set '" + from_set + "': " + Path(key) + ": expected " + expected + ", got '" + e.c_str() + "'");
   const std::string line = child.Mark().line >= 0 ? ":" + std::to_string(child.Mark().line + 1) : "";
@@ -163,12 +176,10 @@ void ApplyOverride(YAML::Node& root, const std::string& assignment) {
     node.reset(next);
   }
   node[parts.back()] = parsed;
+  const std::string text = Flow(parsed);
   std::lock_guard<std::mutex> lock(g_override_mutex);
-  // A held value node keeps its whole config tree alive (yaml-cpp merges the documents'
-  // memory on assignment), so only the latest few are remembered; an older one's error falls
-  // back to naming the file.
-  if (Overrides().size() >= 64) Overrides().erase(Overrides().begin());
-  Overrides().emplace_back(parsed, assignment);
+  if (Overrides().size() >= 256) Overrides().erase(Overrides().begin());
+  Overrides().push_back({path, text, assignment});
 }
 
 void RequirePositive(double value, const std::string& key) {

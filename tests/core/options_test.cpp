@@ -132,7 +132,7 @@ TEST(OptionsTest, ABadSetValueIsBlamedOnTheSet) {
   e = ErrorOf("x: 1\n", {"inner.typo=3"});
   EXPECT_NE(e.find("--set 'inner.typo=3': unknown key inner.typo"), std::string::npos) << e;
   // The file's own mistakes keep their file and line.
-  e = ErrorOf("x: 1\ninner:\n  n: abc\n", {"x=2"});
+  e = ErrorOf("x: 1\ninner:\n  n: xyz\n", {"x=2"});
   EXPECT_NE(e.find("c.yaml:3: inner.n: expected an integer"), std::string::npos) << e;
 }
 
