@@ -163,12 +163,10 @@ std::vector<std::vector<ScoredAudio>> ScoreAudioSet(const TestAudioGenerator& ge
     a.duration_s = static_cast<double>(t.mix.size()) / t.sample_rate;
     a.victim_files = t.victim_files;
     // With a lead-in, the lead-in and the audio are scored as one stream, so the lead-in's
-    // windows lie on the audio's hop grid and the last of them run into the audio.
+    // windows lie on the audio's hop grid and the last of them run into the audio. Its size is
+    // LeadInSamples(spec.lead_in_windows), checked against the generator above.
     const int64_t lead = static_cast<int64_t>(t.lead_in.size());
-    if (lead % layout.hop_samples != 0)
-      throw ConfigError("test audio: a lead-in of " + std::to_string(lead) + " samples is not a whole number of hops (" +
-                        std::to_string(layout.hop_samples) + " samples)");
-    const size_t lead_windows = static_cast<size_t>(lead / layout.hop_samples);
+    const size_t lead_windows = static_cast<size_t>(spec.lead_in_windows);
     std::vector<float> stream;
     if (lead > 0) {
       stream.reserve(t.lead_in.size() + t.mix.size());

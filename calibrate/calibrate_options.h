@@ -27,7 +27,13 @@ struct CalibrateOptions {
   double background_fraction = 0.5;  // share of held-out UAV / ambience recording groups, likewise
   double window_overlap = 0.5;       // window-level positives: at least this share inside the span
   double pauc_max_fpr = 0.1;
-  // Candidate scorings (every mode x space); the highest window AUC wins.
+  // How the candidates below are compared (calibrate/set_metrics.h): operating-point, the
+  // balanced accuracy each reaches at the threshold the policy sets on it (ties by window
+  // AUC); or auc. The threshold sits in the victim-free scores' upper tail, which the AUC
+  // barely sees: on the Bebop split the dense AE's AUC led the MAE's by 0.03 and its SNR90 by
+  // 14 dB (docs/results: "Choosing by the operating point").
+  std::string choose_by = "operating-point";
+  // Candidate scorings (every shape x ratio x mode x space x norm x adaptive score).
   std::vector<std::string> score_modes = {"complementary", "fixed"};
   std::vector<std::string> score_spaces = {"normalized", "input"};
   // Score norms (MaeOptions::score_norm); zscore and mahalanobis only where every patch is
@@ -39,6 +45,9 @@ struct CalibrateOptions {
   // ratio can score at another: more patches hidden per pass means less of a victim's own
   // sound left visible to reconstruct it from.
   std::vector<double> score_mask_ratios = {};
+  // Shapes of the score masks (MaeOptions::score_mask_shape), each x ratio x mode x space x
+  // norm: random, time (whole time columns) or frequency (whole rows).
+  std::vector<std::string> score_mask_shapes = {"random"};
   int statistics_audios = 50;
   // Background-adaptive scores (runtime/adaptive_score.h), each a candidate with every
   // scoring above (and with the baselines' in evaluation): none, the score as is; median, minus
@@ -68,10 +77,12 @@ struct CalibrateOptions {
     v("background_fraction", background_fraction);
     v("window_overlap", window_overlap);
     v("pauc_max_fpr", pauc_max_fpr);
+    v("choose_by", choose_by);
     v("score_modes", score_modes);
     v("score_spaces", score_spaces);
     v("score_norms", score_norms);
     v("score_mask_ratios", score_mask_ratios);
+    v("score_mask_shapes", score_mask_shapes);
     v("statistics_audios", statistics_audios);
     v("adaptive_modes", adaptive_modes);
     v("cfar", cfar);

@@ -8,6 +8,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <tuple>
 
 #include "calibrate/error_statistics.h"
 #include "calibrate/mae_detector.h"
@@ -42,6 +43,7 @@ void CalibrateOptions::Validate() const {
     throw ConfigError("calibrate.window_overlap: expected 0 < x <= 1, got " + std::to_string(window_overlap));
   if (!(pauc_max_fpr > 0 && pauc_max_fpr <= 1))
     throw ConfigError("calibrate.pauc_max_fpr: expected 0 < x <= 1, got " + std::to_string(pauc_max_fpr));
+  RequireOneOf(choose_by, {"operating-point", "auc"}, "calibrate.choose_by");
   if (score_modes.empty()) throw ConfigError("calibrate.score_modes: expected at least one of complementary, fixed");
   for (const auto& m : score_modes) RequireOneOf(m, {"complementary", "fixed"}, "calibrate.score_modes");
   if (score_spaces.empty()) throw ConfigError("calibrate.score_spaces: expected at least one of normalized, input");
@@ -49,6 +51,8 @@ void CalibrateOptions::Validate() const {
   if (score_norms.empty()) throw ConfigError("calibrate.score_norms: expected at least one of raw, zscore, mahalanobis");
   for (const auto& m : score_norms)
     RequireOneOf(m, {"raw", "zscore", "mahalanobis", "band-zscore", "band-mahalanobis"}, "calibrate.score_norms");
+  if (score_mask_shapes.empty()) throw ConfigError("calibrate.score_mask_shapes: expected at least one of random, time, frequency");
+  for (const auto& m : score_mask_shapes) RequireOneOf(m, {"random", "time", "frequency"}, "calibrate.score_mask_shapes");
   for (double r : score_mask_ratios)
     if (!(r >= 0 && r < 1)) throw ConfigError("calibrate.score_mask_ratios: expected values in [0, 1), got " + std::to_string(r));
   for (double v : snr_db)
@@ -295,6 +299,7 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
   std::vector<std::unique_ptr<MaeDetector>> detectors;
   std::vector<WindowDetector*> pointers;
   struct Candidate {
+    std::string shape;
     double ratio;
     std::string mode;
     MaeScoring scoring;
@@ -303,15 +308,18 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
   std::vector<Candidate> candidates;  // one per detector output, in order
   const bool ratio_candidates = !o.score_mask_ratios.empty();
   const std::vector<double> ratios = ratio_candidates ? o.score_mask_ratios : std::vector<double>{model.model.mask_ratio};
+  const bool shape_candidates = o.score_mask_shapes != std::vector<std::string>{"random"};
   auto candidate_name = [&](const Candidate& c) {
-    return (ratio_candidates ? "rho" + Fixed(c.ratio, 2) + "/" : std::string()) + c.mode + "/" + c.scoring.name();
+    return (shape_candidates ? c.shape + "/" : std::string()) + (ratio_candidates ? "rho" + Fixed(c.ratio, 2) + "/" : std::string()) +
+           c.mode + "/" + c.scoring.name();
   };
   std::map<size_t, std::map<std::string, ErrorStatistics>> statistics;  // detector -> space -> statistics
   std::unique_ptr<StatisticsAudio> stats_audio;  // the training recordings, loaded when a norm needs them
+  for (const auto& shape : o.score_mask_shapes)
   for (double ratio : ratios)
     for (const auto& mode : o.score_modes) {
       // raw: the norms are the scorings below, whatever the model config names
-      auto mae = LoadTrainedMae(model, mode, "", "raw", ratio);
+      auto mae = LoadTrainedMae(model, ScoreChoice{mode, "", "raw", ratio, shape});
       const MaeSizes& z = mae->sizes();
       const bool all_visible = z.len_keep == z.num_patches;
       // rho 0: every mode is the same single pass of all patches
@@ -330,30 +338,31 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
         for (const auto& [space, st] : statistics[index]) d.SetStatistics(space, st);
       }
       pointers.push_back(&d);
-      for (const auto& s : scorings) candidates.push_back({ratio, mode, s, index});
+      for (const auto& s : scorings) candidates.push_back({shape, ratio, mode, s, index});
     }
   spdlog::info("calibrate: {} test audios ({}) x {} scoring(s) ({} score masking ratio(s) x {} mode(s)), hop {} s",
                spec.total(), snr_mode ? "victims at span SNRs" : "victims at the scenario heights", candidates.size(),
                ratios.size(), o.score_modes.size(), o.hop_seconds);
   const auto sets = ScoreAudioSet(generator, spec, pointers, layout);
 
-  // Scoring by window-level AUC, every candidate with every adaptive mode.
-  json candidate_auc = json::object();
+  // Every candidate with every adaptive mode, compared by o.choose_by.
+  json candidate_auc = json::object(), candidate_operating_point = json::object();
   size_t best = 0;
   std::vector<ScoredAudio> set;
-  double best_auc = -1;
+  CandidateMeasure best_measure;
+  bool have_best = false;
   const std::vector<AdaptiveScoreOptions> adaptive_candidates = o.AdaptiveCandidates();
   AdaptiveScoreOptions adaptive;
   for (size_t d = 0; d < sets.size(); ++d)
     for (const auto& candidate : adaptive_candidates) {
       std::vector<ScoredAudio> adapted = WithAdaptiveScores(sets[d], candidate);
-      std::vector<double> sc;
-      std::vector<int> l;
-      WindowLabels(adapted, layout, o.window_overlap, &sc, &l);
-      const double auc = RocAuc(sc, l);
-      candidate_auc[candidate_name(candidates[d]) + candidate.Suffix()] = auc;
-      if (auc > best_auc) {
-        best_auc = auc;
+      const CandidateMeasure c = MeasureCandidate(adapted, layout, o.window_overlap, o.threshold);
+      const std::string name = candidate_name(candidates[d]) + candidate.Suffix();
+      candidate_auc[name] = c.auc;
+      candidate_operating_point[name] = OperatingPointJson(c);
+      if (!have_best || BetterCandidate(c, best_measure, o.choose_by)) {
+        have_best = true;
+        best_measure = c;
         best = d;
         adaptive = candidate;
         set = std::move(adapted);
@@ -361,6 +370,7 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
     }
   const std::string mode = candidates[best].mode, space = candidates[best].scoring.space, norm = candidates[best].scoring.norm;
   const double score_ratio = candidates[best].ratio;
+  const std::string score_shape = candidates[best].shape;
   const ThresholdChoice choice = ChooseThreshold(set, layout, o.threshold);
   const SetMetrics m = MeasureSet(set, layout, choice.threshold, o.window_overlap, o.pauc_max_fpr);
   // Per height, or per SNR in SNR mode (every victim-free audio with each).
@@ -381,11 +391,14 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
   j["model_preset"] = model.model_preset;
   j["mask_ratio"] = model.model.mask_ratio;
   j["score_mask_ratio"] = score_ratio;
+  j["score_mask_shape"] = score_shape;
   j["top_k_percent"] = model.model.top_k_percent;
   j["score_mode"] = mode;
   j["score_space"] = space;
   j["score_norm"] = norm;
+  j["choose_by"] = o.choose_by;
   j["scoring_auc"] = candidate_auc;  // window AUC of every ([rho/]mode/space/norm[+adaptive]) candidate
+  j["scoring_operating_point"] = candidate_operating_point;  // and its threshold, detection, balanced accuracy
   j["adaptive"] = AdaptiveToJson(adaptive);
   j["adaptive_candidates"] = json::array();
   for (const auto& a : adaptive_candidates) j["adaptive_candidates"].push_back(AdaptiveToJson(a));
@@ -478,14 +491,22 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
   result.record = ReadCalibration(out);
   std::ostringstream s;
   s << prov.str() << "\n"
-    << "scoring " << mode << " masks at rho " << Fixed(score_ratio, 2) << ", " << space << " space, " << norm
-    << " norm, adaptive " << adaptive.Describe() << " (window AUC of the best of " << candidate_auc.size()
-    << " candidates, all in calib.json's scoring_auc:";
+    << "scoring " << mode << " " << score_shape << " masks at rho " << Fixed(score_ratio, 2) << ", " << space << " space, " << norm
+    << " norm, adaptive " << adaptive.Describe() << " (chosen by " << o.choose_by << " from " << candidate_auc.size()
+    << " candidates, all in calib.json's scoring_auc and scoring_operating_point; balanced accuracy / window AUC:";
   {
-    std::vector<std::pair<double, std::string>> ranked;
-    for (auto it = candidate_auc.begin(); it != candidate_auc.end(); ++it) ranked.emplace_back(it.value().get<double>(), it.key());
+    std::vector<std::tuple<double, double, std::string>> ranked;
+    for (auto it = candidate_auc.begin(); it != candidate_auc.end(); ++it)
+      ranked.emplace_back(candidate_operating_point[it.key()]["balanced_accuracy"].get<double>(), it.value().get<double>(),
+                          it.key());
+    if (o.choose_by == "auc")
+      for (auto& [ba, auc, name] : ranked) std::swap(ba, auc);
     std::sort(ranked.rbegin(), ranked.rend());
-    for (size_t i = 0; i < std::min<size_t>(6, ranked.size()); ++i) s << " " << ranked[i].second << " " << Fixed(ranked[i].first);
+    for (size_t i = 0; i < std::min<size_t>(6, ranked.size()); ++i) {
+      auto [first, second, name] = ranked[i];
+      if (o.choose_by == "auc") std::swap(first, second);
+      s << " " << name << " " << Fixed(first, 3) << "/" << Fixed(second);
+    }
   }
   s << "), policy " << choice.policy << ": " << choice.detail << "\n"
     << "D_th " << Fixed(choice.threshold) << "  AUC " << Fixed(m.auc) << "  pAUC(" << o.pauc_max_fpr << ") " << Fixed(m.pauc)
@@ -541,9 +562,16 @@ CalibrationRecord ReadCalibration(const fs::path& file) {
       r.adaptive_candidates.clear();
       for (const auto& a : j.at(key)) r.adaptive_candidates.push_back(AdaptiveFromJson(a, file.string() + ": adaptive_candidates"));
     }
+    // Records before the key chose by window AUC.
+    key = "choose_by", r.choose_by = j.value(key, std::string("auc"));
+    if (r.choose_by != "auc" && r.choose_by != "operating-point")
+      throw InputError(file.string() + ": choose_by '" + r.choose_by + "', expected operating-point or auc");
     key = "policy", r.policy = j.at(key);
     key = "mask_ratio", r.mask_ratio = j.at(key);
     key = "score_mask_ratio", r.score_mask_ratio = j.value(key, r.mask_ratio);
+    key = "score_mask_shape", r.score_mask_shape = j.value(key, std::string("random"));
+    if (r.score_mask_shape != "random" && r.score_mask_shape != "time" && r.score_mask_shape != "frequency")
+      throw InputError(file.string() + ": score_mask_shape '" + r.score_mask_shape + "', expected random, time or frequency");
     key = "threshold", r.threshold = j.at(key);
     key = "pauc_max_fpr", r.pauc_max_fpr = j.at(key);
     key = "policy_options", r.threshold_options.target_far_per_hour = j.at(key).at("target_far_per_hour");

@@ -83,10 +83,13 @@ struct CalibrationRecord {
   std::string score_norm = "raw";  // raw | zscore | mahalanobis
   AdaptiveScoreOptions adaptive;   // the chosen adaptive score (mode none before the key existed)
   std::vector<AdaptiveScoreOptions> adaptive_candidates = {AdaptiveScoreOptions{}};  // what calibration chose from (the baselines' too)
+  std::string choose_by = "auc";   // how it chose (CalibrateOptions::choose_by); the baselines choose alike
   ErrorStatistics statistics;      // of the chosen scoring (empty for raw)
   std::string manifest;  // the corpus the calibration audio was built from
   double mask_ratio = 0, threshold = 0;  // the training rho
   double score_mask_ratio = 0;           // the rho of the score masks (the training rho unless a candidate won)
+  std::string score_mask_shape = "random";  // which patches a score pass hides together (random before the key)
+  ScoreChoice scoring() const { return {score_mode, score_space, score_norm, score_mask_ratio, score_mask_shape}; }
   AudioSetSpec set;
   double hop_seconds = 0.5, window_overlap = 0.5, pauc_max_fpr = 0.1;
   ThresholdPolicyOptions threshold_options;

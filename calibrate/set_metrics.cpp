@@ -4,6 +4,7 @@
 #include <set>
 
 #include "calibrate/metrics.h"
+#include "core/error.h"
 
 namespace skyear {
 
@@ -74,6 +75,36 @@ std::map<double, HeightMetrics> MeasureBySnr(const std::vector<ScoredAudio>& aud
     out[snr] = hm;
   }
   return out;
+}
+
+CandidateMeasure MeasureCandidate(const std::vector<ScoredAudio>& audios, const WindowLayout& layout, double window_overlap,
+                                  const ThresholdPolicyOptions& policy) {
+  CandidateMeasure c;
+  std::vector<double> scores;
+  std::vector<int> labels;
+  WindowLabels(audios, layout, window_overlap, &scores, &labels);
+  c.auc = RocAuc(scores, labels);
+  c.threshold = ChooseThreshold(audios, layout, policy).threshold;
+  c.counts = CountDetections(audios, layout, c.threshold);
+  return c;
+}
+
+nlohmann::json OperatingPointJson(const CandidateMeasure& measure) {
+  return {{"threshold", measure.threshold},
+          {"detection_rate", measure.counts.detection_rate()},
+          {"false_alarms_per_hour", measure.counts.false_alarms_per_hour()},
+          {"balanced_accuracy", measure.balanced_accuracy()}};
+}
+
+bool BetterCandidate(const CandidateMeasure& a, const CandidateMeasure& b, const std::string& choose_by) {
+  if (choose_by == "auc") return a.auc > b.auc;
+  if (choose_by != "operating-point")
+    throw ConfigError("calibrate.choose_by: expected operating-point or auc, got '" + choose_by + "'");
+  // Balanced accuracy moves in steps of one audio; within a step the AUC decides.
+  constexpr double kSameAccuracy = 1e-12;
+  if (a.balanced_accuracy() > b.balanced_accuracy() + kSameAccuracy) return true;
+  if (a.balanced_accuracy() < b.balanced_accuracy() - kSameAccuracy) return false;
+  return a.auc > b.auc;
 }
 
 }  // namespace skyear

@@ -4,10 +4,12 @@
 #pragma once
 
 #include <map>
+#include <nlohmann/json.hpp>
 #include <vector>
 
 #include "calibrate/audio_set.h"
 #include "calibrate/scored_audio.h"
+#include "calibrate/threshold_policy.h"
 
 namespace skyear {
 
@@ -35,5 +37,27 @@ SetMetrics MeasureSet(const std::vector<ScoredAudio>& audios, const WindowLayout
 std::map<double, HeightMetrics> MeasureBySnr(const std::vector<ScoredAudio>& audios, const std::vector<AudioSetItem>& items,
                                              const std::vector<double>& snrs, const WindowLayout& layout, double threshold,
                                              double window_overlap, double pauc_max_fpr);
+
+// One candidate scoring of a calibration set, as the choice between candidates sees it.
+struct CandidateMeasure {
+  double auc = 0;                // window level
+  double threshold = 0;          // what the threshold policy sets on this candidate
+  DetectionCounts counts;        // audio level, at that threshold
+  double balanced_accuracy() const { return counts.balanced_accuracy(); }
+};
+
+// The candidate's window AUC, and its detections at the threshold the policy sets on it.
+CandidateMeasure MeasureCandidate(const std::vector<ScoredAudio>& audios, const WindowLayout& layout, double window_overlap,
+                                  const ThresholdPolicyOptions& policy);
+
+// {threshold, detection_rate, false_alarms_per_hour, balanced_accuracy}: calib.json's record of a candidate.
+nlohmann::json OperatingPointJson(const CandidateMeasure& measure);
+
+// How calibration chooses between candidate scorings (CalibrateOptions::choose_by):
+//   operating-point  the highest balanced accuracy at the policy's own threshold, ties by
+//                    window AUC: what the detector will do at D_th, which is what a user gets
+//   auc              the highest window AUC (the bulk of the score distributions)
+// Whether `a` is the better choice than `b`.
+bool BetterCandidate(const CandidateMeasure& a, const CandidateMeasure& b, const std::string& choose_by);
 
 }  // namespace skyear

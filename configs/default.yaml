@@ -71,10 +71,12 @@ calibrate:
   background_fraction: 0.5   # share of held-out UAV / ambience recording groups, likewise
   window_overlap: 0.5        # window-level positives: >= half the clip inside the victim span
   pauc_max_fpr: 0.1
+  choose_by: operating-point   # candidates compared by balanced accuracy at their own D_th (ties: window AUC) | auc
   score_modes: [complementary, fixed]   # candidate scorings: every mode x space;
-  score_spaces: [normalized, input]     # x norm; the one with the highest window AUC is kept
+  score_spaces: [normalized, input]     # x norm, each a candidate for choose_by
   score_norms: [raw, zscore, mahalanobis]   # zscore/mahalanobis: complementary masks (or rho 0) only
   score_mask_ratios: []      # candidate rho of the score masks (each x mode x space x norm); []: the training rho
+  score_mask_shapes: [random]   # candidate shapes of the score masks: random, time (whole columns), frequency (rows)
   statistics_audios: 50      # victim-free audios of the model's training recordings for the norms' statistics
   adaptive_modes: [none]     # candidate background-adaptive scores (none, median, cfar), each x scoring (and the
                              # baselines'); median/cfar: every audio follows a lead-in of its background (the warm-up)

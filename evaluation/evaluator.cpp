@@ -369,7 +369,7 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
         throw InputError(m.calib.file.string() + ": calibrated with hop " + Num(m.calib.hop_seconds, 3) + " s, " +
                          cref.file.string() + " with " + Num(cref.hop_seconds, 3) + " s; recalibrate with one hop");
       auto mae = std::make_unique<MaeDetector>(
-          LoadTrainedMae(m.info, m.calib.score_mode, m.calib.score_space, m.calib.score_norm, m.calib.score_mask_ratio), frontend,
+          LoadTrainedMae(m.info, m.calib.scoring()), frontend,
           h.calibrate.batch_size, std::vector<MaeScoring>{{m.calib.score_space, m.calib.score_norm}});
       if (m.calib.score_norm != "raw")
         mae->SetStatistics(MaeScoring{m.calib.score_space, m.calib.score_norm}.statistics_key(), m.calib.statistics);
@@ -431,28 +431,31 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
         const size_t outputs = b->outputs().size();
         // The MAE's adaptive candidates with each of the baseline's scorings.
         size_t best = next_set;
-        double best_auc = -1;
+        CandidateMeasure best_measure;
+        bool have_best = false;
         AdaptiveScoreOptions best_adaptive;
         std::vector<ScoredAudio> best_set;
-        json candidates = json::object();
+        json candidates = json::object(), operating_points = json::object();
         for (size_t k = next_set; k < next_set + outputs; ++k)
           for (const auto& adaptive : cref.adaptive_candidates) {
             std::vector<ScoredAudio> adapted = WithAdaptiveScores(csets[k], adaptive);
-            std::vector<double> sc;
-            std::vector<int> l;
-            WindowLabels(adapted, layout, cref.window_overlap, &sc, &l);
-            const double auc = RocAuc(sc, l);
-            candidates[b->outputs()[k - next_set] + adaptive.Suffix()] = auc;
-            if (auc > best_auc) best_auc = auc, best = k, best_adaptive = adaptive, best_set = std::move(adapted);
+            const CandidateMeasure c = MeasureCandidate(adapted, layout, cref.window_overlap, cref.threshold_options);
+            const std::string name = b->outputs()[k - next_set] + adaptive.Suffix();
+            candidates[name] = c.auc;
+            operating_points[name] = OperatingPointJson(c);
+            if (!have_best || BetterCandidate(c, best_measure, cref.choose_by)) {
+              have_best = true, best_measure = c, best = k, best_adaptive = adaptive, best_set = std::move(adapted);
+            }
           }
         const std::string chosen = b->outputs()[best - next_set];
-        baseline_scoring[b->name()] = {{"scoring_auc", candidates}, {"chosen", chosen + best_adaptive.Suffix()},
+        baseline_scoring[b->name()] = {{"scoring_auc", candidates}, {"scoring_operating_point", operating_points},
+                                       {"choose_by", cref.choose_by}, {"chosen", chosen + best_adaptive.Suffix()},
                                        {"adaptive", AdaptiveToJson(best_adaptive)}};
         if (auto* dae = dynamic_cast<DenseAutoencoderDetector*>(b)) {
           const size_t slash = chosen.find('/');
           dae->ChooseScoring(slash == std::string::npos ? "raw" : chosen.substr(slash + 1));
         }
-        thresholds.push_back(ChooseThreshold(best_set, layout, cref.threshold_options).threshold);
+        thresholds.push_back(best_measure.threshold);
         adaptives.push_back(best_adaptive);
         next_set += outputs;
       }
@@ -507,6 +510,7 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
         mj["checkpoint"] = models[d].info.weights_dir.string();
         mj["mask_ratio"] = models[d].info.model.mask_ratio;
         mj["score_mask_ratio"] = models[d].calib.score_mask_ratio;
+        mj["score_mask_shape"] = models[d].calib.score_mask_shape;
         mj["score_mode"] = models[d].calib.score_mode;
         mj["score_space"] = models[d].calib.score_space;
         mj["score_norm"] = models[d].calib.score_norm;

@@ -84,7 +84,7 @@ ExportResult ExportModel(const ExportRequest& request) {
     throw InputError(calib_file.string() + ": calibration of another model (config hash " + calib.config_hash + ", " +
                      info.weights_dir.string() + " has " + info.state.config_hash + ")");
 
-  auto mae = LoadTrainedMae(info, calib.score_mode, calib.score_space, calib.score_norm, calib.score_mask_ratio);
+  auto mae = LoadTrainedMae(info, calib.scoring());
   if (calib.score_norm != "raw") mae->SetScoreStatistics(ToScoreStatistics(calib.statistics));
   torch::jit::Module module = mae->module().clone();
   const LogMel frontend(info.frontend);
@@ -104,6 +104,7 @@ ExportResult ExportModel(const ExportRequest& request) {
   meta["model_preset"] = info.model_preset;
   meta["mask_ratio"] = info.model.mask_ratio;
   meta["score_mask_ratio"] = calib.score_mask_ratio;  // the score masks' rho (the training rho unless calibration chose another)
+  meta["score_mask_shape"] = calib.score_mask_shape;  // and shape (MaeOptions::score_mask_shape)
   meta["top_k_percent"] = info.model.top_k_percent;
   meta["score_mode"] = calib.score_mode;
   meta["score_space"] = calib.score_space;
@@ -166,10 +167,10 @@ ExportResult ExportModel(const ExportRequest& request) {
   result.metadata_json = meta.dump(2);
   char buf[512];
   std::snprintf(buf, sizeof buf,
-                "%s (scenario %s, rho %.3f, %s masks at rho %.2f, %s space, %s norm, adaptive %s, D_th %.4f from %s; max "
+                "%s (scenario %s, rho %.3f, %s %s masks at rho %.2f, %s space, %s norm, adaptive %s, D_th %.4f from %s; max "
                 "relative score difference %.2g)",
                 request.out.string().c_str(), info.scenario.name.c_str(), info.model.mask_ratio, calib.score_mode.c_str(),
-                calib.score_mask_ratio, calib.score_space.c_str(), calib.score_norm.c_str(), calib.adaptive.mode.c_str(),
+                calib.score_mask_shape.c_str(), calib.score_mask_ratio, calib.score_space.c_str(), calib.score_norm.c_str(), calib.adaptive.mode.c_str(),
                 calib.threshold, calib_file.string().c_str(), diff);
   result.describe = buf;
   return result;

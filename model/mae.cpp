@@ -234,12 +234,32 @@ torch::Tensor SinCosPositionalEmbedding(int dim, int freq_patches, int time_patc
   return pe;
 }
 
-torch::Tensor ScoreNoise(const MaeOptions& o, const MaeSizes& s) {
-  const int N = s.num_patches, masked = N - s.len_keep;
+// The order in which score passes take patches (MaeOptions::score_mask_shape); patch
+// n = freq_row * time_patches + time_col.
+std::vector<int> ScoreMaskOrder(const MaeOptions& o, const PatchGrid& g) {
+  const int N = g.num_patches();
   Rng rng(DeriveSeed(static_cast<uint64_t>(o.score_seed), {HashString("score-masks")}));
-  std::vector<int> perm(N);
-  std::iota(perm.begin(), perm.end(), 0);
-  for (int i = N - 1; i > 0; --i) std::swap(perm[i], perm[rng.Below(i + 1)]);  // Fisher-Yates
+  auto shuffled = [&rng](int n) {
+    std::vector<int> perm(n);
+    std::iota(perm.begin(), perm.end(), 0);
+    for (int i = n - 1; i > 0; --i) std::swap(perm[i], perm[rng.Below(i + 1)]);  // Fisher-Yates
+    return perm;
+  };
+  if (o.score_mask_shape == "random") return shuffled(N);
+  std::vector<int> order;
+  order.reserve(N);
+  if (o.score_mask_shape == "time")
+    for (int col : shuffled(g.time_patches))
+      for (int row = 0; row < g.freq_patches; ++row) order.push_back(row * g.time_patches + col);
+  else
+    for (int row : shuffled(g.freq_patches))
+      for (int col = 0; col < g.time_patches; ++col) order.push_back(row * g.time_patches + col);
+  return order;
+}
+
+torch::Tensor ScoreNoise(const MaeOptions& o, const MaeSizes& s, const PatchGrid& g) {
+  const int N = s.num_patches, masked = N - s.len_keep;
+  const std::vector<int> perm = ScoreMaskOrder(o, g);
   torch::Tensor noise = torch::zeros({s.score_passes, N});
   auto a = noise.accessor<float, 2>();
   for (int j = 0; j < s.score_passes; ++j) {
@@ -283,7 +303,7 @@ Mae::Mae(const MaeOptions& options, const PatchGrid& grid, double norm_mean, dou
   AddParam(module_, "decoder_pred_bias", torch::zeros({PP}));
   module_.register_buffer("norm_mean", torch::tensor(static_cast<float>(norm_mean)));
   module_.register_buffer("norm_std", torch::tensor(static_cast<float>(norm_std)));
-  module_.register_buffer("score_noise", ScoreNoise(options_, sizes_));
+  module_.register_buffer("score_noise", ScoreNoise(options_, sizes_, grid));
   // Identity statistics until calibration sets them (SetScoreStatistics).
   const int S = sizes_.score_dims;
   module_.register_buffer("score_center", torch::zeros({S}));

@@ -99,8 +99,9 @@ class Mae {
 torch::Tensor SinCosPositionalEmbedding(int dim, int freq_patches, int time_patches);
 
 // The deterministic score masks: [passes, N] noise whose argsort keeps len_keep patches.
-// complementary: a seeded permutation cut into consecutive masked sets so every patch is
-// masked once (the last pass wraps around); fixed: one seeded random mask.
-torch::Tensor ScoreNoise(const MaeOptions& options, const MaeSizes& sizes);
+// complementary: a seeded order of the patches (MaeOptions::score_mask_shape: random, or
+// whole time columns or frequency rows) cut into consecutive masked sets so every patch is
+// masked once (the last pass wraps around); fixed: the first such set.
+torch::Tensor ScoreNoise(const MaeOptions& options, const MaeSizes& sizes, const PatchGrid& grid);
 
 }  // namespace skyear

@@ -27,6 +27,7 @@ void MaeOptions::Validate() const {
     throw ConfigError("model.top_k_percent: expected 0 < K <= 100, got " + std::to_string(top_k_percent));
   RequireOneOf(score_mode, {"complementary", "fixed"}, "model.score_mode");
   RequireOneOf(score_space, {"normalized", "input"}, "model.score_space");
+  RequireOneOf(score_mask_shape, {"random", "time", "frequency"}, "model.score_mask_shape");
   RequireOneOf(score_norm, {"raw", "zscore", "mahalanobis", "band-zscore", "band-mahalanobis"}, "model.score_norm");
 }
 

@@ -45,6 +45,14 @@ struct MaeOptions {
   // calib.json and the exported model.
   std::string score_norm = "raw";
   int64_t score_seed = 0;       // the fixed permutation behind deterministic score masks
+  // Which patches a score pass hides together (training masks are always random):
+  //   random: a random permutation cut into passes of `masked` patches (the paper's masks);
+  //   time: whole time columns, in a random order of columns, so a masked stretch must be
+  //     predicted from the sound before and after it and not from its own other bands;
+  //   frequency: whole frequency rows likewise, predicted from the other bands only.
+  // A pass takes the next `masked` patches of that order, so rho = k / time_patches (time) or
+  // k / freq_patches (frequency) hides exactly k whole columns or rows per pass.
+  std::string score_mask_shape = "random";
 
   template <class V>
   void Visit(V& v) {
@@ -62,6 +70,7 @@ struct MaeOptions {
     v("score_space", score_space);
     v("score_norm", score_norm);
     v("score_seed", score_seed);
+    v("score_mask_shape", score_mask_shape);
   }
   void Validate() const;
 };

@@ -88,14 +88,13 @@ torch::jit::Module LoadModule(const fs::path& file) {
     throw InputError(file.string() + ": not a readable TorchScript archive (" + std::string(e.what_without_backtrace()) + ")");
   }
 }
-std::unique_ptr<Mae> LoadTrainedMae(const TrainedModelInfo& info, const std::string& score_mode,
-                                    const std::string& score_space, const std::string& score_norm,
-                                    double score_mask_ratio) {
+std::unique_ptr<Mae> LoadTrainedMae(const TrainedModelInfo& info, const ScoreChoice& choice) {
   MaeOptions options = info.model;
-  if (score_mask_ratio >= 0) options.mask_ratio = score_mask_ratio;
-  if (!score_mode.empty()) options.score_mode = score_mode;
-  if (!score_space.empty()) options.score_space = score_space;
-  if (!score_norm.empty()) options.score_norm = score_norm;
+  if (choice.mask_ratio >= 0) options.mask_ratio = choice.mask_ratio;
+  if (!choice.mode.empty()) options.score_mode = choice.mode;
+  if (!choice.space.empty()) options.score_space = choice.space;
+  if (!choice.norm.empty()) options.score_norm = choice.norm;
+  if (!choice.mask_shape.empty()) options.score_mask_shape = choice.mask_shape;
   const PatchGrid grid = PatchGrid::From(info.frontend, info.patch);
   auto mae = std::make_unique<Mae>(options, grid, info.state.norm_mean, info.state.norm_std, /*init_seed=*/0);
   mae->LoadStateFrom(LoadModule(info.weights_dir / "model.pt"));

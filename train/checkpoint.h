@@ -21,12 +21,9 @@ void WriteCheckpointDir(const std::filesystem::path& dir, const std::string& nam
 // torch::jit::load with an InputError naming the file for anything unreadable.
 torch::jit::Module LoadModule(const std::filesystem::path& file);
 
-// The trained MAE of `info`, scoring with `score_mode`, `score_space` and `score_norm`
-// (empty: the trained options') and hiding `score_mask_ratio` of the patches per score pass
-// (negative: the training rho). The weights do not depend on rho, so only the score masks
-// (and the encoder's visible count) change; the module is for scoring, not for training.
-std::unique_ptr<Mae> LoadTrainedMae(const TrainedModelInfo& info, const std::string& score_mode = "",
-                                    const std::string& score_space = "", const std::string& score_norm = "",
-                                    double score_mask_ratio = -1);
+// The trained MAE of `info`, scoring as `choice` says. The weights do not depend on rho or
+// on the masks' shape, so only the score masks (and the encoder's visible count) change;
+// the module is for scoring, not for training.
+std::unique_ptr<Mae> LoadTrainedMae(const TrainedModelInfo& info, const ScoreChoice& choice = {});
 
 }  // namespace skyear

@@ -71,4 +71,12 @@ struct TrainedModelInfo {
 // InputError naming the file and field that is missing or wrong.
 TrainedModelInfo ReadTrainedModelInfo(const std::filesystem::path& dir);
 
+// How a trained MAE scores, where it differs from its training options (calibration's
+// choice): empty strings keep the trained option, a negative ratio the training rho.
+struct ScoreChoice {
+  std::string mode, space, norm;
+  double mask_ratio = -1;  // the share of patches each score pass hides
+  std::string mask_shape;  // random | time | frequency (MaeOptions::score_mask_shape)
+};
+
 }  // namespace skyear

@@ -47,6 +47,16 @@ class TestAudioTest : public ::testing::Test {
     config_ = LoadConfig(test::SourceDir() / "configs" / "default.yaml");
     corpus_ = LoadManifest(test::AnyCorpus().manifest);
   }
+  // The desert scenario's UAV, ambience and victim pools at 16 kHz, as every generator here uses.
+  struct Pools {
+    AudioPool uav, amb, victims;
+  };
+  Pools DesertPools() const {
+    const Corpus c = corpus_.ForScenario("desert");
+    const auto& co = config_.data.corpus;
+    return {AudioPool(c.OfRole(Role::kUav), 16000, co), AudioPool(c.OfRole(Role::kAmbience), 16000, co),
+            AudioPool(c.OfRole(Role::kVictim), 16000, co)};
+  }
   LoadedConfig config_;
   Corpus corpus_;
 };
@@ -115,10 +125,8 @@ TEST_F(TestAudioTest, SnrFallsByTheLawBetweenHeights) {
   // Same seed, same clips and background: only the distance changes, so the SNR difference
   // between two heights is exactly the closed form of the law (20 alpha log10(d2/d1)).
   const ScenarioConfig desert = config_.LoadScenario("desert");
-  const Corpus c = corpus_.ForScenario("desert");
-  const auto& co = config_.data.corpus;
-  const AudioPool uav(c.OfRole(Role::kUav), 16000, co), amb(c.OfRole(Role::kAmbience), 16000, co),
-      victims(c.OfRole(Role::kVictim), 16000, co);
+  const Pools pools = DesertPools();
+  const AudioPool &uav = pools.uav, &amb = pools.amb, &victims = pools.victims;
   for (const std::string law : {"amplitude", "intensity"}) {
     ScenarioConfig s = desert;
     s.propagation.law = law;
@@ -148,10 +156,8 @@ TEST_F(TestAudioTest, VictimSetTooSmallIsAClearError) {
 
 TEST_F(TestAudioTest, MakeAtSnrHitsTheSnrWithMakesClipsAndPosition) {
   const ScenarioConfig desert = config_.LoadScenario("desert");
-  const Corpus c = corpus_.ForScenario("desert");
-  const auto& co = config_.data.corpus;
-  const AudioPool uav(c.OfRole(Role::kUav), 16000, co), amb(c.OfRole(Role::kAmbience), 16000, co),
-      victims(c.OfRole(Role::kVictim), 16000, co);
+  const Pools pools = DesertPools();
+  const AudioPool &uav = pools.uav, &amb = pools.amb, &victims = pools.victims;
   const TestAudioGenerator gen(uav, amb, victims, desert, 120.0, config_.data.test_audio);
   for (uint64_t seed : {5u, 77u})
     for (double snr : {-20.0, -7.5, 0.0, 12.0}) {
@@ -185,10 +191,8 @@ TEST_F(TestAudioTest, MakeAtSnrHitsTheSnrWithMakesClipsAndPosition) {
 // the audio's level; the audio and its victim keep their length, span and SNR.
 TEST_F(TestAudioTest, LeadInIsVictimFreeBackgroundBeforeTheAudio) {
   const ScenarioConfig desert = config_.LoadScenario("desert");
-  const Corpus c = corpus_.ForScenario("desert");
-  const auto& co = config_.data.corpus;
-  const AudioPool uav(c.OfRole(Role::kUav), 16000, co), amb(c.OfRole(Role::kAmbience), 16000, co),
-      victims(c.OfRole(Role::kVictim), 16000, co);
+  const Pools pools = DesertPools();
+  const AudioPool &uav = pools.uav, &amb = pools.amb, &victims = pools.victims;
   const int64_t lead = 20 * 8000;  // 20 windows at the 0.5 s hop
   const TestAudioGenerator plain(uav, amb, victims, desert, 120.0, config_.data.test_audio),
       with_lead(uav, amb, victims, desert, 120.0, config_.data.test_audio, lead);

@@ -53,7 +53,7 @@ class ExporterTest : public ::testing::Test {
   // norm and its victim-free statistics).
   static std::unique_ptr<Mae> InMemory() {
     const CalibrationRecord c = ReadCalibration(Run() / "calib.json");
-    auto mae = LoadTrainedMae(ReadTrainedModelInfo(Run()), c.score_mode, c.score_space, c.score_norm);
+    auto mae = LoadTrainedMae(ReadTrainedModelInfo(Run()), c.scoring());
     if (c.score_norm != "raw") mae->SetScoreStatistics(ToScoreStatistics(c.statistics));
     return mae;
   }

@@ -183,7 +183,7 @@ TEST(MaeTest, InputScoreSpaceScalesErrorsByTargetVariance) {
 TEST(MaeTest, ComplementaryMasksCoverEveryPatch) {
   MaeOptions o = Tiny(0.3);
   const MaeSizes s = ComputeMaeSizes(o, 96, 64, 8);
-  const auto noise = ScoreNoise(o, s);
+  const auto noise = ScoreNoise(o, s, kGrid);
   ASSERT_EQ(noise.size(0), s.score_passes);
   std::set<int64_t> covered;
   for (int j = 0; j < s.score_passes; ++j) {
@@ -191,6 +191,65 @@ TEST(MaeTest, ComplementaryMasksCoverEveryPatch) {
     for (int i = 0; i < masked.size(0); ++i) covered.insert(masked[i].item<int64_t>());
   }
   EXPECT_EQ(covered.size(), 96u);
+}
+
+// The masked patches of each score pass, as (row, column) sets.
+std::vector<std::set<std::pair<int, int>>> PassCells(const MaeOptions& o) {
+  const MaeSizes s = ComputeMaeSizes(o, kGrid.num_patches(), kGrid.patch_dim(), kGrid.freq_patches);
+  const auto noise = ScoreNoise(o, s, kGrid);
+  std::vector<std::set<std::pair<int, int>>> out;
+  for (int j = 0; j < s.score_passes; ++j) {
+    const auto masked = torch::argsort(noise[j], 0, false).slice(0, s.len_keep);
+    std::set<std::pair<int, int>> cells;
+    for (int i = 0; i < masked.size(0); ++i) {
+      const int n = static_cast<int>(masked[i].item<int64_t>());
+      cells.insert({n / kGrid.time_patches, n % kGrid.time_patches});
+    }
+    out.push_back(cells);
+  }
+  return out;
+}
+
+TEST(MaeTest, ShapedScoreMasksHideWholeColumnsOrRows) {
+  // 8 x 12 grid. rho 2/12 with time shape: 6 passes, each two whole time columns.
+  MaeOptions o = Tiny(2.0 / 12);
+  o.score_mask_shape = "time";
+  std::set<int> columns;
+  const auto time_passes = PassCells(o);
+  ASSERT_EQ(time_passes.size(), 6u);
+  for (const auto& cells : time_passes) {
+    ASSERT_EQ(cells.size(), 16u);
+    std::set<int> cols;
+    for (auto [row, col] : cells) cols.insert(col);
+    EXPECT_EQ(cols.size(), 2u);  // 16 cells in 2 columns: both whole
+    columns.insert(cols.begin(), cols.end());
+  }
+  EXPECT_EQ(columns.size(), 12u);
+  // rho 1/8 with frequency shape: 8 passes, each one whole row.
+  o = Tiny(1.0 / 8);
+  o.score_mask_shape = "frequency";
+  const auto row_passes = PassCells(o);
+  ASSERT_EQ(row_passes.size(), 8u);
+  std::set<int> rows;
+  for (const auto& cells : row_passes) {
+    ASSERT_EQ(cells.size(), 12u);
+    std::set<int> r;
+    for (auto [row, col] : cells) r.insert(row);
+    EXPECT_EQ(r.size(), 1u);
+    rows.insert(*r.begin());
+  }
+  EXPECT_EQ(rows.size(), 8u);
+  // random keeps the permutation the masks always had: not column-aligned.
+  o = Tiny(2.0 / 12);
+  bool any_split = false;
+  for (const auto& cells : PassCells(o)) {
+    std::set<int> cols;
+    for (auto [row, col] : cells) cols.insert(col);
+    any_split |= cols.size() > 2;
+  }
+  EXPECT_TRUE(any_split);
+  o.score_mask_shape = "diagonal";
+  EXPECT_THROW(o.Validate(), ConfigError);
 }
 
 TEST(MaeTest, RhoZeroIsAPlainAutoencoderScoringEveryPatch) {
