@@ -59,7 +59,11 @@ void RunSearch(const RunArgs& a, const GlobalOptions& g) {
     throw InputError(a.input + ": sample rate " + std::to_string(info.sample_rate) + " Hz, but the array " + a.array +
                      " runs at " + std::to_string(array.sample_rate) + " Hz");
   const double duration = static_cast<double>(info.frames) / info.sample_rate;
-  poses.CoversAudio(duration);
+  const double held = poses.CoversAudio(duration);
+  if (held > 0)
+    spdlog::info("run: the pose log {} covers [{:.3f}, {:.3f}] s of {:.3f} s of audio; its end pose is held for the "
+                 "{:.3f} s outside it (at most {:.3f} s, two pose intervals, are held)",
+                 a.poses, poses.t_first(), poses.t_last(), duration, held, poses.hold_seconds());
 
   SearchPipeline pipeline(model, array, poses, options);
   // Events go to a temporary file renamed at the end: a failed run leaves no half file.

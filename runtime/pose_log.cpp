@@ -19,6 +19,8 @@ constexpr const char* kColumns[7] = {"t", "x", "y", "z", "roll", "pitch", "yaw"}
 // Times this close outside the log count as its ends: timestamps written with a few
 // decimals must not fail a coverage check by a rounding error.
 constexpr double kSlackSeconds = 1e-6;
+// At 5 m/s a pose held this long is at most 1.25 m stale, and only at a flight's ends.
+constexpr double kMaxHoldSeconds = 0.25;
 
 std::string Seconds(double t) {
   std::ostringstream s;
@@ -74,6 +76,12 @@ PoseLog::PoseLog(std::vector<Pose> poses, std::string source) : poses_(std::move
       unwrapped_angles_[i](a) =
           unwrapped_angles_[i - 1](a) + std::remainder(raw(a) - unwrapped_angles_[i - 1](a), 2.0 * M_PI);
   }
+  // The median, not the mean or the largest: one late row must not widen what is held. A
+  // sparse log (a few rows minutes apart) holds no more than kMaxHoldSeconds.
+  std::vector<double> intervals;
+  for (size_t i = 1; i < poses_.size(); ++i) intervals.push_back(poses_[i].t - poses_[i - 1].t);
+  std::nth_element(intervals.begin(), intervals.begin() + static_cast<ptrdiff_t>(intervals.size() / 2), intervals.end());
+  hold_seconds_ = std::min(2.0 * intervals[intervals.size() / 2], kMaxHoldSeconds);
 }
 
 PoseLog PoseLog::FromPoses(std::vector<Pose> poses, const std::string& source) {
@@ -131,33 +139,40 @@ PoseLog PoseLog::Load(const std::filesystem::path& path) {
 }
 
 Pose PoseLog::At(double t) const {
-  if (!(t >= t_first() - kSlackSeconds && t <= t_last() + kSlackSeconds))
+  const double hold = hold_seconds_ + kSlackSeconds;
+  if (!(t >= t_first() - hold && t <= t_last() + hold))
     throw InputError("pose log " + source_ + ": no pose at t = " + Seconds(t) + " s: the log covers [" +
-                     Seconds(t_first()) + ", " + Seconds(t_last()) + "] s");
+                     Seconds(t_first()) + ", " + Seconds(t_last()) + "] s, and an end pose is held for " +
+                     Seconds(hold_seconds_) + " s at most");
+  const double asked = t;
   t = std::clamp(t, t_first(), t_last());
   // i0 and i1 bracket t; t = t_last falls in the last interval, at its end.
   const auto after = std::upper_bound(poses_.begin(), poses_.end(), t, [](double v, const Pose& p) { return v < p.t; });
   const size_t i1 = std::min<size_t>(std::max<ptrdiff_t>(after - poses_.begin(), 1), poses_.size() - 1), i0 = i1 - 1;
   const double f = (t - poses_[i0].t) / (poses_[i1].t - poses_[i0].t);
   Pose p;
-  p.t = t;
   p.position = poses_[i0].position + f * (poses_[i1].position - poses_[i0].position);
   const Eigen::Vector3d angles = unwrapped_angles_[i0] + f * (unwrapped_angles_[i1] - unwrapped_angles_[i0]);
   p.roll = WrapAngle(angles(0));
   p.pitch = WrapAngle(angles(1));
   p.yaw = WrapAngle(angles(2));
+  p.t = asked;  // a held end pose is the pose at the asked time
   return p;
 }
 
-void PoseLog::CoversAudio(double duration_s) const {
+double PoseLog::CoversAudio(double duration_s) const {
   if (!std::isfinite(duration_s) || duration_s < 0)
     throw InputError("pose log " + source_ + ": the audio duration must be a finite number >= 0 s, got " +
                      Seconds(duration_s));
-  if (t_first() > kSlackSeconds)
-    throw InputError("pose log " + source_ + " starts at " + Seconds(t_first()) + " s but the audio starts at 0 s");
-  if (t_last() < duration_s - kSlackSeconds)
+  const std::string held =
+      " (an end pose is held for " + Seconds(hold_seconds_) + " s at most: two pose intervals, 0.25 s at most)";
+  const double hold = hold_seconds_ + kSlackSeconds;
+  if (t_first() > hold)
+    throw InputError("pose log " + source_ + " starts at " + Seconds(t_first()) + " s but the audio starts at 0 s" + held);
+  if (t_last() < duration_s - hold)
     throw InputError("pose log " + source_ + " ends at " + Seconds(t_last()) + " s but the audio lasts " +
-                     Seconds(duration_s) + " s");
+                     Seconds(duration_s) + " s" + held);
+  return std::max(0.0, t_first()) + std::max(0.0, duration_s - t_last());
 }
 
 }  // namespace skyear

@@ -3,7 +3,10 @@
 // BodyToWorld in runtime/doa.h takes them), read once and interpolated at any time in its
 // span, so each Responder observation gets the position and attitude at its window centre.
 // A log with a gap in coverage, a NaN or an unsorted row is refused by file and line:
-// silently extrapolating a pose would put the rays, and the victim, in the wrong place.
+// silently extrapolating a pose would put the rays, and the victim, in the wrong place. The
+// one exception is the ends: a log that starts or stops within two of its own pose intervals
+// (at most 0.25 s) of the audio (a 50 Hz logger's last row 20 ms before the last sample) has
+// its end pose held there, and CoversAudio says for how long so the caller can log it.
 #pragma once
 
 #include <Eigen/Core>
@@ -39,15 +42,20 @@ class PoseLog {
   // Linear interpolation in position and in each angle. Angles are unwrapped along the log
   // (each step taken the short way round), so a yaw going from 179 to -179 degrees passes
   // through 180, not through 0; this assumes the attitude turns by less than pi between two
-  // rows. Angles come back wrapped to (-pi, pi]. Throws InputError naming the time and the
-  // span for t outside [t_first(), t_last()] (give or take a microsecond, for timestamps
-  // written with few decimals) or not finite.
+  // rows. Angles come back wrapped to (-pi, pi]. Within hold_seconds() before the first or
+  // after the last row the end pose is held (its t set to the asked time). Throws InputError
+  // naming the time and the span for t further outside, or not finite.
   Pose At(double t) const;
+
+  // How far past either end a pose is held: two median pose intervals, at most 0.25 s (and a
+  // microsecond more, for timestamps written with few decimals). A longer stretch is a gap.
+  double hold_seconds() const { return hold_seconds_; }
 
   // Throws InputError "pose log <file> ends at X s but the audio lasts Y s" (or, for a log
   // starting after 0, "... starts at X s but the audio starts at 0 s") unless the log
-  // covers [0, duration_s], with At()'s microsecond of slack.
-  void CoversAudio(double duration_s) const;
+  // covers [0, duration_s] within hold_seconds(). Returns the seconds of audio, at both
+  // ends together, that get a held end pose (0 when the log covers all of it).
+  double CoversAudio(double duration_s) const;
 
   double t_first() const { return poses_.front().t; }
   double t_last() const { return poses_.back().t; }
@@ -62,6 +70,7 @@ class PoseLog {
   std::vector<Pose> poses_;
   std::vector<Eigen::Vector3d> unwrapped_angles_;  // roll, pitch, yaw per row, continuous
   std::string source_;
+  double hold_seconds_ = 0;
 };
 
 }  // namespace skyear

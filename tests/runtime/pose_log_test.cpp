@@ -167,6 +167,42 @@ TEST(PoseLogTest, TimesOutsideTheLogAreRefused) {
   ExpectThrowNaming<InputError>([&] { log.CoversAudio(5.0); }, {"flight.csv", "starts at 0.5 s"});
 }
 
+// A 50 Hz log whose last row is 20 ms before the audio's end (as loggers stop) is accepted
+// with its last pose held; three intervals short is a gap; a sparse log holds 0.25 s at most.
+TEST(PoseLogTest, EndPosesAreHeldForTwoPoseIntervals) {
+  std::vector<Pose> poses;
+  for (int i = 0; i <= 1599; ++i) {  // t = 0 ... 31.98 s at 50 Hz, moving along x at 5 m/s
+    Pose p;
+    p.t = i * 0.02;
+    p.position = Eigen::Vector3d(5.0 * p.t, 0, 10);
+    p.yaw = 0.1;
+    poses.push_back(p);
+  }
+  const PoseLog log = PoseLog::FromPoses(poses, "flight");
+  EXPECT_NEAR(log.hold_seconds(), 0.04, 1e-5);
+  EXPECT_NEAR(log.CoversAudio(32.0), 0.02, 1e-9);  // the audio's last 20 ms get the last pose
+  EXPECT_DOUBLE_EQ(log.CoversAudio(31.98), 0.0);
+  const Pose end = log.At(32.0);
+  EXPECT_DOUBLE_EQ(end.t, 32.0);
+  EXPECT_NEAR(end.position.x(), 5.0 * 31.98, 1e-9) << "held, not extrapolated";
+  EXPECT_NEAR(end.yaw, 0.1, 1e-12);
+  ExpectThrowNaming<InputError>([&] { log.CoversAudio(32.04); }, {"flight", "ends at 31.98 s but the audio lasts 32.04 s",
+                                                                  "held for 0.04 s at most"});
+  ExpectThrowNaming<InputError>([&] { log.At(32.03); }, {"flight", "t = 32.03"});
+  // Starting 20 ms late is the same at the other end.
+  const PoseLog late = PoseLog::FromPoses(std::vector<Pose>(poses.begin() + 1, poses.end()), "late");
+  EXPECT_NEAR(late.CoversAudio(31.98), 0.02, 1e-9);
+  EXPECT_NEAR(late.At(0.0).position.x(), 5.0 * 0.02, 1e-9);
+  // One late row does not widen the hold (the median interval), and 2 rows 10 s apart hold 0.25 s.
+  std::vector<Pose> gappy = poses;
+  gappy.back().t = 40.0;
+  EXPECT_NEAR(PoseLog::FromPoses(gappy, "gappy").hold_seconds(), 0.04, 1e-5);
+  const PoseLog sparse = PoseLog::FromPoses({poses.front(), poses.back()}, "sparse");
+  EXPECT_NEAR(sparse.hold_seconds(), 0.25, 1e-5);
+  EXPECT_NO_THROW(sparse.CoversAudio(32.2));
+  EXPECT_THROW(sparse.CoversAudio(32.3), InputError);
+}
+
 TEST(PoseLogTest, PosesFromMemoryAreValidatedByIndex) {
   std::vector<Pose> poses(3);
   for (int i = 0; i < 3; ++i) poses[i].t = i;
