@@ -1,9 +1,10 @@
 // Threshold calibration (`skyear calibrate`): a seeded calibration set of test audio with
 // and without victims at the scenario's heights (or at victim-span SNRs), built from
 // recordings the model never trained on, scored window by window with each candidate
-// scoring (score masking ratio x mode x space x norm x adaptive score); the one with the
-// highest window-level AUC is kept and D_th chosen by the policy. Writes calib.json, the
-// window scores and labels as HDF5 (calib_scores.h5) and calib.png, all atomically.
+// scoring (score mask shape x ratio x mode x space x norm x adaptive score); the one that
+// does best at its own policy threshold (or, with choose_by auc, by window AUC) is kept with
+// that D_th. Writes calib.json, the window scores and labels as HDF5 (calib_scores.h5) and
+// calib.png, all atomically.
 #pragma once
 
 #include <filesystem>
