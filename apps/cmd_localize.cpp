@@ -61,8 +61,8 @@ void RunSearch(const RunArgs& a, const GlobalOptions& g) {
   const double duration = static_cast<double>(info.frames) / info.sample_rate;
   const double held = poses.CoversAudio(duration);
   if (held > 0)
-    spdlog::info("run: the pose log {} covers [{:.3f}, {:.3f}] s of {:.3f} s of audio; its end pose is held for the "
-                 "{:.3f} s outside it (at most {:.3f} s, two pose intervals, are held)",
+    spdlog::info("run: the pose log {} covers [{:.3f}, {:.3f}] s of {:.3f} s of audio; its end poses are held for the "
+                 "{:.3f} s it leaves out (the most it may leave out at each end: {:.3f} s, two pose intervals)",
                  a.poses, poses.t_first(), poses.t_last(), duration, held, poses.hold_seconds());
 
   SearchPipeline pipeline(model, array, poses, options);

@@ -316,33 +316,33 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
   std::map<size_t, std::map<std::string, ErrorStatistics>> statistics;  // detector -> space -> statistics
   std::unique_ptr<StatisticsAudio> stats_audio;  // the training recordings, loaded when a norm needs them
   for (const auto& shape : o.score_mask_shapes)
-  for (double ratio : ratios)
-    for (const auto& mode : o.score_modes) {
-      // raw: the norms are the scorings below, whatever the model config names
-      auto mae = LoadTrainedMae(model, ScoreChoice{mode, "", "raw", ratio, shape});
-      const MaeSizes& z = mae->sizes();
-      const bool all_visible = z.len_keep == z.num_patches;
-      // rho 0: every mode is the same single pass of all patches
-      if (all_visible && mode != o.score_modes.front()) continue;
-      const bool every_patch = all_visible || mode == "complementary";
-      std::vector<MaeScoring> scorings;
-      for (const auto& space : o.score_spaces)
-        for (const auto& norm : o.score_norms)
-          if (norm == "raw" || every_patch) scorings.push_back({space, norm});
-      const size_t index = detectors.size();
-      detectors.push_back(std::make_unique<MaeDetector>(std::move(mae), model.frontend, o.batch_size, scorings));
-      MaeDetector& d = *detectors.back();
-      if (std::any_of(scorings.begin(), scorings.end(), [](const MaeScoring& s) { return s.norm != "raw"; })) {
-        if (!stats_audio) stats_audio = std::make_unique<StatisticsAudio>(model, h.config.data.test_audio, request.threads);
-        statistics[index] = FitStatistics(*stats_audio, d, layout, o);
-        for (const auto& [space, st] : statistics[index]) d.SetStatistics(space, st);
+    for (double ratio : ratios)
+      for (const auto& mode : o.score_modes) {
+        // raw: the norms are the scorings below, whatever the model config names
+        auto mae = LoadTrainedMae(model, ScoreChoice{mode, "", "raw", ratio, shape});
+        const MaeSizes& z = mae->sizes();
+        const bool all_visible = z.len_keep == z.num_patches;
+        // rho 0: every mode is the same single pass of all patches
+        if (all_visible && mode != o.score_modes.front()) continue;
+        const bool every_patch = all_visible || mode == "complementary";
+        std::vector<MaeScoring> scorings;
+        for (const auto& space : o.score_spaces)
+          for (const auto& norm : o.score_norms)
+            if (norm == "raw" || every_patch) scorings.push_back({space, norm});
+        const size_t index = detectors.size();
+        detectors.push_back(std::make_unique<MaeDetector>(std::move(mae), model.frontend, o.batch_size, scorings));
+        MaeDetector& d = *detectors.back();
+        if (std::any_of(scorings.begin(), scorings.end(), [](const MaeScoring& s) { return s.norm != "raw"; })) {
+          if (!stats_audio) stats_audio = std::make_unique<StatisticsAudio>(model, h.config.data.test_audio, request.threads);
+          statistics[index] = FitStatistics(*stats_audio, d, layout, o);
+          for (const auto& [space, st] : statistics[index]) d.SetStatistics(space, st);
+        }
+        pointers.push_back(&d);
+        for (const auto& s : scorings) candidates.push_back({shape, ratio, mode, s, index});
       }
-      pointers.push_back(&d);
-      for (const auto& s : scorings) candidates.push_back({shape, ratio, mode, s, index});
-    }
-  spdlog::info("calibrate: {} test audios ({}) x {} scoring(s) ({} score masking ratio(s) x {} mode(s)), hop {} s",
+  spdlog::info("calibrate: {} test audios ({}) x {} scoring(s) ({} score mask shape(s) x {} ratio(s) x {} mode(s)), hop {} s",
                spec.total(), snr_mode ? "victims at span SNRs" : "victims at the scenario heights", candidates.size(),
-               ratios.size(), o.score_modes.size(), o.hop_seconds);
+               o.score_mask_shapes.size(), ratios.size(), o.score_modes.size(), o.hop_seconds);
   const auto sets = ScoreAudioSet(generator, spec, pointers, layout);
 
   // Every candidate with every adaptive mode, compared by o.choose_by.

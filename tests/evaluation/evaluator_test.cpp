@@ -125,8 +125,9 @@ TEST_F(EvaluatorTest, CalibrationFileHasThresholdMetricsAndProvenance) {
 }
 
 // The default calibration scales its victims to span SNRs and reports each; candidate score
-// masking ratios and the band norms are scored and named, and evaluation scores with the
-// chosen ratio.
+// mask shapes and ratios and the band norms are scored and named, the one with the best
+// balanced accuracy at its own threshold is kept, and evaluation scores with its ratio and
+// shape.
 TEST_F(EvaluatorTest, CalibrationAtSnrsChoosesAmongScoreMaskRatiosAndReportsEachSnr) {
   const fs::path out = dir_->path() / "snr_calib" / "calib.json";
   const auto r = test::RunCommand(
@@ -134,7 +135,7 @@ TEST_F(EvaluatorTest, CalibrationAtSnrsChoosesAmongScoreMaskRatiosAndReportsEach
       Corpus().string() + " --out " + out.string() +
       " --set calibrate.victims_per_height=3 --set calibrate.victim_free=6 --set calibrate.score_modes=[complementary]"
       " --set calibrate.score_mask_ratios=[0.1,0.5] --set calibrate.score_norms=[raw,zscore,band-zscore]"
-      " --set calibrate.adaptive_modes=[none] --set calibrate.confirm=[1/1]");
+      " --set calibrate.score_mask_shapes=[random,time] --set calibrate.adaptive_modes=[none] --set calibrate.confirm=[1/1]");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("victims scaled to span SNRs"), std::string::npos) << r.output;
   const json j = json::parse(ReadTextFile(out));
@@ -144,13 +145,26 @@ TEST_F(EvaluatorTest, CalibrationAtSnrsChoosesAmongScoreMaskRatiosAndReportsEach
   EXPECT_EQ(j["window_auc_by_snr_db"].size(), 4u);
   EXPECT_FALSE(j.contains("detection_rate_by_height"));
   EXPECT_EQ(j["seeds"].size(), 4u * 3 + 6);
-  // 2 ratios x 1 mode x 2 spaces x 3 norms, each named with its ratio
-  EXPECT_EQ(j["scoring_auc"].size(), 12u);
+  // 2 shapes x 2 ratios x 1 mode x 2 spaces x 3 norms, each named with its shape and ratio
+  EXPECT_EQ(j["scoring_auc"].size(), 24u);
+  EXPECT_EQ(j["scoring_operating_point"].size(), 24u);
   EXPECT_EQ(j["set"]["lead_in_windows"], 0);  // no adaptive candidate, no lead-in
-  for (const char* key : {"rho0.10/complementary/input/band-zscore", "rho0.50/complementary/normalized/zscore"})
+  for (const char* key : {"random/rho0.10/complementary/input/band-zscore", "time/rho0.50/complementary/normalized/zscore"})
     EXPECT_TRUE(j["scoring_auc"].contains(key)) << key << " in " << j["scoring_auc"].dump();
   const double chosen = j["score_mask_ratio"].get<double>();
   EXPECT_TRUE(chosen == 0.1 || chosen == 0.5) << chosen;
+  const std::string shape = j["score_mask_shape"].get<std::string>();
+  EXPECT_TRUE(shape == "random" || shape == "time") << shape;
+  // The default criterion: no candidate reaches a higher balanced accuracy at its own D_th
+  // than the chosen one, whose threshold is calib.json's.
+  EXPECT_EQ(j["choose_by"], "operating-point");
+  const std::string chosen_name = shape + "/rho" + (chosen == 0.1 ? "0.10" : "0.50") + "/complementary/" +
+                                  j["score_space"].get<std::string>() + "/" + j["score_norm"].get<std::string>();
+  ASSERT_TRUE(j["scoring_operating_point"].contains(chosen_name)) << chosen_name;
+  const json& best = j["scoring_operating_point"][chosen_name];
+  EXPECT_DOUBLE_EQ(best["threshold"].get<double>(), j["threshold"].get<double>());
+  for (auto it = j["scoring_operating_point"].begin(); it != j["scoring_operating_point"].end(); ++it)
+    EXPECT_LE(it.value()["balanced_accuracy"].get<double>(), best["balanced_accuracy"].get<double>() + 1e-12) << it.key();
   // Seeds of SNR-mode victims are no height's: none equals a height-mode calibration seed.
   const json heights = json::parse(ReadTextFile(Run("desert") / "calib.json"));
   std::set<uint64_t> height_victim_seeds;
@@ -164,6 +178,7 @@ TEST_F(EvaluatorTest, CalibrationAtSnrsChoosesAmongScoreMaskRatiosAndReportsEach
   ASSERT_EQ(e.exit_code, 0) << e.output;
   const json summary = json::parse(ReadTextFile(eval / "summary.json"));
   EXPECT_EQ(summary["scenarios"]["desert"]["models"][0]["score_mask_ratio"].get<double>(), chosen);
+  EXPECT_EQ(summary["scenarios"]["desert"]["models"][0]["score_mask_shape"].get<std::string>(), shape);
 }
 
 // A fine-tuned model has heard its parent's training recordings too: calibration keeps them
