@@ -53,15 +53,16 @@ void RefuseOutputOverInput(const fs::path& input, const fs::path& output) {
     throw OutputError(output.string() + ": is the input " + input.string() + "; choose another output (the input would be lost)");
 }
 
+void WriteBytes(const fs::path& path, const char* data, size_t size, const std::string& shown, const std::string& what) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out.write(data, static_cast<std::streamsize>(size));
+  out.flush();
+  if (!out) throw OutputError(shown + ": cannot write " + what + " (disk full or file size limit?): " + path.string());
+}
+
 void WriteTextFileAtomic(const fs::path& path, const std::string& contents) {
   AtomicFile file(path);
-  {
-    std::ofstream out(file.temp_path(), std::ios::binary | std::ios::trunc);
-    if (!out) throw OutputError("cannot open " + file.temp_path().string() + " for writing");
-    out << contents;
-    out.flush();
-    if (!out) throw OutputError("cannot write " + path.string());
-  }
+  WriteBytes(file.temp_path(), contents.data(), contents.size(), path.string(), "the file");
   file.Commit();
 }
 

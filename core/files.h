@@ -31,6 +31,13 @@ class AtomicFile {
 // it would destroy the input (`features --input X.wav --output X.wav`).
 void RefuseOutputOverInput(const std::filesystem::path& input, const std::filesystem::path& output);
 
+// Writes `size` bytes to `path` (in place: give it an AtomicFile's temp_path()) through a
+// checked stream. Throws OutputError "<shown>: cannot write <what> (disk full or file size
+// limit?): <path>" when the file cannot be opened, written or flushed. For archives built in
+// memory first: LibTorch's and HDF5's own writers crash on such a failure.
+void WriteBytes(const std::filesystem::path& path, const char* data, size_t size, const std::string& shown,
+                const std::string& what);
+
 // Writes `contents` to `path` atomically. Creates parent folders.
 void WriteTextFileAtomic(const std::filesystem::path& path, const std::string& contents);
 

@@ -1,10 +1,10 @@
 // HDF5 helpers (see hdf5_util.h).
 #include "datasets/hdf5_util.h"
 
-#include <fstream>
 #include <vector>
 
 #include "core/error.h"
+#include "core/files.h"
 
 namespace skyear::hdf5 {
 
@@ -25,11 +25,7 @@ void WriteImageAndClose(H5Id& file, const std::string& out, const std::string& s
   std::vector<char> image(static_cast<size_t>(size));
   if (H5Fget_file_image(file, image.data(), image.size()) != size) throw OutputError(shown + ": cannot copy the HDF5 image");
   if (file.Close() < 0) throw OutputError(shown + ": cannot close the in-memory HDF5 file");
-  std::ofstream f(out, std::ios::binary | std::ios::trunc);
-  if (!f) throw OutputError(shown + ": cannot open " + out + " for writing");
-  f.write(image.data(), static_cast<std::streamsize>(image.size()));
-  f.flush();
-  if (!f) throw OutputError(shown + ": cannot write " + std::to_string(image.size()) + " bytes (disk full or file size limit?)");
+  WriteBytes(out, image.data(), image.size(), shown, "the HDF5 image of " + std::to_string(image.size()) + " bytes");
 }
 
 void Check(herr_t status, const std::string& what) {

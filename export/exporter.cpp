@@ -5,7 +5,6 @@
 #include <torch/script.h>
 
 #include <cmath>
-#include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -145,10 +144,7 @@ ExportResult ExportModel(const ExportRequest& request) {
     std::ostringstream archive;
     frozen.save(archive, {{kExportMetadataFile, meta.dump(2)}});
     const std::string bytes = archive.str();
-    std::ofstream file(out.temp_path(), std::ios::binary | std::ios::trunc);
-    file.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    file.flush();
-    if (!file) throw OutputError(request.out.string() + ": cannot write the model archive (disk full or file size limit?)");
+    WriteBytes(out.temp_path(), bytes.data(), bytes.size(), request.out.string(), "the model archive");
   }
 
   // Parity before the file is put in place: the archive as loaded equals the in-memory model.

@@ -3,7 +3,6 @@
 
 #include <nlohmann/json.hpp>
 
-#include <fstream>
 #include <sstream>
 
 #include "core/error.h"
@@ -34,11 +33,7 @@ void WriteCheckpointDir(const fs::path& dir, const std::string& name, Mae& mae, 
   // LibTorch writing to a file that fails throws again from its writer's destructor (a
   // terminate, past a file size limit): archives are built in memory and written here.
   auto write = [&target](const fs::path& file, const std::string& bytes) {
-    std::ofstream out(file, std::ios::binary | std::ios::trunc);
-    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    out.flush();
-    if (!out)
-      throw OutputError(target.string() + ": cannot write the checkpoint (disk full or file size limit?): " + file.string());
+    WriteBytes(file, bytes.data(), bytes.size(), target.string(), "the checkpoint");
   };
   try {
     std::ostringstream model;
