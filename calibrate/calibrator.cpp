@@ -8,7 +8,6 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
-#include <tuple>
 
 #include "calibrate/error_statistics.h"
 #include "calibrate/mae_detector.h"
@@ -353,6 +352,7 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
   bool have_best = false;
   const std::vector<AdaptiveScoreOptions> adaptive_candidates = o.AdaptiveCandidates();
   AdaptiveScoreOptions adaptive;
+  std::vector<std::pair<std::string, CandidateMeasure>> measured;  // for the console's ranking
   for (size_t d = 0; d < sets.size(); ++d)
     for (const auto& candidate : adaptive_candidates) {
       std::vector<ScoredAudio> adapted = WithAdaptiveScores(sets[d], candidate);
@@ -360,6 +360,7 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
       const std::string name = candidate_name(candidates[d]) + candidate.Suffix();
       candidate_auc[name] = c.auc;
       candidate_operating_point[name] = OperatingPointJson(c);
+      measured.emplace_back(name, c);
       if (!have_best || BetterCandidate(c, best_measure, o.choose_by)) {
         have_best = true;
         best_measure = c;
@@ -494,20 +495,12 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
     << "scoring " << mode << " " << score_shape << " masks at rho " << Fixed(score_ratio, 2) << ", " << space << " space, " << norm
     << " norm, adaptive " << adaptive.Describe() << " (chosen by " << o.choose_by << " from " << candidate_auc.size()
     << " candidates, all in calib.json's scoring_auc and scoring_operating_point; balanced accuracy / window AUC:";
-  {
-    std::vector<std::tuple<double, double, std::string>> ranked;
-    for (auto it = candidate_auc.begin(); it != candidate_auc.end(); ++it)
-      ranked.emplace_back(candidate_operating_point[it.key()]["balanced_accuracy"].get<double>(), it.value().get<double>(),
-                          it.key());
-    if (o.choose_by == "auc")
-      for (auto& [ba, auc, name] : ranked) std::swap(ba, auc);
-    std::sort(ranked.rbegin(), ranked.rend());
-    for (size_t i = 0; i < std::min<size_t>(6, ranked.size()); ++i) {
-      auto [first, second, name] = ranked[i];
-      if (o.choose_by == "auc") std::swap(first, second);
-      s << " " << name << " " << Fixed(first, 3) << "/" << Fixed(second);
-    }
-  }
+  // Ranked by the rule that chose, so the first is the chosen one.
+  std::stable_sort(measured.begin(), measured.end(),
+                   [&](const auto& a, const auto& b) { return BetterCandidate(a.second, b.second, o.choose_by); });
+  for (size_t i = 0; i < std::min<size_t>(6, measured.size()); ++i)
+    s << " " << measured[i].first << " " << Fixed(measured[i].second.balanced_accuracy(), 3) << "/"
+      << Fixed(measured[i].second.auc);
   s << "), policy " << choice.policy << ": " << choice.detail << "\n"
     << "D_th " << Fixed(choice.threshold) << "  AUC " << Fixed(m.auc) << "  pAUC(" << o.pauc_max_fpr << ") " << Fixed(m.pauc)
     << "  detection " << Fixed(m.counts.detection_rate(), 3) << "  false alarms " << Fixed(m.counts.false_alarm_rate(), 3)
