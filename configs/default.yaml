@@ -58,6 +58,10 @@ train:
   early_stop_patience: 0
   workers: 2
   seed: 0
+  foreground:            # denoising target (docs/training.md): synthetic sounds added to the input only
+    probability: 0       # share of clips given one; 0: background alone (the paper)
+    snr_min_db: -10      # its RMS over its span against the clip's RMS
+    snr_max_db: 10
 # Read by `skyear calibrate` and `skyear evaluate` (docs/calibration.md):
 calibrate:
   policy: target-far         # target-far | max-balanced-accuracy | gamma-quantile

@@ -137,7 +137,9 @@ std::string MaeSource(const MaeOptions& o, const PatchGrid& g, const MaeSizes& s
   src << "    return ((pred - target) ** 2).mean(-1)\n\n";
   // Masking by argsort of noise: the len_keep smallest are visible. The mask is made on the
   // input's device and in its dtype.
-  src << "def run(self, imgs: Tensor, noise: Tensor) -> Tuple[Tensor, Tensor, Tensor]:\n"
+  // run_target: the encoder sees imgs, the errors are against target (a denoising target:
+  // the clean background of a clip whose input carries a foreground, train.foreground).
+  src << "def run_target(self, imgs: Tensor, target: Tensor, noise: Tensor) -> Tuple[Tensor, Tensor, Tensor]:\n"
       << "    B = imgs.size(0)\n"
       << "    ids_shuffle = torch.argsort(noise, 1)\n"
       << "    ids_restore = torch.argsort(ids_shuffle, 1)\n"
@@ -146,11 +148,14 @@ std::string MaeSource(const MaeOptions& o, const PatchGrid& g, const MaeSizes& s
       << "    mask = torch.cat([torch.zeros([B, " << L << "], dtype=imgs.dtype, device=imgs.device), torch.ones([B, " << N - L
       << "], dtype=imgs.dtype, device=imgs.device)], 1)\n"
       << "    mask = torch.gather(mask, 1, ids_restore)\n"
-      << "    return self.patch_errors(imgs, pred), mask, pred\n\n";
+      << "    return self.patch_errors(target, pred), mask, pred\n\n";
+  src << "def run(self, imgs: Tensor, noise: Tensor) -> Tuple[Tensor, Tensor, Tensor]:\n"
+      << "    return self.run_target(imgs, imgs, noise)\n\n";
+  const char* reduce = N == L ? "    return errors.mean()\n\n" : "    return (errors * mask).sum() / mask.sum()\n\n";
   src << "def loss(self, imgs: Tensor, noise: Tensor) -> Tensor:\n"
-      << "    errors, mask, pred = self.run(imgs, noise)\n";
-  if (N == L) src << "    return errors.mean()\n\n";
-  else src << "    return (errors * mask).sum() / mask.sum()\n\n";
+      << "    errors, mask, pred = self.run(imgs, noise)\n" << reduce;
+  src << "def denoise_loss(self, imgs: Tensor, target: Tensor, noise: Tensor) -> Tensor:\n"
+      << "    errors, mask, pred = self.run_target(imgs, target, noise)\n" << reduce;
   // Deterministic per-patch errors: each patch's normalised-target error from the score
   // pass(es) that mask it (-1 for a patch no pass masks), and each target patch's variance.
   // All passes run as one batch of passes x B clips: bigger matrix products than a loop.
@@ -315,6 +320,10 @@ Mae::Mae(const MaeOptions& options, const PatchGrid& grid, double norm_mean, dou
 
 torch::Tensor Mae::Loss(const torch::Tensor& imgs, const torch::Tensor& noise) {
   return module_.get_method("loss")({imgs, noise}).toTensor();
+}
+
+torch::Tensor Mae::Loss(const torch::Tensor& imgs, const torch::Tensor& targets, const torch::Tensor& noise) {
+  return module_.get_method("denoise_loss")({imgs, targets, noise}).toTensor();
 }
 
 torch::Tensor Mae::ErrorMap(const torch::Tensor& imgs) {

@@ -6,6 +6,8 @@
 //
 // Methods of the module (imgs: [B, F, T] log-Mel in dB; noise: [B, N]):
 //   loss(imgs, noise) -> scalar        per-patch MSE on masked patches (all when rho = 0)
+//   denoise_loss(imgs, target, noise)  the same with the encoder seeing imgs and the errors
+//                                      measured against target (train.foreground)
 //   run(imgs, noise) -> (errors [B, N], mask [B, N] 1 = masked, pred [B, N, P*P])
 //   error_parts(imgs) -> ([B, N], [B, N])  deterministic normalised-target errors (score
 //                                      masks; -1 where no pass masks) and target variances
@@ -48,6 +50,8 @@ class Mae {
   const MaeSizes& sizes() const { return sizes_; }
 
   torch::Tensor Loss(const torch::Tensor& imgs, const torch::Tensor& noise);
+  // Encoder input imgs, errors against targets (same shape): the denoising loss.
+  torch::Tensor Loss(const torch::Tensor& imgs, const torch::Tensor& targets, const torch::Tensor& noise);
   torch::Tensor ErrorMap(const torch::Tensor& imgs);
   // D_re in the normalized and the input score space, from one set of score passes.
   std::pair<torch::Tensor, torch::Tensor> SpaceScores(const torch::Tensor& imgs);

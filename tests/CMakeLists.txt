@@ -39,6 +39,7 @@ skyear_test(frontend/real_fft_test LIBS skyear_frontend)
 skyear_test(frontend/log_mel_test LIBS skyear_frontend skyear_audio LABELS python)
 skyear_test(frontend/patchify_test LIBS skyear_frontend)
 skyear_test(datasets/corpus_test LIBS skyear_datasets LABELS devdata)
+skyear_test(datasets/foreground_test LIBS skyear_datasets)
 skyear_test(datasets/mixer_test LIBS skyear_datasets LABELS devdata)
 add_dependencies(mixer_test skyear)  # test::AnyCorpus writes the synthetic corpus without the dev data
 skyear_test(datasets/audio_pool_test LIBS skyear_datasets LABELS devdata)

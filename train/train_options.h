@@ -4,6 +4,8 @@
 #include <cstdint>
 #include <string>
 
+#include "datasets/foreground.h"
+
 namespace skyear {
 
 struct TrainOptions {
@@ -25,6 +27,9 @@ struct TrainOptions {
   int norm_samples = 256;         // training mixes used for the input normalisation statistics
   int workers = 2;                // data-loader threads
   int64_t seed = 0;
+  // Synthetic sounds added to the encoder's input, the clean clip kept as the target
+  // (datasets/foreground.h); probability 0 trains on background alone, as the paper.
+  ForegroundOptions foreground;
 
   template <class V>
   void Visit(V& v) {
@@ -46,7 +51,9 @@ struct TrainOptions {
     v("norm_samples", norm_samples);
     v("workers", workers);
     v("seed", seed);
+    v("foreground", foreground);
   }
+  // The foreground's frequencies are checked against the sample rate by the trainer.
   void Validate() const;
 
   int steps_per_epoch() const { return samples_per_epoch / batch_size; }

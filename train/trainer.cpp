@@ -33,6 +33,7 @@
 #include "datasets/audio_pool.h"
 #include "datasets/data_config.h"
 #include "datasets/feature_extraction.h"
+#include "datasets/foreground.h"
 #include "train/torch_dataset.h"
 #include "model/mae.h"
 #include "skyear/version.h"
@@ -66,6 +67,7 @@ Setup Resolve(const TrainRequest& r) {
   if (r.seed) s.train.seed = *r.seed;
   if (!r.model_preset.empty()) s.train.model_preset = r.model_preset;
   s.train.Validate();
+  s.train.foreground.Validate(s.config.data.frontend.stft.sample_rate);
   const fs::path preset = r.config_file.parent_path() / "model" / (s.train.model_preset + ".yaml");
   std::error_code ec;
   if (!fs::is_regular_file(preset, ec))
@@ -142,26 +144,43 @@ torch::Tensor MaskNoise(uint64_t seed, int64_t step, int64_t batch, int64_t patc
 }
 
 // Clips of the mixer at the listed sample indices, in order (MixerDataset's clips for a
-// shard of the sample range).
-class MixerIndexDataset : public torch::data::datasets::Dataset<MixerIndexDataset, torch::data::TensorExample> {
+// shard of the sample range): data is the encoder's input, target the clean clip. With a
+// foreground (train.foreground), clip i's sound is added to the input only; without, the
+// two are the same tensor.
+class MixerIndexDataset : public torch::data::datasets::Dataset<MixerIndexDataset, torch::data::Example<>> {
  public:
   MixerIndexDataset(std::shared_ptr<const TrainingMixer> mixer, std::shared_ptr<const LogMel> frontend,
-                    std::vector<uint64_t> indices)
-      : mixer_(std::move(mixer)), frontend_(std::move(frontend)), indices_(std::move(indices)) {}
-  torch::data::TensorExample get(size_t i) override {
-    const auto wave = mixer_->Sample(indices_.at(i));
-    const auto& f = frontend_->options();
-    torch::Tensor x = torch::empty({f.mel.n_mels, f.n_frames}, torch::kFloat32);
-    frontend_->ComputeClip(wave.data(), x.data_ptr<float>());
-    return torch::data::TensorExample(x);
+                    std::shared_ptr<const SyntheticForeground> foreground, std::vector<uint64_t> indices)
+      : mixer_(std::move(mixer)), frontend_(std::move(frontend)), foreground_(std::move(foreground)), indices_(std::move(indices)) {}
+  torch::data::Example<> get(size_t i) override {
+    const uint64_t index = indices_.at(i);
+    auto wave = mixer_->Sample(index);
+    const torch::Tensor clean = Features(wave);
+    if (!foreground_) return {clean, clean};
+    if (foreground_->AddTo(index, wave).kind == ForegroundEvent::Kind::kNone) return {clean, clean};
+    return {Features(wave), clean};
   }
   torch::optional<size_t> size() const override { return indices_.size(); }
 
  private:
+  torch::Tensor Features(const std::vector<float>& wave) const {
+    const auto& f = frontend_->options();
+    torch::Tensor x = torch::empty({f.mel.n_mels, f.n_frames}, torch::kFloat32);
+    frontend_->ComputeClip(wave.data(), x.data_ptr<float>());
+    return x;
+  }
   std::shared_ptr<const TrainingMixer> mixer_;
   std::shared_ptr<const LogMel> frontend_;
+  std::shared_ptr<const SyntheticForeground> foreground_;
   std::vector<uint64_t> indices_;
 };
+
+template <class Dataset>
+auto MakeExampleLoader(Dataset dataset, int64_t batch_size, int64_t workers) {
+  return torch::data::make_data_loader<torch::data::samplers::SequentialSampler>(
+      std::move(dataset).map(torch::data::transforms::Stack<torch::data::Example<>>()),
+      torch::data::DataLoaderOptions().batch_size(batch_size).workers(workers).enforce_ordering(true));
+}
 
 // Ranks other than 0 log warnings and errors only: one progress report per job.
 class ScopedQuietLog {
@@ -178,7 +197,9 @@ class ScopedQuietLog {
 // Validation batches are those of a single process (batch_size clips each, the last one
 // possibly short); rank r of W scores batches r, r + W, ... and the sums are all-reduced.
 double ValidationLoss(Mae& mae, const std::shared_ptr<const TrainingMixer>& mixer,
-                      const std::shared_ptr<const LogMel>& frontend, const TrainOptions& t, Communicator* comm) {
+                      const std::shared_ptr<const LogMel>& frontend,
+                      const std::shared_ptr<const SyntheticForeground>& foreground, const TrainOptions& t,
+                      Communicator* comm) {
   torch::NoGradGuard no_grad;
   const int rank = comm ? comm->rank() : 0, world = comm ? comm->world_size() : 1;
   const int64_t batch = t.batch_size, count = t.validation_samples, batches = (count + batch - 1) / batch;
@@ -188,11 +209,11 @@ double ValidationLoss(Mae& mae, const std::shared_ptr<const TrainingMixer>& mixe
   double sum = 0;
   int64_t n = 0, k = 0;
   if (!indices.empty()) {
-    auto loader = MakeBatchLoader(MixerIndexDataset(mixer, frontend, std::move(indices)), batch, t.workers);
+    auto loader = MakeExampleLoader(MixerIndexDataset(mixer, frontend, foreground, std::move(indices)), batch, t.workers);
     for (auto& b : *loader) {
       const int64_t size = b.data.size(0), global_batch = rank + k++ * world;
       const auto noise = MaskNoise(static_cast<uint64_t>(t.seed) ^ 0x5eedULL, -1 - global_batch, size, mae.sizes().num_patches);
-      sum += mae.Loss(b.data, noise).item<double>() * size;
+      sum += mae.Loss(b.data, b.target, noise).item<double>() * size;
       n += size;
     }
   }
@@ -259,6 +280,7 @@ RunFolder OpenRunFolder(const TrainRequest& request, const Setup& s) {
 struct TrainingData {
   std::unique_ptr<AudioPool> uav, amb, val_uav, val_amb;
   std::shared_ptr<const TrainingMixer> mixer, val_mixer;
+  std::shared_ptr<const SyntheticForeground> foreground, val_foreground;  // null: train.foreground off
   std::shared_ptr<const LogMel> frontend;
   PatchGrid grid;
 };
@@ -288,6 +310,11 @@ TrainingData LoadTrainingData(const Setup& s, int threads) {
   MixerOptions vmo = mo;
   vmo.seed = static_cast<int64_t>(DeriveSeed(static_cast<uint64_t>(mo.seed), {HashString("validation")}));
   d.val_mixer = std::make_shared<const TrainingMixer>(*d.val_uav, *d.val_amb, s.scenario, fs_db, vmo, clip);
+  if (s.train.foreground.enabled()) {
+    d.foreground = std::make_shared<const SyntheticForeground>(s.train.foreground, sr, static_cast<uint64_t>(s.train.seed));
+    d.val_foreground = std::make_shared<const SyntheticForeground>(
+        s.train.foreground, sr, DeriveSeed(static_cast<uint64_t>(s.train.seed), {HashString("validation")}));
+  }
   d.frontend = std::make_shared<const LogMel>(s.config.data.frontend);
   d.grid = PatchGrid::From(s.config.data.frontend, s.config.data.patch);
   return d;
@@ -398,7 +425,8 @@ EpochSteps TrainOneEpoch(Mae& mae, torch::optim::AdamW& optimizer, std::vector<t
   for (int64_t b = 0; b < spe; ++b)
     for (int64_t j = 0; j < local_batch; ++j)
       indices.push_back(static_cast<uint64_t>((epoch * spe + b) * t.batch_size + rank * local_batch + j));
-  auto loader = MakeBatchLoader(MixerIndexDataset(data.mixer, data.frontend, std::move(indices)), local_batch, t.workers);
+  auto loader = MakeExampleLoader(MixerIndexDataset(data.mixer, data.frontend, data.foreground, std::move(indices)),
+                                  local_batch, t.workers);
   Progress progress("epoch " + std::to_string(epoch + 1) + "/" + std::to_string(t.epochs), spe);
   EpochSteps e;
   for (auto& batch : *loader) {
@@ -408,7 +436,7 @@ EpochSteps TrainOneEpoch(Mae& mae, torch::optim::AdamW& optimizer, std::vector<t
     const auto noise = MaskNoise(static_cast<uint64_t>(t.seed), step, t.batch_size, mae.sizes().num_patches)
                            .narrow(0, rank * local_batch, local_batch);
     optimizer.zero_grad();
-    const auto loss = mae.Loss(batch.data, noise);
+    const auto loss = mae.Loss(batch.data, batch.target, noise);
     double l = 0;
     if (comm) {
       // Every rank masks the same number of patches per clip, so the global mean is the
@@ -514,10 +542,14 @@ TrainResult Train(const TrainRequest& request) {
   result.out = folder.out;
   result.rank = ranks.env.rank;
   result.world_size = world;
-  char desc[900];
-  std::snprintf(desc, sizeof desc, "scenario %s, model %s (rho %.2f, %lld parameters), seed %lld, corpus %s, config %s%s%s",
+  char fg[200] = "";
+  if (t.foreground.enabled())
+    std::snprintf(fg, sizeof fg, ", denoising: synthetic foreground in %.0f%% of clips at %g..%g dB", 100 * t.foreground.probability,
+                  t.foreground.snr_min_db, t.foreground.snr_max_db);
+  char desc[1100];
+  std::snprintf(desc, sizeof desc, "scenario %s, model %s (rho %.2f, %lld parameters)%s, seed %lld, corpus %s, config %s%s%s",
                 s.scenario.name.c_str(), t.model_preset.c_str(), s.model.mask_ratio,
-                static_cast<long long>(mae.NumParameters()), static_cast<long long>(t.seed), s.manifest.c_str(),
+                static_cast<long long>(mae.NumParameters()), fg, static_cast<long long>(t.seed), s.manifest.c_str(),
                 request.config_file.string().c_str(),
                 state.parent_run.empty() ? "" : (", fine-tuned from " + state.parent_run).c_str(),
                 ranks.comm ? (", " + std::to_string(world) + " processes x batch " + std::to_string(ranks.local_batch)).c_str()
@@ -542,7 +574,7 @@ TrainResult Train(const TrainRequest& request) {
     rec.train_loss = steps.loss_sum / std::max<int64_t>(1, steps.batches);
     rec.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     rec.samples_per_s = steps.batches * t.batch_size / rec.seconds;  // the global batch
-    rec.val_loss = ValidationLoss(mae, data.val_mixer, data.frontend, t, ranks.comm.get());
+    rec.val_loss = ValidationLoss(mae, data.val_mixer, data.frontend, data.val_foreground, t, ranks.comm.get());
     const bool improved = RecordEpoch(state, rec);
     spdlog::info("epoch {}/{}: train_loss {:.4f} val_loss {:.4f} lr {:.3g} {:.1f} samples/s{}", rec.epoch, t.epochs,
                  rec.train_loss, rec.val_loss, rec.lr, rec.samples_per_s, improved ? " (best)" : "");

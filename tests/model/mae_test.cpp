@@ -101,6 +101,26 @@ TEST(MaeTest, LossIsTheMeanErrorOfTheMaskedPatchesOfAConstructedImage) {
   }
 }
 
+// The denoising loss: the encoder sees the input, the masked patches are compared with the
+// target. With the target equal to the input it is the plain loss; a target that differs
+// from the input on visible patches only changes nothing; one that differs on masked patches
+// does, and the input decides the prediction (the same target with another input differs).
+TEST(MaeTest, DenoisingLossComparesTheMaskedPatchesWithTheTarget) {
+  Mae mae(Tiny(0.5), kGrid, -30.0, 6.0, 4);
+  const auto x = Images(2, 1);
+  const auto noise = torch::arange(96, torch::kFloat).div(96.0).unsqueeze(0).expand({2, 96}).contiguous();
+  const float plain = mae.Loss(x, noise).item<float>();
+  EXPECT_EQ(mae.Loss(x, x, noise).item<float>(), plain);
+  // Patches 0..47 are visible: frequency rows 0..3 (patch n = fi * 12 + ti), pixel rows 0..31.
+  auto visible_changed = x.clone();
+  visible_changed.narrow(1, 0, 32).add_(5.0);
+  EXPECT_NEAR(mae.Loss(x, visible_changed, noise).item<float>(), plain, 1e-6);
+  auto masked_changed = x.clone();
+  masked_changed.narrow(1, 32, 32).add_(Images(2, 3).narrow(1, 32, 32) + 30.0);  // not affine: norm-pix targets see it
+  EXPECT_GT(std::abs(mae.Loss(x, masked_changed, noise).item<float>() - plain), 1e-3);
+  EXPECT_GT(std::abs(mae.Loss(Images(2, 2), x, noise).item<float>() - plain), 1e-4);
+}
+
 TEST(MaeTest, PerPatchErrorIsAgainstTheNormalisedTarget) {
   // Zeroing the prediction head makes pred = 0, so each error is the mean square of the
   // per-patch-normalised target: (P^2 - 1) / P^2 with the unbiased variance.

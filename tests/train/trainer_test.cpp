@@ -68,6 +68,32 @@ TEST_F(TrainerTest, KilledAndResumedRunEqualsUninterruptedRun) {
   EXPECT_EQ(std::count(lb.begin(), lb.end(), '\n'), 6);
 }
 
+// train.foreground: the run says it denoises, records the options, resumes to the same
+// weights, and learns something else than the plain run of the same seed.
+TEST_F(TrainerTest, DenoisingRunRecordsItsForegroundAndResumesExactly) {
+  const std::string fg = "--set train.foreground.probability=0.5 ";
+  const fs::path a = dir_ / "a", b = dir_ / "b", plain = dir_ / "plain";
+  auto r = test::RunCommand(Train(a, fg + "--epochs 2"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("denoising: synthetic foreground in 50% of clips at -10..10 dB"), std::string::npos) << r.output;
+  r = test::RunCommand(Train(b, fg + "--epochs 1"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = test::RunCommand(Train(b, fg + "--epochs 2 --resume"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto wa = Weights(a / "last" / "model.pt"), wb = Weights(b / "last" / "model.pt");
+  for (const auto& [name, t] : wa) EXPECT_TRUE(torch::equal(t, wb.at(name))) << name;
+  r = test::RunCommand(Train(plain, "--epochs 2"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto wp = Weights(plain / "last" / "model.pt");
+  EXPECT_FALSE(torch::equal(wa.at("decoder_pred_weight"), wp.at("decoder_pred_weight")));
+  std::ifstream config(a / "config.yaml");
+  const std::string yaml((std::istreambuf_iterator<char>(config)), {});
+  EXPECT_NE(yaml.find("probability: 0.5"), std::string::npos) << yaml;
+  r = test::RunCommand(Train(dir_ / "bad", "--epochs 1 --set train.foreground.band_max_hz=9000"));
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("train.foreground.band_max_hz"), std::string::npos) << r.output;
+}
+
 TEST_F(TrainerTest, BadInputFailsClearlyAndKeepsTheGoodCheckpoint) {
   const fs::path a = dir_ / "a";
   auto r = test::RunCommand(Train(a, "--epochs 1"));

@@ -1,0 +1,74 @@
+// Synthetic foreground sounds for denoising training targets. The Sentinel's MAE learns to
+// predict the drone's background under its masks; trained on background alone it also
+// re-creates a cry from the cry's visible neighbours (docs/results: the MAE's victim windows
+// reconstruct well). Adding a generic non-drone sound to the encoder's input while the loss
+// keeps the clean background as target teaches it to predict the background *beneath*
+// anything else, so a victim stays in the error map. The sounds are synthesised from a few
+// generic shapes (harmonic tones with glides and vibrato, band-limited noise bursts, sine
+// chirps); no recording of the victim corpus is used. Deterministic per (seed, index).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace skyear {
+
+struct ForegroundOptions {
+  double probability = 0.0;      // share of training (and validation) clips given a foreground; 0: off
+  double snr_min_db = -10.0;     // foreground RMS over its span against the clip's background RMS
+  double snr_max_db = 10.0;
+  double min_seconds = 0.1;      // event duration, uniform; events may run past the clip's edges
+  double max_seconds = 1.0;
+  double f0_min_hz = 100.0;      // harmonic tones: fundamental, log-uniform
+  double f0_max_hz = 1000.0;
+  double band_min_hz = 150.0;    // noise bursts and chirps: centre / end frequencies, log-uniform
+  double band_max_hz = 6000.0;
+  int64_t seed = 0;              // mixed with the training seed
+
+  template <class V>
+  void Visit(V& v) {
+    v("probability", probability);
+    v("snr_min_db", snr_min_db);
+    v("snr_max_db", snr_max_db);
+    v("min_seconds", min_seconds);
+    v("max_seconds", max_seconds);
+    v("f0_min_hz", f0_min_hz);
+    v("f0_max_hz", f0_max_hz);
+    v("band_min_hz", band_min_hz);
+    v("band_max_hz", band_max_hz);
+    v("seed", seed);
+  }
+  // sample_rate: the frequencies must stay below its Nyquist frequency.
+  void Validate(int sample_rate) const;
+  bool enabled() const { return probability > 0; }
+};
+
+// What AddTo put into a clip (for tests and logs).
+struct ForegroundEvent {
+  enum class Kind { kNone, kHarmonic, kNoiseBurst, kChirp };
+  Kind kind = Kind::kNone;
+  int64_t begin = 0, end = 0;  // the event's samples inside the clip, [begin, end)
+  double snr_db = 0;           // the asked SNR
+};
+std::string ForegroundKindName(ForegroundEvent::Kind kind);
+
+class SyntheticForeground {
+ public:
+  SyntheticForeground(const ForegroundOptions& options, int sample_rate, uint64_t training_seed);
+
+  // Adds clip `index`'s foreground (if its draw gives one) to `clip` in place, scaled so
+  // that its RMS over [begin, end) is snr_db above the RMS of the clip as given.
+  ForegroundEvent AddTo(uint64_t index, std::vector<float>& clip) const;
+  // The unscaled event waveform of clip `index` and what it is (kNone: no event), for tests.
+  ForegroundEvent Draw(uint64_t index, int64_t clip_samples, std::vector<float>& wave) const;
+
+  const ForegroundOptions& options() const { return options_; }
+
+ private:
+  ForegroundOptions options_;
+  int sample_rate_;
+  uint64_t seed_;
+};
+
+}  // namespace skyear
