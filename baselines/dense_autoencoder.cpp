@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <numeric>
+#include <optional>
 
 #include "core/error.h"
 #include "core/logging.h"
@@ -63,16 +64,29 @@ DenseAutoencoderDetector::DenseAutoencoderDetector(const FrontendOptions& fronte
                                                    const TrainingMixer& mixer, int threads)
     : frontend_(frontend), options_(options), net_(std::make_unique<Net>()) {
   options_.Validate(frontend.n_frames);
+  options_.foreground.Validate(frontend.stft.sample_rate, "evaluate.dense_ae.foreground");
   const int F = frontend.mel.n_mels, T = frontend.n_frames;
   torch::Tensor clips = torch::empty({options_.training_mixes, F, T});
   float* data = clips.data_ptr<float>();
+  std::optional<SyntheticForeground> foreground;
+  torch::Tensor inputs = clips;  // the clean clips unless a foreground is added
+  if (options_.foreground.enabled()) {
+    foreground.emplace(options_.foreground, frontend.stft.sample_rate, static_cast<uint64_t>(options_.seed));
+    inputs = torch::empty_like(clips);
+  }
+  float* input_data = inputs.data_ptr<float>();
   ParallelFor(options_.training_mixes, threads, [&](int64_t i) {
-    const std::vector<float> wave = mixer.Sample(static_cast<uint64_t>(i));
+    std::vector<float> wave = mixer.Sample(static_cast<uint64_t>(i));
     frontend_.ComputeClip(wave.data(), data + i * F * T);
+    if (foreground) {
+      foreground->AddTo(static_cast<uint64_t>(i), wave);
+      frontend_.ComputeClip(wave.data(), input_data + i * F * T);
+    }
   });
   mean_ = clips.mean().item<double>();
   std_ = std::max(clips.std().item<double>(), 1e-6);
   const torch::Tensor x = StackFrames((clips - mean_) / std_, options_.context_frames);
+  const torch::Tensor x_in = foreground ? StackFrames((inputs - mean_) / std_, options_.context_frames) : x;
   torch::manual_seed(static_cast<uint64_t>(options_.seed));
   net_->seq = MakeNet(static_cast<int>(x.size(1)), options_);
   torch::optim::Adam optimizer(net_->seq->parameters(), torch::optim::AdamOptions(options_.learning_rate));
@@ -87,9 +101,9 @@ DenseAutoencoderDetector::DenseAutoencoderDetector(const FrontendOptions& fronte
     const torch::Tensor perm = torch::from_blob(order.data(), {n}, torch::kLong);
     double epoch_loss = 0;
     for (int64_t b = 0; b < steps_per_epoch; ++b) {
-      const torch::Tensor batch = x.index_select(0, perm.slice(0, b * options_.batch_size, (b + 1) * options_.batch_size));
+      const torch::Tensor rows = perm.slice(0, b * options_.batch_size, (b + 1) * options_.batch_size);
       optimizer.zero_grad();
-      const torch::Tensor loss = torch::mse_loss(net_->seq->forward(batch), batch);
+      const torch::Tensor loss = torch::mse_loss(net_->seq->forward(x_in.index_select(0, rows)), x.index_select(0, rows));
       loss.backward();
       optimizer.step();
       epoch_loss += loss.item<double>();
@@ -99,8 +113,12 @@ DenseAutoencoderDetector::DenseAutoencoderDetector(const FrontendOptions& fronte
   }
   progress.Finish();
   net_->seq->eval();
-  spdlog::info("dense-ae baseline: {} vectors of {} values, {} epochs, final training MSE {:.4f}", n, x.size(1),
-               options_.epochs, final_loss_);
+  spdlog::info("dense-ae baseline: {} vectors of {} values, {} epochs, final training MSE {:.4f}{}", n, x.size(1),
+               options_.epochs, final_loss_,
+               foreground ? fmt::format(" (denoising: synthetic foreground in {:.0f}% of mixes at {:g}..{:g} dB)",
+                                        100 * options_.foreground.probability, options_.foreground.snr_min_db,
+                                        options_.foreground.snr_max_db)
+                          : std::string());
 }
 
 DenseAutoencoderDetector::~DenseAutoencoderDetector() = default;

@@ -10,6 +10,7 @@
 
 #include "calibrate/error_statistics.h"
 #include "calibrate/window_detector.h"
+#include "datasets/foreground.h"
 #include "datasets/mixer.h"
 #include "frontend/log_mel.h"
 
@@ -25,6 +26,10 @@ struct DenseAutoencoderOptions {
   int batch_size = 512;
   double learning_rate = 1e-3;
   int64_t seed = 0;
+  // The MAE's denoising target (train.foreground), offered to this baseline too so that the
+  // comparison stays fair: the sound is added to the input vectors, the clean ones are the
+  // target. probability 0: the DCASE baseline as published.
+  ForegroundOptions foreground;
 
   template <class V>
   void Visit(V& v) {
@@ -37,6 +42,7 @@ struct DenseAutoencoderOptions {
     v("batch_size", batch_size);
     v("learning_rate", learning_rate);
     v("seed", seed);
+    v("foreground", foreground);
   }
   void Validate(int n_frames) const;
 };

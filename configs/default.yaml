@@ -110,6 +110,8 @@ evaluate:
     batch_size: 512
     learning_rate: 1.0e-3
     seed: 0
+    foreground:              # the MAE's denoising target (train.foreground), for a fair comparison
+      probability: 0
 # Read by `skyear run` (docs/localization.md): the onboard chain on a multi-channel recording.
 search:
   sentinel:

@@ -12,8 +12,8 @@ namespace {
 
 constexpr double kTwoPi = 6.283185307179586;
 
-void Require(bool ok, const std::string& field, const std::string& expected, double got) {
-  if (!ok) throw ConfigError("train.foreground." + field + ": expected " + expected + ", got " + std::to_string(got));
+void Require(const std::string& where, bool ok, const std::string& field, const std::string& expected, double got) {
+  if (!ok) throw ConfigError(where + "." + field + ": expected " + expected + ", got " + std::to_string(got));
 }
 
 double LogUniform(Rng& rng, double lo, double hi) { return lo * std::pow(hi / lo, rng.Uniform()); }
@@ -91,17 +91,17 @@ void Chirp(Rng& rng, const ForegroundOptions& o, int sr, std::vector<double>& ou
 
 }  // namespace
 
-void ForegroundOptions::Validate(int sample_rate) const {
+void ForegroundOptions::Validate(int sample_rate, const std::string& where) const {
   const double nyquist = sample_rate / 2.0;
-  Require(probability >= 0 && probability <= 1, "probability", "a share in [0, 1]", probability);
-  Require(std::isfinite(snr_min_db), "snr_min_db", "a finite dB value", snr_min_db);
-  Require(std::isfinite(snr_max_db) && snr_max_db >= snr_min_db, "snr_max_db", ">= snr_min_db (" + std::to_string(snr_min_db) + ")", snr_max_db);
-  Require(min_seconds > 0, "min_seconds", "> 0", min_seconds);
-  Require(max_seconds >= min_seconds && max_seconds <= 60, "max_seconds", ">= min_seconds and <= 60", max_seconds);
-  Require(f0_min_hz > 0, "f0_min_hz", "> 0", f0_min_hz);
-  Require(f0_max_hz >= f0_min_hz && f0_max_hz < nyquist, "f0_max_hz", ">= f0_min_hz and below Nyquist (" + std::to_string(nyquist) + " Hz)", f0_max_hz);
-  Require(band_min_hz > 0, "band_min_hz", "> 0", band_min_hz);
-  Require(band_max_hz >= band_min_hz && band_max_hz < nyquist, "band_max_hz", ">= band_min_hz and below Nyquist (" + std::to_string(nyquist) + " Hz)", band_max_hz);
+  Require(where, probability >= 0 && probability <= 1, "probability", "a share in [0, 1]", probability);
+  Require(where, std::isfinite(snr_min_db), "snr_min_db", "a finite dB value", snr_min_db);
+  Require(where, std::isfinite(snr_max_db) && snr_max_db >= snr_min_db, "snr_max_db", ">= snr_min_db (" + std::to_string(snr_min_db) + ")", snr_max_db);
+  Require(where, min_seconds > 0, "min_seconds", "> 0", min_seconds);
+  Require(where, max_seconds >= min_seconds && max_seconds <= 60, "max_seconds", ">= min_seconds and <= 60", max_seconds);
+  Require(where, f0_min_hz > 0, "f0_min_hz", "> 0", f0_min_hz);
+  Require(where, f0_max_hz >= f0_min_hz && f0_max_hz < nyquist, "f0_max_hz", ">= f0_min_hz and below Nyquist (" + std::to_string(nyquist) + " Hz)", f0_max_hz);
+  Require(where, band_min_hz > 0, "band_min_hz", "> 0", band_min_hz);
+  Require(where, band_max_hz >= band_min_hz && band_max_hz < nyquist, "band_max_hz", ">= band_min_hz and below Nyquist (" + std::to_string(nyquist) + " Hz)", band_max_hz);
 }
 
 std::string ForegroundKindName(ForegroundEvent::Kind kind) {

@@ -39,8 +39,9 @@ struct ForegroundOptions {
     v("band_max_hz", band_max_hz);
     v("seed", seed);
   }
-  // sample_rate: the frequencies must stay below its Nyquist frequency.
-  void Validate(int sample_rate) const;
+  // sample_rate: the frequencies must stay below its Nyquist frequency. where: the options'
+  // place in the config, for the messages.
+  void Validate(int sample_rate, const std::string& where = "train.foreground") const;
   bool enabled() const { return probability > 0; }
 };
 

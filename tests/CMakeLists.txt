@@ -69,6 +69,8 @@ skyear_test(calibrate/mae_detector_test LIBS skyear_calibrate TORCH)
 skyear_test(calibrate/threshold_policy_test LIBS skyear_calibrate nlohmann_json::nlohmann_json)
 skyear_test(calibrate/set_metrics_test LIBS skyear_calibrate nlohmann_json::nlohmann_json)
 skyear_test(baselines/band_energy_test LIBS skyear_baselines)
+skyear_test(baselines/dense_autoencoder_test LIBS skyear_baselines TORCH LABELS devdata)
+add_dependencies(dense_autoencoder_test skyear)  # test::AnyCorpus writes the synthetic corpus without the dev data
 skyear_test(evaluation/evaluator_test LIBS skyear_core nlohmann_json::nlohmann_json LABELS slow)
 add_dependencies(evaluator_test skyear)
 skyear_test(evaluation/snr_curve_test LIBS skyear_evaluation)
