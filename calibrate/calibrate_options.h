@@ -39,7 +39,7 @@ struct CalibrateOptions {
   // Score norms (MaeOptions::score_norm); zscore and mahalanobis only where every patch is
   // scored, against statistics of `statistics_audios` victim-free test audios of the
   // calibration recordings at seeds of their own.
-  std::vector<std::string> score_norms = {"raw", "zscore", "mahalanobis"};
+  std::vector<std::string> score_norms = {"raw", "zscore", "mahalanobis", "mel-zscore", "mel-mahalanobis"};
   // Masking ratios to score with (candidates, each x mode x space x norm); empty: the
   // model's training rho only. The weights do not depend on rho, so a model trained at one
   // ratio can score at another: more patches hidden per pass means less of a victim's own

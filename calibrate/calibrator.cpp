@@ -49,7 +49,8 @@ void CalibrateOptions::Validate() const {
   for (const auto& m : score_spaces) RequireOneOf(m, {"normalized", "input"}, "calibrate.score_spaces");
   if (score_norms.empty()) throw ConfigError("calibrate.score_norms: expected at least one of raw, zscore, mahalanobis");
   for (const auto& m : score_norms)
-    RequireOneOf(m, {"raw", "zscore", "mahalanobis", "band-zscore", "band-mahalanobis"}, "calibrate.score_norms");
+    RequireOneOf(m, {"raw", "zscore", "mahalanobis", "band-zscore", "band-mahalanobis", "mel-zscore", "mel-mahalanobis"},
+                 "calibrate.score_norms");
   if (score_mask_shapes.empty()) throw ConfigError("calibrate.score_mask_shapes: expected at least one of random, time, frequency");
   for (const auto& m : score_mask_shapes) RequireOneOf(m, {"random", "time", "frequency"}, "calibrate.score_mask_shapes");
   for (double r : score_mask_ratios)
@@ -187,8 +188,10 @@ void WriteScores(const fs::path& path, const std::vector<ScoredAudio>& audios, c
 // (StatisticsAudio says where the audio comes from).
 std::map<std::string, ErrorStatistics> FitStatistics(const StatisticsAudio& audio, MaeDetector& detector,
                                                       const WindowLayout& layout, const CalibrateOptions& o) {
-  std::vector<std::vector<double>> maps[2], bands[2];
+  std::vector<std::vector<double>> maps[2], bands[2], mels[2];
   const int Fp = detector.mae().grid().freq_patches, Tp = detector.mae().grid().time_patches;
+  // The mel profiles cost another set of score passes: only when a candidate uses them.
+  const bool mel = std::any_of(o.score_norms.begin(), o.score_norms.end(), [](const std::string& n) { return n.rfind("mel-", 0) == 0; });
   Progress progress("calibrate: victim-free statistics", o.statistics_audios);
   for (int i = 0; i < o.statistics_audios; ++i) {
     const TestAudio t = audio.Make(o.seed, i);
@@ -198,6 +201,11 @@ std::map<std::string, ErrorStatistics> FitStatistics(const StatisticsAudio& audi
         bands[s].push_back(LogErrors(BandMeans(m, Fp, Tp)));
         maps[s].push_back(LogErrors(m));
       }
+    if (mel) {
+      auto profiles = detector.MelProfiles(t.mix, layout);
+      for (int s = 0; s < 2; ++s)
+        for (auto& m : profiles[s]) mels[s].push_back(LogErrors(m));
+    }
     progress.Update(i + 1);
   }
   progress.Finish();
@@ -206,6 +214,10 @@ std::map<std::string, ErrorStatistics> FitStatistics(const StatisticsAudio& audi
   out["input"] = FitErrorStatistics(maps[1]);
   out["normalized/band"] = FitErrorStatistics(bands[0]);
   out["input/band"] = FitErrorStatistics(bands[1]);
+  if (mel) {
+    out["normalized/mel"] = FitErrorStatistics(mels[0]);
+    out["input/mel"] = FitErrorStatistics(mels[1]);
+  }
   spdlog::info("calibrate: statistics of {} victim-free windows; Ledoit-Wolf shrinkage {:.3f} (normalized), {:.3f} (input)",
                maps[0].size(), out["normalized"].shrinkage, out["input"].shrinkage);
   return out;

@@ -28,8 +28,9 @@ MaeDetector::MaeDetector(std::unique_ptr<Mae> mae, const FrontendOptions& fronte
     if (s.space != "normalized" && s.space != "input")
       throw ConfigError("score space '" + s.space + "': expected normalized or input");
     if (s.norm != "raw" && s.norm != "zscore" && s.norm != "mahalanobis" && s.norm != "band-zscore" &&
-        s.norm != "band-mahalanobis")
-      throw ConfigError("score norm '" + s.norm + "': expected raw, zscore, mahalanobis, band-zscore or band-mahalanobis");
+        s.norm != "band-mahalanobis" && s.norm != "mel-zscore" && s.norm != "mel-mahalanobis")
+      throw ConfigError("score norm '" + s.norm +
+                        "': expected raw, zscore, mahalanobis, band-zscore, band-mahalanobis, mel-zscore or mel-mahalanobis");
     if (s.norm != "raw" && !every_patch)
       throw ConfigError("score norm " + s.norm + ": needs every patch scored (complementary masks or rho 0)");
   }
@@ -54,11 +55,14 @@ std::vector<double> BandMeans(const std::vector<double>& map, int freq_patches, 
 }
 
 void MaeDetector::SetStatistics(const std::string& key, const ErrorStatistics& stats) {
-  const bool band = key.size() > 5 && key.compare(key.size() - 5, 5, "/band") == 0;
-  const int dims = band ? mae_->grid().freq_patches : mae_->sizes().num_patches;
+  auto ends_with = [&](const std::string& tail) {
+    return key.size() > tail.size() && key.compare(key.size() - tail.size(), tail.size(), tail) == 0;
+  };
+  const bool band = ends_with("/band"), mel = ends_with("/mel");
+  const int dims = band ? mae_->grid().freq_patches : mel ? mae_->sizes().mel_bins : mae_->sizes().num_patches;
   if (stats.dims != dims)
     throw InputError("score statistics (" + key + ") of " + std::to_string(stats.dims) + " dimensions, the model has " +
-                     std::to_string(dims) + (band ? " frequency rows" : " patches"));
+                     std::to_string(dims) + (band ? " frequency rows" : mel ? " mel bins" : " patches"));
   statistics_[key] = ToScoreStatistics(stats);
 }
 
@@ -88,13 +92,21 @@ std::vector<std::vector<double>> MaeDetector::ScoreWindowOutputs(const std::vect
     const torch::Tensor d = t.to(torch::kDouble).contiguous();
     scores[k].insert(scores[k].end(), d.data_ptr<double>(), d.data_ptr<double>() + count);
   };
+  const bool any_mel = std::any_of(scorings_.begin(), scorings_.end(), [](const MaeScoring& s) { return s.mel(); });
+  const bool any_patch = std::any_of(scorings_.begin(), scorings_.end(), [](const MaeScoring& s) { return !s.mel(); });
   for (int64_t first = 0; first < windows; first += batch_size_) {
     const int64_t count = std::min<int64_t>(batch_size_, windows - first);
-    const auto maps = mae_->SpaceMaps(Clips(audio, layout, first, count));
+    const torch::Tensor clips = Clips(audio, layout, first, count);
+    // The mel profiles need the pixel errors: another set of passes, each run only when asked for.
+    const auto maps = any_patch ? mae_->SpaceMaps(clips) : std::pair<torch::Tensor, torch::Tensor>{};
+    const auto mels = any_mel ? mae_->MelMaps(clips) : std::pair<torch::Tensor, torch::Tensor>{};
     for (size_t k = 0; k < scorings_.size(); ++k) {
       const MaeScoring& s = scorings_[k];
       const torch::Tensor& map = s.space == "input" ? maps.second : maps.first;
-      if (s.norm == "raw") {
+      if (s.mel()) {
+        const auto n = mae_->MelScores(s.space == "input" ? mels.second : mels.first, statistics_.at(s.statistics_key()));
+        append(k, s.norm == "mel-zscore" ? n.first : n.second, count);
+      } else if (s.norm == "raw") {
         append(k, std::get<0>(torch::topk(map, K, 1)).mean(1), count);
       } else if (s.band()) {
         const auto n = mae_->BandScores(map, statistics_.at(s.statistics_key()));
@@ -110,12 +122,23 @@ std::vector<std::vector<double>> MaeDetector::ScoreWindowOutputs(const std::vect
 
 std::vector<std::vector<std::vector<double>>> MaeDetector::ErrorMaps(const std::vector<float>& audio,
                                                                      const WindowLayout& layout) {
+  return PerWindowVectors(audio, layout, false);
+}
+
+std::vector<std::vector<std::vector<double>>> MaeDetector::MelProfiles(const std::vector<float>& audio,
+                                                                       const WindowLayout& layout) {
+  return PerWindowVectors(audio, layout, true);
+}
+
+std::vector<std::vector<std::vector<double>>> MaeDetector::PerWindowVectors(const std::vector<float>& audio,
+                                                                            const WindowLayout& layout, bool mel) {
   const int64_t windows = layout.Count(static_cast<int64_t>(audio.size()));
-  const int N = mae_->sizes().num_patches;
+  const int N = mel ? mae_->sizes().mel_bins : mae_->sizes().num_patches;
   std::vector<std::vector<std::vector<double>>> out(2);
   for (int64_t first = 0; first < windows; first += batch_size_) {
     const int64_t count = std::min<int64_t>(batch_size_, windows - first);
-    const auto maps = mae_->SpaceMaps(Clips(audio, layout, first, count));
+    const torch::Tensor clips = Clips(audio, layout, first, count);
+    const auto maps = mel ? mae_->MelMaps(clips) : mae_->SpaceMaps(clips);
     for (int space = 0; space < 2; ++space) {
       const torch::Tensor d = (space == 0 ? maps.first : maps.second).to(torch::kDouble).contiguous();
       const double* p = d.data_ptr<double>();

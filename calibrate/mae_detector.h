@@ -25,8 +25,10 @@ struct MaeScoring {
   // band-zscore | band-mahalanobis: the error map first averaged over time, one value per
   // frequency row of patches, as the dense AE's per-band error vector.
   bool band() const { return norm.rfind("band-", 0) == 0; }
-  // The statistics it is scored against: "normalized", "input", "normalized/band", "input/band".
-  std::string statistics_key() const { return band() ? space + "/band" : space; }
+  // mel-zscore | mel-mahalanobis: each mel bin's pixel errors averaged over the frames.
+  bool mel() const { return norm.rfind("mel-", 0) == 0; }
+  // The statistics it is scored against: "normalized", "input", "<space>/band", "<space>/mel".
+  std::string statistics_key() const { return band() ? space + "/band" : mel() ? space + "/mel" : space; }
 };
 
 // A patch error map [N] (n = freq_row * time_patches + time_col) averaged over time: [freq_rows].
@@ -46,11 +48,17 @@ class MaeDetector : public WindowDetector {
 
   // Per-window error maps of every window of `audio`, in both score spaces: [space][window][patch].
   std::vector<std::vector<std::vector<double>>> ErrorMaps(const std::vector<float>& audio, const WindowLayout& layout);
-  // key: MaeScoring::statistics_key(); the statistics of N patches, or of the freq rows for "/band".
+  // Per-window mel profiles (Mae::MelMaps) likewise: [space][window][mel bin].
+  std::vector<std::vector<std::vector<double>>> MelProfiles(const std::vector<float>& audio, const WindowLayout& layout);
+  // key: MaeScoring::statistics_key(); the statistics of N patches, of the freq rows for
+  // "/band", of the F mel bins for "/mel".
   void SetStatistics(const std::string& key, const ErrorStatistics& stats);
 
  private:
   torch::Tensor Clips(const std::vector<float>& audio, const WindowLayout& layout, int64_t first, int64_t count);
+  // ErrorMaps (mel false) or MelProfiles (mel true).
+  std::vector<std::vector<std::vector<double>>> PerWindowVectors(const std::vector<float>& audio, const WindowLayout& layout,
+                                                                 bool mel);
 
   std::unique_ptr<Mae> mae_;
   LogMel frontend_;

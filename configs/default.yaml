@@ -78,7 +78,7 @@ calibrate:
   choose_by: operating-point   # candidates compared by balanced accuracy at their own D_th (ties: window AUC) | auc
   score_modes: [complementary, fixed]   # candidate scorings: every mode x space;
   score_spaces: [normalized, input]     # x norm, each a candidate for choose_by
-  score_norms: [raw, zscore, mahalanobis]   # zscore/mahalanobis: complementary masks (or rho 0) only
+  score_norms: [raw, zscore, mahalanobis, mel-zscore, mel-mahalanobis]   # normalised norms: complementary masks (or rho 0) only
   score_mask_ratios: []      # candidate rho of the score masks (each x mode x space x norm); []: the training rho
   score_mask_shapes: [random]   # candidate shapes of the score masks: random, time (whole columns), frequency (rows)
   statistics_audios: 50      # victim-free audios of the model's training recordings for the norms' statistics

@@ -205,9 +205,43 @@ std::string MaeSource(const MaeOptions& o, const PatchGrid& g, const MaeSizes& s
       << "    z = torch.topk(x / scale, " << s.band_top_k << ", 1)[0].mean(1)\n"
       << "    m = (torch.matmul(x, precision) * x).sum(1) / " << g.freq_patches << ".0\n"
       << "    return z, m\n\n";
+  // The mel norms: per-pixel squared errors from the same score passes, in both spaces,
+  // averaged over the window's frames: [B, F] per space. Pixels of a patch no pass masks
+  // get -1 (rank last, as in error_parts).
+  src << "def mel_maps(self, imgs: Tensor) -> Tuple[Tensor, Tensor]:\n"
+      << "    B = imgs.size(0)\n"
+      << "    x = imgs.unsqueeze(0).expand(" << K << ", B, " << F << ", " << T << ").reshape(" << K << " * B, " << F << ", " << T
+      << ")\n"
+      << "    noise = self.score_noise.unsqueeze(1).expand(" << K << ", B, " << N << ").reshape(" << K << " * B, " << N << ")\n"
+      << "    errors, mask, pred = self.run(x, noise)\n"
+      << "    target = self.patchify((imgs - self.norm_mean) / self.norm_std)\n"
+      << "    var = target.var(-1, True).unsqueeze(-1)\n"
+      << "    t = target.unsqueeze(0).expand(" << K << ", B, " << N << ", " << PP << ")\n";
+  if (o.norm_pix_loss)
+    src << "    t = (t - t.mean(-1, True)) / torch.sqrt(t.var(-1, True, True) + 1e-06)\n";
+  src << "    px = (pred.reshape(" << K << ", B, " << N << ", " << PP << ") - t) ** 2\n";
+  if (N == L) src << "    m = torch.ones([" << K << ", B, " << N << ", 1], dtype=imgs.dtype, device=imgs.device)\n";
+  else src << "    m = mask.reshape(" << K << ", B, " << N << ", 1)\n";
+  src << "    count = m.sum(0)\n"
+      << "    px = torch.where(count > 0, (px * m).sum(0) / count.clamp_min(1.0), -torch.ones_like(px[0]))\n";
+  if (o.norm_pix_loss)
+    src << "    normalized = px\n"
+        << "    input = torch.where(px >= 0, px * (var + 1e-06), px)\n";
+  else
+    src << "    normalized = torch.where(px >= 0, px / (var + 1e-06), px)\n"
+        << "    input = px\n";
+  src << "    return self.unpatchify(normalized).mean(2), self.unpatchify(input).mean(2)\n\n";
+  src << "def mel_scores(self, profiles: Tensor, center: Tensor, scale: Tensor, precision: Tensor) -> Tuple[Tensor, Tensor]:\n"
+      << "    x = torch.log(profiles.clamp_min(1e-08)) - center\n"
+      << "    z = torch.topk(x / scale, " << s.mel_top_k << ", 1)[0].mean(1)\n"
+      << "    m = (torch.matmul(x, precision) * x).sum(1) / " << s.mel_bins << ".0\n"
+      << "    return z, m\n\n";
   src << "def forward(self, imgs: Tensor) -> Tensor:\n";
   if (o.score_norm == "raw") {
     src << "    return self.space_scores(imgs)[" << space << "]\n";
+  } else if (o.score_norm.rfind("mel-", 0) == 0) {
+    src << "    return self.mel_scores(self.mel_maps(imgs)[" << space << "], self.score_center, self.score_scale, self.score_precision)["
+        << (o.score_norm == "mel-zscore" ? 0 : 1) << "]\n";
   } else if (o.score_norm.rfind("band-", 0) == 0) {
     src << "    return self.band_scores(self.error_map(imgs), self.score_center, self.score_scale, self.score_precision)["
         << (o.score_norm == "band-zscore" ? 0 : 1) << "]\n";
@@ -352,6 +386,18 @@ std::pair<torch::Tensor, torch::Tensor> Mae::NormalizedScores(const torch::Tenso
 std::pair<torch::Tensor, torch::Tensor> Mae::SpaceMaps(const torch::Tensor& imgs) {
   torch::NoGradGuard no_grad;
   const auto t = module_.get_method("space_maps")({imgs}).toTuple();
+  return {t->elements()[0].toTensor(), t->elements()[1].toTensor()};
+}
+
+std::pair<torch::Tensor, torch::Tensor> Mae::MelMaps(const torch::Tensor& imgs) {
+  torch::NoGradGuard no_grad;
+  const auto t = module_.get_method("mel_maps")({imgs}).toTuple();
+  return {t->elements()[0].toTensor(), t->elements()[1].toTensor()};
+}
+
+std::pair<torch::Tensor, torch::Tensor> Mae::MelScores(const torch::Tensor& profiles, const ScoreStatistics& stats) {
+  torch::NoGradGuard no_grad;
+  const auto t = module_.get_method("mel_scores")({profiles, stats.center, stats.scale, stats.precision}).toTuple();
   return {t->elements()[0].toTensor(), t->elements()[1].toTensor()};
 }
 

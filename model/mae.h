@@ -22,6 +22,10 @@
 //                                      against the score_center/scale/precision buffers
 //   band_scores(maps, center, scale, precision) -> ([B], [B])   the same of the band profile:
 //                                      maps averaged over time, one value per frequency row
+//   mel_maps(imgs) -> ([B, F], [B, F]) each mel bin's squared pixel error from the score
+//                                      passes, averaged over frames, in both score spaces
+//   mel_scores(profiles, center, scale, precision) -> ([B], [B])   the normalised scores of
+//                                      mel profiles (score_norm mel-*)
 //   patchify / unpatchify              [B, F, T] <-> [B, N, P*P]
 #pragma once
 
@@ -69,6 +73,12 @@ class Mae {
   // The same of the band profile (maps averaged over time, [B, freq_patches]) against
   // statistics of freq_patches dimensions (MaeOptions::score_norm band-*).
   std::pair<torch::Tensor, torch::Tensor> BandScores(const torch::Tensor& maps, const ScoreStatistics& stats);
+  // Per-window mel profiles [B, F] in the normalized and the input score space: each mel
+  // bin's squared pixel error from the score passes, averaged over the frames.
+  std::pair<torch::Tensor, torch::Tensor> MelMaps(const torch::Tensor& imgs);
+  // (z-score top-K mean, Mahalanobis / F) of mel profiles against statistics of F dimensions
+  // (MaeOptions::score_norm mel-*).
+  std::pair<torch::Tensor, torch::Tensor> MelScores(const torch::Tensor& profiles, const ScoreStatistics& stats);
   // Throws InputError when the shapes do not fit the patch grid or a scale is not positive.
   void SetScoreStatistics(const ScoreStatistics& stats);
   ScoreStatistics GetScoreStatistics() const;

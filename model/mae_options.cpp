@@ -28,7 +28,8 @@ void MaeOptions::Validate() const {
   RequireOneOf(score_mode, {"complementary", "fixed"}, "model.score_mode");
   RequireOneOf(score_space, {"normalized", "input"}, "model.score_space");
   RequireOneOf(score_mask_shape, {"random", "time", "frequency"}, "model.score_mask_shape");
-  RequireOneOf(score_norm, {"raw", "zscore", "mahalanobis", "band-zscore", "band-mahalanobis"}, "model.score_norm");
+  RequireOneOf(score_norm, {"raw", "zscore", "mahalanobis", "band-zscore", "band-mahalanobis", "mel-zscore", "mel-mahalanobis"},
+               "model.score_norm");
 }
 
 MaeSizes ComputeMaeSizes(const MaeOptions& o, int num_patches, int patch_dim, int freq_patches) {
@@ -48,7 +49,12 @@ MaeSizes ComputeMaeSizes(const MaeOptions& o, int num_patches, int patch_dim, in
   // A fixed mask scores only its masked patches, so at most that many can rank.
   if (o.score_mode == "fixed" && masked > 0) s.top_k = std::min(s.top_k, masked);
   s.band_top_k = std::max(1, static_cast<int>(std::lround(freq_patches * o.top_k_percent / 100.0)));
-  s.score_dims = o.score_norm.rfind("band-", 0) == 0 ? freq_patches : num_patches;
+  const int patch = static_cast<int>(std::lround(std::sqrt(static_cast<double>(patch_dim))));
+  s.mel_bins = freq_patches * patch;
+  s.mel_top_k = std::max(1, static_cast<int>(std::lround(s.mel_bins * o.top_k_percent / 100.0)));
+  s.score_dims = o.score_norm.rfind("band-", 0) == 0  ? freq_patches
+                 : o.score_norm.rfind("mel-", 0) == 0 ? s.mel_bins
+                                                      : num_patches;
   if (o.score_norm != "raw" && o.score_mode == "fixed" && masked > 0)
     throw ConfigError("model.score_norm " + o.score_norm +
                       ": needs every patch scored (score_mode complementary, or mask_ratio 0), not a fixed mask");

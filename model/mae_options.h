@@ -39,8 +39,12 @@ struct MaeOptions {
   //   mahalanobis: the log error vector's Mahalanobis distance to its victim-free mean under
   //     the victim-free covariance (shrunk, Ledoit-Wolf), divided by N;
   //   band-zscore, band-mahalanobis: the same of the band profile, the error map averaged over
-  //     time to one value per frequency row of patches (as the dense AE's per-band errors), so
-  //     a victim's sustained sound adds up over the window instead of competing patch by patch.
+  //     time to one value per frequency row of patches, so a victim's sustained sound adds up
+  //     over the window instead of competing patch by patch;
+  //   mel-zscore, mel-mahalanobis: the same of the mel profile, each mel bin's squared pixel
+  //     error averaged over the window's frames (F values, as the dense AE's per-band error
+  //     vector), so a harmonic that fills a few mel bins is not diluted by the other bins of
+  //     its patch.
   // The statistics are fitted by calibration (calibrate/error_statistics.h) and travel with
   // calib.json and the exported model.
   std::string score_norm = "raw";
@@ -85,7 +89,10 @@ struct MaeSizes {
   int score_passes = 0;  // complementary: ceil(N / masked); fixed: 1; rho = 0: 1
   int top_k = 0;         // max(1, round(N * K / 100)); fixed mode: at most the masked count
   int band_top_k = 0;    // max(1, round(freq_patches * K / 100)): the band norms' top K
-  int score_dims = 0;    // length of the vector the score statistics describe: N, or freq_patches (band norms)
+  int mel_bins = 0;      // F = freq_patches * P: the mel norms' profile length
+  int mel_top_k = 0;     // max(1, round(F * K / 100)): the mel norms' top K
+  int score_dims = 0;    // length of the vector the score statistics describe: N, freq_patches (band norms)
+                         // or F (mel norms)
 };
 
 // freq_patches: rows of the patch grid (num_patches must be a multiple).

@@ -33,12 +33,13 @@ std::vector<float> Noise(int64_t n, uint64_t seed) {
 }
 
 // Statistics of the model's own error maps on noise: a realistic, non-identity precision.
-// band: of the maps' band profiles (BandMeans) instead.
-ErrorStatistics FitOn(MaeDetector& d, const WindowLayout& layout, int space, bool band = false) {
+// band: of the maps' band profiles (BandMeans) instead; mel: of the mel profiles.
+ErrorStatistics FitOn(MaeDetector& d, const WindowLayout& layout, int space, bool band = false, bool mel = false) {
   std::vector<std::vector<double>> maps;
   const PatchGrid& g = d.mae().grid();
   for (uint64_t s = 0; s < 6; ++s) {
-    const auto both = d.ErrorMaps(Noise(layout.sample_rate * 3, 100 + s), layout);
+    const auto audio = Noise(layout.sample_rate * 3, 100 + s);
+    const auto both = mel ? d.MelProfiles(audio, layout) : d.ErrorMaps(audio, layout);
     for (const auto& m : both[space])
       maps.push_back(LogErrors(band ? BandMeans(m, g.freq_patches, g.time_patches) : m));
   }
@@ -51,7 +52,7 @@ TEST(MaeDetectorTest, EveryScoringIsItsFormulaOnTheErrorMap) {
   const WindowLayout layout{f.stft.sample_rate, f.ClipSamples(), f.stft.sample_rate / 2};
   std::vector<MaeScoring> scorings;
   for (const char* space : {"normalized", "input"})
-    for (const char* norm : {"raw", "zscore", "mahalanobis", "band-zscore", "band-mahalanobis"})
+    for (const char* norm : {"raw", "zscore", "mahalanobis", "band-zscore", "band-mahalanobis", "mel-zscore", "mel-mahalanobis"})
       scorings.push_back({space, norm});
   MaeDetector d(std::make_unique<Mae>(Tiny(), grid, -40.0, 10.0, 3), f, 4, scorings);
   const ErrorStatistics stats[2] = {FitOn(d, layout, 0), FitOn(d, layout, 1)};
@@ -60,13 +61,20 @@ TEST(MaeDetectorTest, EveryScoringIsItsFormulaOnTheErrorMap) {
   d.SetStatistics("input", stats[1]);
   d.SetStatistics("normalized/band", band_stats[0]);
   d.SetStatistics("input/band", band_stats[1]);
-  // band statistics are of the 8 frequency rows, not of the 96 patches
+  const ErrorStatistics mel_stats[2] = {FitOn(d, layout, 0, false, true), FitOn(d, layout, 1, false, true)};
+  d.SetStatistics("normalized/mel", mel_stats[0]);
+  d.SetStatistics("input/mel", mel_stats[1]);
+  // band statistics are of the 8 frequency rows, mel statistics of the 64 mel bins, not of the 96 patches
   test::ExpectThrowNaming<InputError>([&] { d.SetStatistics("input/band", stats[1]); }, "8 frequency rows");
+  test::ExpectThrowNaming<InputError>([&] { d.SetStatistics("input/mel", stats[1]); }, "64 mel bins");
+  const int mel_k = d.mae().sizes().mel_top_k;
+  EXPECT_EQ(mel_k, 6);  // round(64 x 10%)
   const int band_k = d.mae().sizes().band_top_k;
   EXPECT_EQ(band_k, 1);  // 10% of 8 rows rounds to 1: the most anomalous band
   const auto audio = Noise(layout.sample_rate * 2, 7);
   const auto scores = d.ScoreWindowOutputs(audio, layout);
   const auto maps = d.ErrorMaps(audio, layout);
+  const auto mels = d.MelProfiles(audio, layout);
   const int k = d.mae().sizes().top_k;
   ASSERT_EQ(scores.size(), scorings.size());
   for (size_t c = 0; c < scorings.size(); ++c) {
@@ -83,6 +91,10 @@ TEST(MaeDetectorTest, EveryScoringIsItsFormulaOnTheErrorMap) {
         expected = ZScoreTopK(LogErrors(m), stats[space], k);
       } else if (scorings[c].norm == "band-zscore") {
         expected = ZScoreTopK(LogErrors(BandMeans(m, grid.freq_patches, grid.time_patches)), band_stats[space], band_k);
+      } else if (scorings[c].norm == "mel-zscore") {
+        expected = ZScoreTopK(LogErrors(mels[space][w]), mel_stats[space], mel_k);
+      } else if (scorings[c].norm == "mel-mahalanobis") {
+        expected = MahalanobisPerDim(LogErrors(mels[space][w]), mel_stats[space]);
       } else if (scorings[c].norm == "band-mahalanobis") {
         expected = MahalanobisPerDim(LogErrors(BandMeans(m, grid.freq_patches, grid.time_patches)), band_stats[space]);
       } else {
@@ -98,10 +110,10 @@ TEST(MaeDetectorTest, CalibrationScoresEqualTheScoresOfTheModelBuiltForThatScori
   const FrontendOptions f = Frontend();
   const PatchGrid grid = PatchGrid::From(f, PatchOptions{});
   const WindowLayout layout{f.stft.sample_rate, f.ClipSamples(), f.stft.sample_rate / 2};
-  for (const char* norm : {"raw", "zscore", "mahalanobis", "band-zscore", "band-mahalanobis"}) {
+  for (const char* norm : {"raw", "zscore", "mahalanobis", "band-zscore", "band-mahalanobis", "mel-zscore", "mel-mahalanobis"}) {
     const MaeScoring scoring{"input", norm};
     MaeDetector calib(std::make_unique<Mae>(Tiny(), grid, -40.0, 10.0, 3), f, 3, std::vector<MaeScoring>{scoring});
-    const ErrorStatistics stats = FitOn(calib, layout, 1, scoring.band());
+    const ErrorStatistics stats = FitOn(calib, layout, 1, scoring.band(), scoring.mel());
     calib.SetStatistics(scoring.statistics_key(), stats);
     MaeOptions o = Tiny(norm);
     o.score_space = "input";

@@ -121,6 +121,33 @@ TEST(MaeTest, DenoisingLossComparesTheMaskedPatchesWithTheTarget) {
   EXPECT_GT(std::abs(mae.Loss(Images(2, 2), x, noise).item<float>() - plain), 1e-4);
 }
 
+// The mel profile: with the prediction head zeroed (pred = 0) each pixel's error is its
+// squared target, so a mel bin's profile value is the mean over frames of its squared
+// normalised pixels (input space, pixel targets), whatever the complementary masks.
+TEST(MaeTest, MelProfileIsEachMelBinsPixelErrorAveragedOverFrames) {
+  MaeOptions o = Tiny(0.5);
+  o.norm_pix_loss = false;
+  o.score_mode = "complementary";
+  Mae mae(o, kGrid, -30.0, 6.0, 5);
+  {
+    torch::NoGradGuard g;
+    mae.module().attr("decoder_pred_weight").toTensor().zero_();
+    mae.module().attr("decoder_pred_bias").toTensor().zero_();
+  }
+  const auto x = Images(2, 4);
+  const auto [normalized, input] = mae.MelMaps(x);
+  ASSERT_EQ(input.sizes(), (std::vector<int64_t>{2, 64}));
+  const auto expected = ((x + 30.0) / 6.0).pow(2).mean(2);
+  EXPECT_TRUE(torch::allclose(input, expected, 1e-5, 1e-5)) << (input - expected).abs().max();
+  // Normalised space: each squared pixel divided by its patch's target variance (+1e-6).
+  auto& m = mae.module();
+  const auto p = m.get_method("patchify")({(x + 30.0) / 6.0}).toTensor();
+  const auto per_pixel = p.pow(2) / (p.var(-1, true, true) + 1e-6);
+  const auto expected_normalized = m.get_method("unpatchify")({per_pixel}).toTensor().mean(2);
+  EXPECT_TRUE(torch::allclose(normalized, expected_normalized, 1e-4, 1e-5)) << (normalized - expected_normalized).abs().max();
+  EXPECT_EQ(mae.sizes().mel_bins, 64);
+}
+
 TEST(MaeTest, PerPatchErrorIsAgainstTheNormalisedTarget) {
   // Zeroing the prediction head makes pred = 0, so each error is the mean square of the
   // per-patch-normalised target: (P^2 - 1) / P^2 with the unbiased variance.
