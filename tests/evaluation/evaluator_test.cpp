@@ -134,7 +134,7 @@ TEST_F(EvaluatorTest, CalibrationAtSnrsChoosesAmongScoreMaskRatiosAndReportsEach
       Skyear() + " calibrate --checkpoint " + Run("desert").string() + " --config " + Config() + " --manifest " +
       Corpus().string() + " --out " + out.string() +
       " --set calibrate.victims_per_height=3 --set calibrate.victim_free=6 --set calibrate.score_modes=[complementary]"
-      " --set calibrate.score_mask_ratios=[0.1,0.5] --set calibrate.score_norms=[raw,zscore,band-zscore]"
+      " --set calibrate.score_mask_ratios=[0.1,0.5] --set calibrate.score_norms=[raw,zscore,band-zscore,mel-mahalanobis]"
       " --set calibrate.score_mask_shapes=[random,time] --set calibrate.adaptive_modes=[none] --set calibrate.confirm=[1/1]");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("victims scaled to span SNRs"), std::string::npos) << r.output;
@@ -145,11 +145,12 @@ TEST_F(EvaluatorTest, CalibrationAtSnrsChoosesAmongScoreMaskRatiosAndReportsEach
   EXPECT_EQ(j["window_auc_by_snr_db"].size(), 4u);
   EXPECT_FALSE(j.contains("detection_rate_by_height"));
   EXPECT_EQ(j["seeds"].size(), 4u * 3 + 6);
-  // 2 shapes x 2 ratios x 1 mode x 2 spaces x 3 norms, each named with its shape and ratio
-  EXPECT_EQ(j["scoring_auc"].size(), 24u);
-  EXPECT_EQ(j["scoring_operating_point"].size(), 24u);
+  // 2 shapes x 2 ratios x 1 mode x 2 spaces x 4 norms, each named with its shape and ratio
+  EXPECT_EQ(j["scoring_auc"].size(), 32u);
+  EXPECT_EQ(j["scoring_operating_point"].size(), 32u);
   EXPECT_EQ(j["set"]["lead_in_windows"], 0);  // no adaptive candidate, no lead-in
-  for (const char* key : {"random/rho0.10/complementary/input/band-zscore", "time/rho0.50/complementary/normalized/zscore"})
+  for (const char* key : {"random/rho0.10/complementary/input/band-zscore", "time/rho0.50/complementary/normalized/zscore",
+                          "time/rho0.10/complementary/input/mel-mahalanobis"})
     EXPECT_TRUE(j["scoring_auc"].contains(key)) << key << " in " << j["scoring_auc"].dump();
   const double chosen = j["score_mask_ratio"].get<double>();
   EXPECT_TRUE(chosen == 0.1 || chosen == 0.5) << chosen;
