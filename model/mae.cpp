@@ -253,6 +253,14 @@ std::string MaeSource(const MaeOptions& o, const PatchGrid& g, const MaeSizes& s
   return src.str();
 }
 
+// Runs a module method that returns a pair of tensors, without autograd.
+std::pair<torch::Tensor, torch::Tensor> CallPair(torch::jit::Module& module, const char* method,
+                                                 std::vector<torch::jit::IValue> args) {
+  torch::NoGradGuard no_grad;
+  const auto t = module.get_method(method)(std::move(args)).toTuple();
+  return {t->elements()[0].toTensor(), t->elements()[1].toTensor()};
+}
+
 }  // namespace
 
 torch::Tensor SinCosPositionalEmbedding(int dim, int freq_patches, int time_patches) {
@@ -366,39 +374,27 @@ torch::Tensor Mae::ErrorMap(const torch::Tensor& imgs) {
 }
 
 std::pair<torch::Tensor, torch::Tensor> Mae::SpaceScores(const torch::Tensor& imgs) {
-  torch::NoGradGuard no_grad;
-  const auto t = module_.get_method("space_scores")({imgs}).toTuple();
-  return {t->elements()[0].toTensor(), t->elements()[1].toTensor()};
+  return CallPair(module_, "space_scores", {imgs});
 }
 
 std::pair<torch::Tensor, torch::Tensor> Mae::BandScores(const torch::Tensor& maps, const ScoreStatistics& stats) {
-  torch::NoGradGuard no_grad;
-  const auto t = module_.get_method("band_scores")({maps, stats.center, stats.scale, stats.precision}).toTuple();
-  return {t->elements()[0].toTensor(), t->elements()[1].toTensor()};
+  return CallPair(module_, "band_scores", {maps, stats.center, stats.scale, stats.precision});
 }
 
 std::pair<torch::Tensor, torch::Tensor> Mae::NormalizedScores(const torch::Tensor& maps, const ScoreStatistics& stats) {
-  torch::NoGradGuard no_grad;
-  const auto t = module_.get_method("normalized_scores")({maps, stats.center, stats.scale, stats.precision}).toTuple();
-  return {t->elements()[0].toTensor(), t->elements()[1].toTensor()};
+  return CallPair(module_, "normalized_scores", {maps, stats.center, stats.scale, stats.precision});
 }
 
 std::pair<torch::Tensor, torch::Tensor> Mae::SpaceMaps(const torch::Tensor& imgs) {
-  torch::NoGradGuard no_grad;
-  const auto t = module_.get_method("space_maps")({imgs}).toTuple();
-  return {t->elements()[0].toTensor(), t->elements()[1].toTensor()};
+  return CallPair(module_, "space_maps", {imgs});
 }
 
 std::pair<torch::Tensor, torch::Tensor> Mae::MelMaps(const torch::Tensor& imgs) {
-  torch::NoGradGuard no_grad;
-  const auto t = module_.get_method("mel_maps")({imgs}).toTuple();
-  return {t->elements()[0].toTensor(), t->elements()[1].toTensor()};
+  return CallPair(module_, "mel_maps", {imgs});
 }
 
 std::pair<torch::Tensor, torch::Tensor> Mae::MelScores(const torch::Tensor& profiles, const ScoreStatistics& stats) {
-  torch::NoGradGuard no_grad;
-  const auto t = module_.get_method("mel_scores")({profiles, stats.center, stats.scale, stats.precision}).toTuple();
-  return {t->elements()[0].toTensor(), t->elements()[1].toTensor()};
+  return CallPair(module_, "mel_scores", {profiles, stats.center, stats.scale, stats.precision});
 }
 
 void Mae::SetScoreStatistics(const ScoreStatistics& stats) {

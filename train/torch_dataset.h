@@ -39,12 +39,13 @@ class FeatureStoreDataset : public torch::data::datasets::Dataset<FeatureStoreDa
   std::shared_ptr<const FeatureStore> store_;
 };
 
-// A sequential loader of [B, F, T] float32 batches with `workers` threads (0: in the calling
-// thread). Order is enforced, so the batches do not depend on the worker count.
+// A sequential loader of [B, F, T] float32 batches (of the dataset's example type: data
+// alone, or data and target) with `workers` threads (0: in the calling thread). Order is
+// enforced, so the batches do not depend on the worker count.
 template <class Dataset>
 auto MakeBatchLoader(Dataset dataset, int64_t batch_size, int64_t workers) {
   return torch::data::make_data_loader<torch::data::samplers::SequentialSampler>(
-      std::move(dataset).map(torch::data::transforms::Stack<torch::data::TensorExample>()),
+      std::move(dataset).map(torch::data::transforms::Stack<typename Dataset::ExampleType>()),
       torch::data::DataLoaderOptions().batch_size(batch_size).workers(workers).enforce_ordering(true));
 }
 

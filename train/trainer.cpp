@@ -175,13 +175,6 @@ class MixerIndexDataset : public torch::data::datasets::Dataset<MixerIndexDatase
   std::vector<uint64_t> indices_;
 };
 
-template <class Dataset>
-auto MakeExampleLoader(Dataset dataset, int64_t batch_size, int64_t workers) {
-  return torch::data::make_data_loader<torch::data::samplers::SequentialSampler>(
-      std::move(dataset).map(torch::data::transforms::Stack<torch::data::Example<>>()),
-      torch::data::DataLoaderOptions().batch_size(batch_size).workers(workers).enforce_ordering(true));
-}
-
 // Ranks other than 0 log warnings and errors only: one progress report per job.
 class ScopedQuietLog {
  public:
@@ -209,7 +202,7 @@ double ValidationLoss(Mae& mae, const std::shared_ptr<const TrainingMixer>& mixe
   double sum = 0;
   int64_t n = 0, k = 0;
   if (!indices.empty()) {
-    auto loader = MakeExampleLoader(MixerIndexDataset(mixer, frontend, foreground, std::move(indices)), batch, t.workers);
+    auto loader = MakeBatchLoader(MixerIndexDataset(mixer, frontend, foreground, std::move(indices)), batch, t.workers);
     for (auto& b : *loader) {
       const int64_t size = b.data.size(0), global_batch = rank + k++ * world;
       const auto noise = MaskNoise(static_cast<uint64_t>(t.seed) ^ 0x5eedULL, -1 - global_batch, size, mae.sizes().num_patches);
@@ -425,7 +418,7 @@ EpochSteps TrainOneEpoch(Mae& mae, torch::optim::AdamW& optimizer, std::vector<t
   for (int64_t b = 0; b < spe; ++b)
     for (int64_t j = 0; j < local_batch; ++j)
       indices.push_back(static_cast<uint64_t>((epoch * spe + b) * t.batch_size + rank * local_batch + j));
-  auto loader = MakeExampleLoader(MixerIndexDataset(data.mixer, data.frontend, data.foreground, std::move(indices)),
+  auto loader = MakeBatchLoader(MixerIndexDataset(data.mixer, data.frontend, data.foreground, std::move(indices)),
                                   local_batch, t.workers);
   Progress progress("epoch " + std::to_string(epoch + 1) + "/" + std::to_string(t.epochs), spe);
   EpochSteps e;
