@@ -45,8 +45,15 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(Threads REQUIRED)
 find_package(Torch REQUIRED)
+# ALSA capture for skyear-onboard --alsa: on when libasound2-dev is there.
+find_package(ALSA QUIET)
+option(SKYEAR_ALSA "Live capture from ALSA devices in the runtime" ${ALSA_FOUND})
+if(SKYEAR_ALSA AND NOT ALSA_FOUND)
+  message(FATAL_ERROR "SKYEAR_ALSA is on but ALSA was not found (apt-get install libasound2-dev)")
+endif()
 
 include(cmake/SkyearTorch.cmake)
+include(GNUInstallDirs)
 
 configure_file(core/version.h.in ${CMAKE_BINARY_DIR}/generated/skyear/version.h @ONLY)
 
@@ -63,7 +70,9 @@ add_subdirectory(baselines)  # band-energy detector, DCASE dense autoencoder
 add_subdirectory(runtime)    # what flies: exported model, Sentinel, ring buffer, Responder, localiser
 add_subdirectory(evaluation) # detection experiment, unseen corpus, flight evaluation, detect figure
 add_subdirectory(export)     # calibrated checkpoint -> frozen TorchScript archive + metadata
-add_subdirectory(apps)       # the `skyear` program
+add_subdirectory(apps)       # the `skyear` program and the flight program `skyear-onboard`
+
+include(cmake/SkyEarInstall.cmake)  # cmake --install: the runtime as a package (find_package(SkyEar))
 
 if(SKYEAR_FUZZ)
   add_subdirectory(tests/fuzz)

@@ -82,6 +82,15 @@ void RegisterRuntimeCommands(CLI::App& app, GlobalOptions& global) {
         triggers.push_back(std::move(t));
       }
     };
+    // Window scores are kept only for the plot; the rest is summed up as they come.
+    std::vector<SentinelWindow> windows, plotted;
+    double max_d_re = 0;
+    auto decode = [&] {
+      windows.clear();
+      emit(sentinel.Decode(&windows));
+      for (const auto& w : windows) max_d_re = std::max(max_d_re, w.d_re);
+      if (!d.plot.empty()) plotted.insert(plotted.end(), windows.begin(), windows.end());
+    };
     std::vector<float> interleaved, mono;
     int64_t frames_read = 0;
     while (const int64_t got = reader.Read(chunk, &interleaved)) {
@@ -89,13 +98,11 @@ void RegisterRuntimeCommands(CLI::App& app, GlobalOptions& global) {
       for (int64_t i = 0; i < got; ++i) mono[i] = interleaved[i * info.channels + d.channel];
       frames_read += got;
       sentinel.AcceptWaveform(info.sample_rate, mono.data(), got);
-      while (sentinel.IsReady()) emit(sentinel.Decode());
+      while (sentinel.IsReady()) decode();
     }
     sentinel.InputFinished();
-    emit(sentinel.Decode());
+    decode();
     const double cpu = ProcessCpuSeconds() - cpu0, seconds = static_cast<double>(frames_read) / info.sample_rate;
-    double max_d_re = 0;
-    for (const auto& w : sentinel.windows()) max_d_re = std::max(max_d_re, w.d_re);
     nlohmann::json s = {{"type", "summary"},
                         {"input", d.input},
                         {"channel", d.channel},
@@ -107,7 +114,7 @@ void RegisterRuntimeCommands(CLI::App& app, GlobalOptions& global) {
                         {"refractory_s", d.refractory},
                         {"confirm", std::to_string(d.confirm_k) + "-of-" + std::to_string(d.confirm_n)},
                         {"audio_seconds", seconds},
-                        {"windows", sentinel.windows().size()},
+                        {"windows", sentinel.windows_scored()},
                         {"triggers", triggers.size()},
                         {"max_d_re", max_d_re},
                         {"cpu_seconds", cpu},
@@ -115,7 +122,7 @@ void RegisterRuntimeCommands(CLI::App& app, GlobalOptions& global) {
                         {"real_time_factor", seconds > 0 ? cpu / seconds : 0.0},
                         {"peak_rss_mib", PeakRssMib()}};
     std::cout << s.dump() << "\n";
-    if (!d.plot.empty()) WriteDetectionPlot(d.plot, d.input, model, sentinel, triggers, seconds);
+    if (!d.plot.empty()) WriteDetectionPlot(d.plot, d.input, model, plotted, sentinel.threshold(), triggers, seconds);
   });
 
   static std::string score_model, score_input;

@@ -55,7 +55,7 @@ void BM_SentinelStream(benchmark::State& state) {
       s.AcceptWaveform(rate, wave.data() + i, std::min<int64_t>(rate / 10, wave.size() - i));
       s.Decode();
     }
-    clips += static_cast<int64_t>(s.windows().size());
+    clips += s.windows_scored();
   }
   state.counters["clips_per_s"] = benchmark::Counter(static_cast<double>(clips), benchmark::Counter::kIsRate);
 }

@@ -20,20 +20,21 @@ PlotImage Image(const float* v, int rows, int cols, double x0, double dx, double
 
 }  // namespace
 
-void WriteDetectionPlot(const std::filesystem::path& png, const std::string& input, ExportedModel& model, const Sentinel& sentinel,
-                     const std::vector<SentinelTrigger>& triggers, double seconds) {
+void WriteDetectionPlot(const std::filesystem::path& png, const std::string& input, ExportedModel& model,
+                        const std::vector<SentinelWindow>& windows, double threshold,
+                        const std::vector<SentinelTrigger>& triggers, double seconds) {
   PlotSeries score{"D_re", {}, {}, "lines"}, trig{"trigger", {}, {}, "points pt 7 ps 1.5"};
-  for (const auto& w : sentinel.windows()) score.x.push_back(w.end_s), score.y.push_back(w.d_re);
+  for (const auto& w : windows) score.x.push_back(w.end_s), score.y.push_back(w.d_re);
   for (const auto& t : triggers) trig.x.push_back(t.t_trig), trig.y.push_back(t.d_re);
   Figure fig;
   std::string name;  // file names keep their underscores in gnuplot's enhanced text
   for (char c : input) name += c == '_' ? std::string("\\_") : std::string(1, c);
   char th[32];
-  std::snprintf(th, sizeof th, "%.4f", sentinel.threshold());
+  std::snprintf(th, sizeof th, "%.4f", threshold);
   fig.title = name + " (" + model.metadata().scenario + " model, D_th " + th + ")";
   fig.columns = 3;
   PlotPanel timeline{"Sentinel scores at clip end", "time (s)", "D_re", false,
-                     {score, {"D_th", {0, seconds}, {sentinel.threshold(), sentinel.threshold()}, "lines dashtype 2"}, trig}};
+                     {score, {"D_th", {0, seconds}, {threshold, threshold}, "lines dashtype 2"}, trig}};
   timeline.span = 3;
   fig.panels.push_back(timeline);
   const auto& f = model.metadata().frontend;

@@ -12,9 +12,11 @@
 
 namespace skyear {
 
-// `input` names the recording in the title; `seconds` is its length. Throws OutputError
+// `input` names the recording in the title; `seconds` is its length; `windows` are the
+// Sentinel's scored windows (Sentinel::Decode), `threshold` its D_th. Throws OutputError
 // when the PNG cannot be written.
 void WriteDetectionPlot(const std::filesystem::path& png, const std::string& input, ExportedModel& model,
-                        const Sentinel& sentinel, const std::vector<SentinelTrigger>& triggers, double seconds);
+                        const std::vector<SentinelWindow>& windows, double threshold,
+                        const std::vector<SentinelTrigger>& triggers, double seconds);
 
 }  // namespace skyear

@@ -40,21 +40,23 @@ double WrapAngle(double a) {
   return r <= -M_PI ? r + 2.0 * M_PI : r;
 }
 
+// One row against the row before it (null for the first).
+void CheckPose(const Pose& p, const Pose* previous, const std::string& source, const std::string& row) {
+  const double values[7] = {p.t, p.position.x(), p.position.y(), p.position.z(), p.roll, p.pitch, p.yaw};
+  for (int c = 0; c < 7; ++c)
+    if (!std::isfinite(values[c]))
+      throw InputError("pose log " + source + ": " + row + ", column " + std::to_string(c + 1) + " (" + kColumns[c] +
+                       "): expected a finite number, got " + Seconds(values[c]));
+  if (previous && !(p.t > previous->t))
+    throw InputError("pose log " + source + ": " + row + ": t = " + Seconds(p.t) +
+                     " s does not come after the previous row's t = " + Seconds(previous->t) +
+                     " s (t must increase strictly)");
+}
+
 // Checks what both constructors need; `row` names row i in messages.
 void CheckPoses(const std::vector<Pose>& poses, const std::string& source,
                 const std::function<std::string(size_t)>& row) {
-  for (size_t i = 0; i < poses.size(); ++i) {
-    const Pose& p = poses[i];
-    const double values[7] = {p.t, p.position.x(), p.position.y(), p.position.z(), p.roll, p.pitch, p.yaw};
-    for (int c = 0; c < 7; ++c)
-      if (!std::isfinite(values[c]))
-        throw InputError("pose log " + source + ": " + row(i) + ", column " + std::to_string(c + 1) + " (" +
-                         kColumns[c] + "): expected a finite number, got " + Seconds(values[c]));
-    if (i > 0 && !(p.t > poses[i - 1].t))
-      throw InputError("pose log " + source + ": " + row(i) + ": t = " + Seconds(p.t) +
-                       " s does not come after the previous row's t = " + Seconds(poses[i - 1].t) +
-                       " s (t must increase strictly)");
-  }
+  for (size_t i = 0; i < poses.size(); ++i) CheckPose(poses[i], i > 0 ? &poses[i - 1] : nullptr, source, row(i));
   if (poses.size() < 2)
     throw InputError("pose log " + source + ": expected at least 2 poses to interpolate between, got " +
                      std::to_string(poses.size()));
@@ -76,17 +78,91 @@ PoseLog::PoseLog(std::vector<Pose> poses, std::string source) : poses_(std::move
       unwrapped_angles_[i](a) =
           unwrapped_angles_[i - 1](a) + std::remainder(raw(a) - unwrapped_angles_[i - 1](a), 2.0 * M_PI);
   }
+  UpdateHold();
+}
+
+void PoseLog::UpdateHold() {
   // The median, not the mean or the largest: one late row must not widen what is held. A
-  // sparse log (a few rows minutes apart) holds no more than kMaxHoldSeconds.
+  // sparse log (a few rows minutes apart) holds no more than kMaxHoldSeconds. A streamed log
+  // takes the median of its last 64 intervals, so the cost per row stays constant.
+  if (poses_.size() < 2) {
+    hold_seconds_ = 0;
+    return;
+  }
   std::vector<double> intervals;
-  for (size_t i = 1; i < poses_.size(); ++i) intervals.push_back(poses_[i].t - poses_[i - 1].t);
+  const size_t first = poses_.size() > 65 ? poses_.size() - 65 : 0;
+  for (size_t i = first + 1; i < poses_.size(); ++i) intervals.push_back(poses_[i].t - poses_[i - 1].t);
   std::nth_element(intervals.begin(), intervals.begin() + static_cast<ptrdiff_t>(intervals.size() / 2), intervals.end());
   hold_seconds_ = std::min(2.0 * intervals[intervals.size() / 2], kMaxHoldSeconds);
+}
+
+PoseLog PoseLog::Streamed(const std::string& source) { return PoseLog({}, source); }
+
+void PoseLog::Append(const Pose& pose, const std::string& row) {
+  CheckPose(pose, poses_.empty() ? nullptr : &poses_.back(), source_, row);
+  const Eigen::Vector3d raw(pose.roll, pose.pitch, pose.yaw);
+  Eigen::Vector3d unwrapped = raw;
+  if (!poses_.empty())
+    for (int a = 0; a < 3; ++a)
+      unwrapped(a) = unwrapped_angles_.back()(a) + std::remainder(raw(a) - unwrapped_angles_.back()(a), 2.0 * M_PI);
+  poses_.push_back(pose);
+  unwrapped_angles_.push_back(unwrapped);
+  UpdateHold();
+}
+
+void PoseLog::DropBefore(double t) {
+  const auto after = std::upper_bound(poses_.begin(), poses_.end(), t, [](double v, const Pose& p) { return v < p.t; });
+  ptrdiff_t drop = (after - poses_.begin()) - 1;  // keep the row before t
+  drop = std::min<ptrdiff_t>(drop, static_cast<ptrdiff_t>(poses_.size()) - 2);
+  if (drop <= 0) return;
+  // Erasing from the front of a vector is linear in what remains; a streamed log drops in
+  // batches of a second or more of rows, so that stays cheap.
+  poses_.erase(poses_.begin(), poses_.begin() + drop);
+  unwrapped_angles_.erase(unwrapped_angles_.begin(), unwrapped_angles_.begin() + drop);
+}
+
+bool PoseLog::Covers(double t) const {
+  if (poses_.size() < 2 || !std::isfinite(t)) return false;
+  const double hold = hold_seconds_ + kSlackSeconds;
+  if (!(t >= t_first() - hold && t <= t_last() + hold)) return false;
+  if (!std::isfinite(max_gap_seconds_) || t <= t_first() || t >= t_last()) return true;
+  const auto after = std::upper_bound(poses_.begin(), poses_.end(), t, [](double v, const Pose& p) { return v < p.t; });
+  return after->t - (after - 1)->t <= max_gap_seconds_ + kSlackSeconds;
 }
 
 PoseLog PoseLog::FromPoses(std::vector<Pose> poses, const std::string& source) {
   CheckPoses(poses, source, [](size_t i) { return "poses[" + std::to_string(i) + "]"; });
   return PoseLog(std::move(poses), source);
+}
+
+void CheckPoseHeader(const std::vector<std::string>& cells, const std::string& source, const std::string& where) {
+  std::string got;
+  for (size_t k = 0; k < cells.size(); ++k) got += (k ? "," : "") + Trim(cells[k]);
+  if (got != PoseLog::kHeader)
+    throw InputError("pose log " + source + ": " + where + ": expected the header '" + PoseLog::kHeader + "', got '" + got + "'");
+}
+
+Pose ParsePoseRow(const std::vector<std::string>& cells, const std::string& source, const std::string& where) {
+  if (cells.size() != 7)
+    throw InputError("pose log " + source + ": " + where + ": expected 7 values (" + PoseLog::kHeader + "), got " +
+                     std::to_string(cells.size()));
+  double values[7];
+  for (int c = 0; c < 7; ++c) {
+    const std::string text = Trim(cells[c]);
+    const std::string column = "column " + std::to_string(c + 1) + " (" + kColumns[c] + ")";
+    const std::optional<double> v = ParseCsvNumber(text);
+    if (!v) throw InputError("pose log " + source + ": " + where + ", " + column + ": expected a number, got '" + text + "'");
+    if (!std::isfinite(*v))
+      throw InputError("pose log " + source + ": " + where + ", " + column + ": expected a finite number, got '" + text + "'");
+    values[c] = *v;
+  }
+  Pose p;
+  p.t = values[0];
+  p.position = {values[1], values[2], values[3]};
+  p.roll = values[4];
+  p.pitch = values[5];
+  p.yaw = values[6];
+  return p;
 }
 
 PoseLog PoseLog::Load(const std::filesystem::path& path) {
@@ -101,35 +177,11 @@ PoseLog PoseLog::Load(const std::filesystem::path& path) {
     if (record.fields.size() == 1 && Trim(record.fields[0]).empty()) continue;  // blanks only
     const std::string where = "line " + std::to_string(record.line);
     if (!header_seen) {
-      std::string got;
-      for (size_t k = 0; k < record.fields.size(); ++k) got += (k ? "," : "") + Trim(record.fields[k]);
-      if (got != kHeader)
-        throw InputError("pose log " + source + ": " + where + ": expected the header '" + kHeader + "', got '" + got + "'");
+      CheckPoseHeader(record.fields, source, where);
       header_seen = true;
       continue;
     }
-    const auto& cells = record.fields;
-    if (cells.size() != 7)
-      throw InputError("pose log " + source + ": " + where + ": expected 7 values (" + kHeader + "), got " +
-                       std::to_string(cells.size()));
-    double values[7];
-    for (int c = 0; c < 7; ++c) {
-      const std::string text = Trim(cells[c]);
-      const std::string column = "column " + std::to_string(c + 1) + " (" + kColumns[c] + ")";
-      const std::optional<double> v = ParseCsvNumber(text);
-      if (!v)
-        throw InputError("pose log " + source + ": " + where + ", " + column + ": expected a number, got '" + text + "'");
-      if (!std::isfinite(*v))
-        throw InputError("pose log " + source + ": " + where + ", " + column + ": expected a finite number, got '" +
-                         text + "'");
-      values[c] = *v;
-    }
-    Pose p;
-    p.t = values[0];
-    p.position = {values[1], values[2], values[3]};
-    p.roll = values[4];
-    p.pitch = values[5];
-    p.yaw = values[6];
+    const Pose p = ParsePoseRow(record.fields, source, where);
     poses.push_back(p);
     lines.push_back(record.line);
   }
@@ -139,8 +191,13 @@ PoseLog PoseLog::Load(const std::filesystem::path& path) {
 }
 
 Pose PoseLog::At(double t) const {
-  const double hold = hold_seconds_ + kSlackSeconds;
-  if (!(t >= t_first() - hold && t <= t_last() + hold))
+  if (poses_.size() < 2)
+    throw InputError("pose log " + source_ + ": no pose at t = " + Seconds(t) + " s: " + std::to_string(poses_.size()) +
+                     " row(s) so far, 2 are needed to interpolate");
+  if (!Covers(t) && std::isfinite(t) && t > t_first() && t < t_last())
+    throw InputError("pose log " + source_ + ": no pose at t = " + Seconds(t) + " s: it falls in a gap between rows longer than " +
+                     Seconds(max_gap_seconds_) + " s");
+  if (!Covers(t))
     throw InputError("pose log " + source_ + ": no pose at t = " + Seconds(t) + " s: the log covers [" +
                      Seconds(t_first()) + ", " + Seconds(t_last()) + "] s, and an end pose is held for " +
                      Seconds(hold_seconds_) + " s at most");

@@ -7,9 +7,11 @@
 // one exception is the ends: a log that starts or stops within two of its own pose intervals
 // (at most 0.25 s) of the audio (a 50 Hz logger's last row 20 ms before the last sample) has
 // its end pose held there, and CoversAudio says for how long so the caller can log it.
+// A streamed log (Streamed, Append) grows as poses arrive during a live flight.
 #pragma once
 
 #include <Eigen/Core>
+#include <cmath>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -38,6 +40,25 @@ class PoseLog {
   // The same validation for poses built in memory (a simulator's); `source` names them in
   // messages, rows are named by index.
   static PoseLog FromPoses(std::vector<Pose> poses, const std::string& source = "poses");
+  // An empty log that poses arrive in as the flight goes (skyear-onboard's --pose-stream):
+  // Append() each row, DropBefore() what no window can need any more.
+  static PoseLog Streamed(const std::string& source);
+
+  // Adds a row after the last one. Throws InputError naming `row` (e.g. "line 12") for a
+  // value that is not finite or a t that does not come after the last row's (a stream going
+  // back in time); the log is unchanged then.
+  void Append(const Pose& pose, const std::string& row);
+  // Forgets the rows before t, keeping the last row before it so that t stays covered, and
+  // at least 2 rows. Memory then stays flat over a streamed flight.
+  void DropBefore(double t);
+  // Whether At(t) has a pose (within hold_seconds() of the rows; false with fewer than 2,
+  // and false inside a gap between rows longer than max_gap_seconds()).
+  bool Covers(double t) const;
+  // Rows further apart than this are a gap, not an interval to interpolate across: a pose
+  // there would be a guess. Infinite for a log file (Load checks it covers the audio); a
+  // streamed log sets it (skyear-onboard --pose-max-gap).
+  void set_max_gap_seconds(double seconds) { max_gap_seconds_ = seconds; }
+  double max_gap_seconds() const { return max_gap_seconds_; }
 
   // Linear interpolation in position and in each angle. Angles are unwrapped along the log
   // (each step taken the short way round), so a yaw going from 179 to -179 degrees passes
@@ -57,8 +78,9 @@ class PoseLog {
   // ends together, that get a held end pose (0 when the log covers all of it).
   double CoversAudio(double duration_s) const;
 
-  double t_first() const { return poses_.front().t; }
-  double t_last() const { return poses_.back().t; }
+  // The first and last rows' times (NaN while the log has no row).
+  double t_first() const { return poses_.empty() ? std::nan("") : poses_.front().t; }
+  double t_last() const { return poses_.empty() ? std::nan("") : poses_.back().t; }
   size_t size() const { return poses_.size(); }
   // The rows as given (angles not unwrapped).
   const std::vector<Pose>& poses() const { return poses_; }
@@ -66,11 +88,19 @@ class PoseLog {
 
  private:
   PoseLog(std::vector<Pose> poses, std::string source);
+  void UpdateHold();
 
   std::vector<Pose> poses_;
   std::vector<Eigen::Vector3d> unwrapped_angles_;  // roll, pitch, yaw per row, continuous
   std::string source_;
   double hold_seconds_ = 0;
+  double max_gap_seconds_ = HUGE_VAL;
 };
+
+// One CSV line of a pose log, for readers of streamed logs: the header must be
+// PoseLog::kHeader; a row must hold 7 finite numbers. InputErrors name `source` and `where`
+// ("line 12") and, for a bad value, its column.
+void CheckPoseHeader(const std::vector<std::string>& cells, const std::string& source, const std::string& where);
+Pose ParsePoseRow(const std::vector<std::string>& cells, const std::string& source, const std::string& where);
 
 }  // namespace skyear

@@ -110,6 +110,10 @@ std::string SearchEventJson(const SearchEvent& e) {
       j = {{"type", "no_fix"}, {"t", e.t}, {"reason", e.position.reason}, {"rays_used", e.position.rays_used},
            {"rays_total", e.rays_total}};
       break;
+    case SearchEvent::Type::kNoPose:
+      j = {{"type", "no_pose"}, {"t", e.t}, {"from", e.from}, {"window_centre_s", e.window_centre_s},
+           {"poses_end_s", std::isfinite(e.poses_end_s) ? nlohmann::json(e.poses_end_s) : nlohmann::json(nullptr)}};
+      break;
   }
   return j.dump();
 }
@@ -150,6 +154,18 @@ SearchPipeline::SearchPipeline(ExportedModel& model, const ArrayConfig& array, c
 
 void SearchPipeline::AcceptWaveform(const float* interleaved, int64_t frames) {
   const int m = array_.num_mics();
+  const int64_t count = frames * m;
+  const int64_t first_bad = std::find_if(interleaved, interleaved + count, [](float v) { return !std::isfinite(v); }) - interleaved;
+  if (first_bad < count) {
+    if (non_finite_samples_ == 0)
+      spdlog::warn("run: non-finite input sample ({}) at {:.3f} s, channel {}; such samples are replaced by 0 and counted",
+                   interleaved[first_bad], static_cast<double>(ring_.end_sample() + first_bad / m) / array_.sample_rate,
+                   first_bad % m);
+    finite_.assign(interleaved, interleaved + count);
+    for (float& v : finite_)
+      if (!std::isfinite(v)) v = 0.0f, ++non_finite_samples_;
+    interleaved = finite_.data();
+  }
   // The ring buffer first: a trigger raised by this chunk may need its samples right away.
   // Chunks bigger than the ring buffer would overwrite windows before they are read.
   for (int64_t done = 0; done < frames; done += step_samples_) {
@@ -192,28 +208,28 @@ std::vector<SearchEvent> SearchPipeline::TakeEvents() {
 
 void SearchPipeline::RunSentinel() {
   while (sentinel_.IsReady()) {
-    const size_t before = sentinel_.windows().size();
+    std::vector<SentinelWindow> windows;
     std::vector<SentinelTrigger> triggers;
     {
       CpuClock clock(&compute_.sentinel_cpu_s);
-      triggers = sentinel_.Decode();
+      triggers = sentinel_.Decode(&windows);
     }
-    for (size_t w = before; w < sentinel_.windows().size(); ++w) {
+    for (const SentinelWindow& window : windows) {
       SearchEvent e;
       e.type = SearchEvent::Type::kWindow;
-      e.window = sentinel_.windows()[w];
+      e.window = window;
       e.t = e.window.end_s;
       const bool anomalous = e.window.score > sentinel_.threshold();  // the Sentinel's own rule
       const bool awake = e.window.end_s <= awake_until_s_ + 1e-9;
       bool triggering = false;
       for (const auto& t : triggers) triggering = triggering || t.t_trig == e.window.end_s;
+      // Only the windows a wake-up can still reach back to are kept: the history is bounded.
+      while (!recent_window_ends_s_.empty() && recent_window_ends_s_.front() < e.window.end_s - retro_s_ - 1e-9)
+        recent_window_ends_s_.pop_front();
       if (triggering) {
         // Wake up: the windows before it that the ring buffer still holds, then this one.
-        const auto& all = sentinel_.windows();
-        std::vector<double> retro;
-        for (size_t k = w; k-- > 0 && all[k].end_s >= e.window.end_s - retro_s_ - 1e-9;)
-          if (all[k].end_s > last_queued_s_ + 1e-9) retro.push_back(all[k].end_s);
-        for (size_t k = retro.size(); k-- > 0;) Queue(retro[k], "retro");
+        for (double end_s : recent_window_ends_s_)
+          if (end_s > last_queued_s_ + 1e-9) Queue(end_s, "retro");
         Queue(e.window.end_s, "trigger");
         awake_until_s_ = e.window.end_s + options_.awake_seconds;
       } else if (anomalous && observe_anomalous_) {
@@ -221,6 +237,7 @@ void SearchPipeline::RunSentinel() {
       } else if (awake) {
         Queue(e.window.end_s, "awake");
       }
+      recent_window_ends_s_.push_back(e.window.end_s);
       NoteWindow(e.window, !(anomalous || awake || triggering), triggering);
       events_.push_back(std::move(e));
     }
@@ -287,6 +304,22 @@ void SearchPipeline::RunResponder() {
       spdlog::warn("run: window ({}) at {:.2f} s not observed: no longer in the ring buffer", from, t);
       continue;
     }
+    if (!poses_.Covers(window.centre_s)) {
+      // A streamed pose log that lags the audio or has stopped: no pose, so no ray. Never a
+      // guessed position: the window is reported and skipped.
+      SearchEvent e;
+      e.type = SearchEvent::Type::kNoPose;
+      e.t = static_cast<double>(window.end_s);
+      e.from = from;
+      e.window_centre_s = window.centre_s;
+      e.poses_end_s = poses_.t_last();
+      if (no_pose_windows_++ == 0)
+        spdlog::warn("run: window ({}) at {:.2f} s not observed: the pose log {} has no pose at its centre {:.3f} s (last row "
+                     "at {:.3f} s); later such windows are reported as no_pose events",
+                     from, t, poses_.source(), window.centre_s, poses_.t_last());
+      events_.push_back(std::move(e));
+      continue;
+    }
     Observation o;
     {
       CpuClock clock(&compute_.responder_cpu_s);
@@ -322,7 +355,7 @@ void SearchPipeline::AlwaysOnResponder() {
     const int64_t trigger_sample = next_always_on_end_ - always_on_->WindowEnd(0);
     if (trigger_sample >= 0 && ring_.begin_sample() <= next_always_on_end_ - always_on_->history_samples()) {
       const double t = static_cast<double>(always_on_->Window(trigger_sample).centre_s);
-      if (t >= poses_.t_first() && t <= poses_.t_last()) {
+      if (poses_.Covers(t)) {
         CpuClock clock(&compute_.always_on_responder_cpu_s);
         always_on_->Observe(ring_, trigger_sample, poses_);
         ++compute_.always_on_observations;

@@ -71,7 +71,7 @@ struct SearchOptions {
 };
 
 struct SearchEvent {
-  enum class Type { kWindow, kTrigger, kDoa, kPosition, kNoFix };
+  enum class Type { kWindow, kTrigger, kDoa, kPosition, kNoFix, kNoPose };
   Type type = Type::kWindow;
   double t = 0;  // stream seconds at which the event is known
 
@@ -83,10 +83,14 @@ struct SearchEvent {
   std::string from;
   LocalizationResult position;     // kPosition, kNoFix (reason)
   int rays_total = 0;              // kPosition, kNoFix: observations so far (usable or not)
+  // kNoPose: a window the Responder would have observed, but the pose log has no pose at its
+  // centre (a streamed log that lags or stopped): no DoA, no ray. t is the window's end.
+  double window_centre_s = 0;
+  double poses_end_s = 0;          // the pose log's last row then (NaN if it has none)
 };
 
 // The event as one line of JSON (no newline), with a `type` of window, trigger, doa,
-// position or no_fix.
+// position, no_fix or no_pose.
 std::string SearchEventJson(const SearchEvent& event);
 
 struct SearchCompute {
@@ -111,6 +115,11 @@ class SearchPipeline {
   std::vector<SearchEvent> TakeEvents();
 
   const SearchCompute& compute() const { return compute_; }
+  // Input samples that were NaN or infinite, replaced by 0 (a logger or ADC glitch must not
+  // turn every later score and DoA into NaN); the first is logged with its time and channel.
+  int64_t non_finite_samples() const { return non_finite_samples_; }
+  // Windows not observed for want of a pose (kNoPose events).
+  int no_pose_windows() const { return no_pose_windows_; }
   double seconds_accepted() const { return static_cast<double>(ring_.end_sample()) / array_.sample_rate; }
   double threshold() const { return sentinel_.threshold(); }
   // How far before a trigger its retroactive observations reach (seconds of window end).
@@ -153,6 +162,7 @@ class SearchPipeline {
   int64_t step_samples_ = 1;   // the most AcceptWaveform writes between two Sentinel decisions
   double awake_until_s_ = -1;  // windows ending up to here are observed (awake)
   double last_queued_s_ = -1;  // end of the latest window queued for the Responder
+  std::deque<double> recent_window_ends_s_;  // the Sentinel's windows within retro_s_ of the latest
   // Queues the window ending at t for the Responder unless it is already.
   void Queue(double t, const char* from);
   std::vector<Observation> observations_;
@@ -160,6 +170,9 @@ class SearchPipeline {
   std::vector<SearchEvent> events_;
   int64_t next_always_on_end_ = 0;
   SearchCompute compute_;
+  std::vector<float> finite_;  // the chunk with non-finite samples replaced, when it has any
+  int64_t non_finite_samples_ = 0;
+  int no_pose_windows_ = 0;
 };
 
 }  // namespace skyear

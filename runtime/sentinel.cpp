@@ -53,7 +53,7 @@ void Sentinel::InputFinished() {
 
 bool Sentinel::IsReady() const { return next_window_ * hop_ + clip_ <= received_; }
 
-std::vector<SentinelTrigger> Sentinel::Decode() {
+std::vector<SentinelTrigger> Sentinel::Decode(std::vector<SentinelWindow>* scored) {
   std::vector<SentinelTrigger> triggers;
   const int F = frontend_.options().mel.n_mels, T = frontend_.options().n_frames;
   while (IsReady()) {
@@ -66,7 +66,7 @@ std::vector<SentinelTrigger> Sentinel::Decode() {
     w.end_s = static_cast<double>(start + clip_) / model_rate_;
     w.d_re = model_.Score(clip)[0].item<double>();
     w.score = adaptive_.Accept(w.d_re);
-    windows_.push_back(w);
+    if (scored) scored->push_back(w);
     recent_.push_back(w.score > threshold_);
     if (static_cast<int>(recent_.size()) > options_.confirm_n) recent_.erase(recent_.begin());
     const int above = static_cast<int>(std::count(recent_.begin(), recent_.end(), true));
@@ -93,7 +93,6 @@ void Sentinel::Reset() {
   buffer_start_ = received_ = next_window_ = 0;
   last_trigger_s_ = -1e300;
   recent_.clear();
-  windows_.clear();
   adaptive_.Reset();
 }
 

@@ -65,11 +65,15 @@ class Sentinel {
   // No more input: flushes the resampler so the last windows can be scored.
   void InputFinished();
   bool IsReady() const;
-  // Scores every window that is ready; returns the triggers they raised.
-  std::vector<SentinelTrigger> Decode();
+  // Scores every window that is ready; returns the triggers they raised and appends the
+  // scored windows to *scored when given. The Sentinel keeps no window history of its own
+  // (only the last confirm_n flags and the adaptive score's recent scores), so memory stays
+  // flat over an hour-long stream; a caller that wants the windows keeps them.
+  std::vector<SentinelTrigger> Decode(std::vector<SentinelWindow>* scored = nullptr);
   void Reset();
 
-  const std::vector<SentinelWindow>& windows() const { return windows_; }
+  // Windows scored since the stream began (Reset starts again at 0).
+  int64_t windows_scored() const { return next_window_; }
   double threshold() const { return threshold_; }
   const AdaptiveScoreOptions& adaptive() const { return adaptive_.options(); }
   int64_t hop_samples() const { return hop_; }
@@ -94,7 +98,6 @@ class Sentinel {
   int64_t next_window_ = 0;
   double last_trigger_s_ = -1e300;
   std::vector<bool> recent_;   // above-threshold flags of the last confirm_n windows
-  std::vector<SentinelWindow> windows_;
 };
 
 }  // namespace skyear

@@ -4,7 +4,8 @@
 # protocol (with and without a victim) -> log-Mel features (training mixes and one test
 # file) -> a tiny MAE trained on the synthetic desert mixes -> its calibrated threshold ->
 # an evaluation against the baselines on fresh test audio -> the exported TorchScript model ->
-# the streaming Sentinel on one mixed file, and prints what it made.
+# the streaming Sentinel on one mixed file -> a simulated flyover through `skyear run` and
+# the flight program `skyear-onboard` (poses streamed), and prints what it made.
 # Output: runs/demo/ (or the folder given as $1).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -54,6 +55,17 @@ run $skyear simulate-flight --config "$out/flight/flight.yaml" --manifest "$out/
 run $skyear run --model "$out/models/desert_tiny.pt" --array configs/arrays/circular7.yaml --config $cfg \
   --input "$out/flight/sim/array.wav" --poses "$out/flight/sim/poses.csv" --out "$out/flight/events.jsonl"
 run $skyear evaluate-flight --events "$out/flight/events.jsonl" --truth "$out/flight/sim/truth.json" --out "$out/flight/eval"
+# The flight program (runtime only) on the same flight, its poses streamed through a FIFO as
+# a flight controller would send them: the same events as skyear run's.
+rm -f "$out/flight/poses.fifo" && mkfifo "$out/flight/poses.fifo"
+cat "$out/flight/sim/poses.csv" > "$out/flight/poses.fifo" &
+run build/bin/skyear-onboard --log-level warn --model "$out/models/desert_tiny.pt" --array configs/arrays/circular7.yaml \
+  --config configs/onboard.yaml --input "$out/flight/sim/array.wav" --pose-stream "$out/flight/poses.fifo" \
+  --events "$out/flight/onboard_events.jsonl" > /dev/null
+grep -v '"type":"summary"' "$out/flight/events.jsonl" > "$out/flight/run_events.tmp"
+grep -v '"type":"summary"' "$out/flight/onboard_events.jsonl" | cmp -s - "$out/flight/run_events.tmp" \
+  || { echo "demo: skyear-onboard's events differ from skyear run's" >&2; exit 1; }
+rm -f "$out/flight/run_events.tmp" "$out/flight/poses.fifo"
 echo
 echo "demo: made under $out/"
 echo "  corpus/            synthetic corpus (WAV + manifest.csv), corpus_report.json"
@@ -65,5 +77,6 @@ echo "  eval/*/            results.csv, baselines.csv, summary.json, accuracy_vs
 echo "  models/*.pt        frozen TorchScript archive with skyear_meta.json (torch.jit.load in Python)"
 echo "  detect/*           the Sentinel on one mixed file: triggers and summary (JSON lines), score timeline"
 echo "  flight/            a simulated 3-hover flyover (sim/: array.wav, poses.csv, truth.json), skyear run's"
-echo "                     events.jsonl, and eval/: observations.csv, summary.json, flyover.png"
+echo "                     events.jsonl, and eval/: observations.csv, summary.json, flyover.png;"
+echo "                     onboard_events.jsonl: the same events from skyear-onboard with streamed poses"
 head -3 "$out/mix/desert_h5/labels.csv"

@@ -11,6 +11,7 @@ PACKAGES=(
   libspdlog-dev libfmt-dev libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev libfftw3-dev
   gnuplot-nox
+  libasound2-dev  # skyear-onboard --alsa: live capture from an ALSA device
   locales  # localedef: the comma-decimal locale the CSV tests read under
   python3-torch python3-torchaudio python3-h5py python3-numpy
 )

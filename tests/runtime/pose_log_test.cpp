@@ -1,6 +1,8 @@
 // Tests for runtime/pose_log: interpolation is exact on linear motion, angles unwrap
 // across +-pi, and every malformed log (header, column count, NaN, unsorted, too short)
-// or query outside the log is refused with the file and line or time named.
+// or query outside the log is refused with the file and line or time named. A streamed log
+// (rows appended as they arrive) interpolates as the loaded one, refuses rows going back in
+// time, has no pose inside a gap, and forgets old rows.
 #include "runtime/pose_log.h"
 
 #include <gtest/gtest.h>
@@ -214,6 +216,69 @@ TEST(PoseLogTest, PosesFromMemoryAreValidatedByIndex) {
   nan[1].pitch = std::nan("");
   ExpectThrowNaming<InputError>([&] { PoseLog::FromPoses(nan, "simulator"); }, {"poses[1]", "column 6 (pitch)"});
   ExpectThrowNaming<InputError>([&] { PoseLog::FromPoses({poses[0]}); }, {"at least 2"});
+}
+
+Pose MakePose(double t, double x, double yaw = 0) {
+  Pose p;
+  p.t = t;
+  p.position = {x, 2 * x, 5};
+  p.yaw = yaw;
+  return p;
+}
+
+TEST(PoseLogTest, AStreamedLogInterpolatesAsTheLoadedOne) {
+  std::vector<Pose> rows;
+  for (int i = 0; i <= 50; ++i) rows.push_back(MakePose(0.02 * i, 0.1 * i, std::remainder(3.0 + 0.05 * i, 2 * M_PI)));
+  const PoseLog whole = PoseLog::FromPoses(rows, "whole");
+  PoseLog streamed = PoseLog::Streamed("stream");
+  EXPECT_FALSE(streamed.Covers(0.0));
+  ExpectThrowNaming<InputError>([&] { streamed.At(0.0); }, {"stream", "0 row(s) so far"});
+  for (size_t i = 0; i < rows.size(); ++i) streamed.Append(rows[i], "line " + std::to_string(i + 2));
+  EXPECT_DOUBLE_EQ(streamed.hold_seconds(), whole.hold_seconds());
+  for (double t : {0.0, 0.013, 0.5, 0.777, 1.0, 1.03}) {
+    const Pose a = whole.At(t), b = streamed.At(t);
+    EXPECT_NEAR((a.position - b.position).norm(), 0, 1e-12) << t;
+    EXPECT_NEAR(a.yaw, b.yaw, 1e-12) << t;  // unwrapped across pi as the loaded log is
+  }
+}
+
+TEST(PoseLogTest, AStreamRowGoingBackInTimeIsRefusedAndTheLogIsUnchanged) {
+  PoseLog log = PoseLog::Streamed("fifo");
+  log.Append(MakePose(0, 0), "line 2");
+  log.Append(MakePose(0.1, 1), "line 3");
+  ExpectThrowNaming<InputError>([&] { log.Append(MakePose(0.05, 2), "line 4"); },
+                                {"pose log fifo: line 4", "does not come after the previous row's t = 0.1"});
+  ExpectThrowNaming<InputError>([&] { log.Append(MakePose(NAN, 2), "line 5"); }, {"line 5", "column 1 (t)"});
+  EXPECT_EQ(log.size(), 2u);
+  log.Append(MakePose(0.2, 2), "line 6");
+  EXPECT_NEAR(log.At(0.15).position.x(), 1.5, 1e-12);
+}
+
+TEST(PoseLogTest, AGapLongerThanTheLimitHasNoPose) {
+  PoseLog log = PoseLog::Streamed("fifo");
+  for (double t : {0.0, 0.1, 0.2, 3.0, 3.1}) log.Append(MakePose(t, t), "row");
+  EXPECT_TRUE(log.Covers(1.5));  // unlimited by default, as a log file
+  log.set_max_gap_seconds(1.0);
+  EXPECT_TRUE(log.Covers(0.15));
+  EXPECT_FALSE(log.Covers(1.5));
+  EXPECT_TRUE(log.Covers(3.05));
+  ExpectThrowNaming<InputError>([&] { log.At(1.5); }, {"no pose at t = 1.5", "gap between rows longer than 1 s"});
+}
+
+TEST(PoseLogTest, DroppingOldRowsKeepsTheRowBeforeTheCutAndMemoryFlat) {
+  PoseLog log = PoseLog::Streamed("fifo");
+  size_t most = 0;
+  for (int i = 0; i < 50 * 600; ++i) {  // ten minutes at 50 Hz
+    log.Append(MakePose(0.02 * i, 0.02 * i), "row");
+    if (i % 50 == 0) log.DropBefore(0.02 * i - 9.0);
+    most = std::max(most, log.size());
+  }
+  EXPECT_LE(most, 10u * 50u + 52u);
+  const double t = log.t_last() - 9.0;
+  EXPECT_LE(log.t_first(), t);
+  EXPECT_NEAR(log.At(t).position.x(), t, 1e-9);
+  log.DropBefore(1e9);
+  EXPECT_EQ(log.size(), 2u);  // never fewer than 2 rows
 }
 
 }  // namespace

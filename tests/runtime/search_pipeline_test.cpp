@@ -3,7 +3,8 @@
 // events as one chunk), every anomalous window (or, if asked, every trigger) gets a DoA,
 // cleared windows feed the Responder's noise estimate, rays give a position, and bad input
 // (a pose log shorter than the audio, unsorted or NaN poses, a channel count other than the
-// array's) fails naming the culprit, with no events file written.
+// array's) fails naming the culprit, with no events file written. A streamed pose log that
+// stops gives no_pose events, never a ray; NaN samples are replaced by 0 and counted.
 #include "runtime/search_pipeline.h"
 
 #include <gtest/gtest.h>
@@ -47,9 +48,12 @@ class SearchPipelineTest : public ::testing::Test {
 
   // All events of the flight's array.wav fed in chunks (chunk_seed 0: one chunk), as JSON lines.
   static std::vector<std::string> Events(const SearchOptions& options, uint64_t chunk_seed) {
+    return Events(options, chunk_seed, PoseLog::Load(flight_->flight_dir / "poses.csv"),
+                  ReadAudio(flight_->flight_dir / "array.wav"));
+  }
+  static std::vector<std::string> Events(const SearchOptions& options, uint64_t chunk_seed, const PoseLog& poses,
+                                         const AudioBuffer& audio) {
     const ArrayConfig array = LoadOptionsFile<ArrayConfig>(flight_->array_config);
-    const PoseLog poses = PoseLog::Load(flight_->flight_dir / "poses.csv");
-    const AudioBuffer audio = ReadAudio(flight_->flight_dir / "array.wav");
     SearchPipeline pipeline(*model_, array, poses, options);
     std::vector<std::string> lines;
     auto drain = [&] {
@@ -65,8 +69,12 @@ class SearchPipelineTest : public ::testing::Test {
     }
     pipeline.InputFinished();
     drain();
+    last_non_finite_ = pipeline.non_finite_samples();
+    last_no_pose_ = pipeline.no_pose_windows();
     return lines;
   }
+  static int64_t last_non_finite_;
+  static int last_no_pose_;
 
   static std::string Run(const std::string& args) {
     return test::SkyearBinary().string() + " --threads 1 --log-level warn run --model " + flight_->model.string() + " " + args;
@@ -79,6 +87,8 @@ class SearchPipelineTest : public ::testing::Test {
 test::TempDir* SearchPipelineTest::dir_ = nullptr;
 test::TinyFlight* SearchPipelineTest::flight_ = nullptr;
 ExportedModel* SearchPipelineTest::model_ = nullptr;
+int64_t SearchPipelineTest::last_non_finite_ = 0;
+int SearchPipelineTest::last_no_pose_ = 0;
 
 // Events compared as sets: where a DoA falls among the window events depends on when its
 // window arrived.
@@ -120,6 +130,52 @@ TEST_F(SearchPipelineTest, RandomChunksGiveTheEventsOfOneChunk) {
   // The same events with the same values; where a DoA falls among the window events depends
   // on when the post window arrived, so they are compared as sets.
   for (uint64_t seed : {1, 2, 3}) EXPECT_EQ(Sorted(Events(AlwaysTrigger(), seed)), Sorted(offline)) << "chunk seed " << seed;
+}
+
+// A streamed log whose rows stop at 3 s (a flight controller that went quiet): every window
+// the Responder would observe after that is a no_pose event, and no DoA or ray uses a pose
+// the log does not have.
+TEST_F(SearchPipelineTest, PosesThatStopGiveNoPoseEventsNeverARay) {
+  const PoseLog file = PoseLog::Load(flight_->flight_dir / "poses.csv");
+  PoseLog streamed = PoseLog::Streamed("stream");
+  for (const Pose& p : file.poses())
+    if (p.t <= 3.0) streamed.Append(p, "row");
+  const auto lines = Events(AlwaysTrigger(), 2, streamed, ReadAudio(flight_->flight_dir / "array.wav"));
+  const int no_pose = Count(lines, "no_pose");
+  EXPECT_GE(no_pose, 3);
+  EXPECT_EQ(no_pose, last_no_pose_);
+  int doas = 0;
+  for (const auto& l : lines) {
+    const auto j = nlohmann::json::parse(l);
+    if (j["type"] == "doa") {
+      ++doas;
+      EXPECT_LE(0.5 * (j["window_start_s"].get<double>() + j["window_end_s"].get<double>()), 3.0 + streamed.hold_seconds() + 1e-6);
+    }
+    if (j["type"] == "no_pose") {
+      EXPECT_GT(j["window_centre_s"].get<double>(), 3.0);
+      EXPECT_NEAR(j["poses_end_s"].get<double>(), streamed.t_last(), 1e-12);
+    }
+  }
+  EXPECT_GE(doas, 2);
+  // The windows before the stop are observed as with the whole log.
+  EXPECT_EQ(doas + no_pose, Count(Events(AlwaysTrigger(), 2), "doa"));
+}
+
+TEST_F(SearchPipelineTest, NonFiniteSamplesAreReplacedByZeroAndCounted) {
+  AudioBuffer audio = ReadAudio(flight_->flight_dir / "array.wav");
+  AudioBuffer zeroed = audio;
+  const PoseLog poses = PoseLog::Load(flight_->flight_dir / "poses.csv");
+  Rng rng(8);
+  for (int k = 0; k < 25; ++k) {
+    const size_t i = rng.Below(audio.samples.size());
+    audio.samples[i] = k % 2 ? NAN : -INFINITY;
+    zeroed.samples[i] = 0.0f;
+  }
+  const auto with_bad = Events(AlwaysTrigger(), 3, poses, audio);
+  EXPECT_EQ(last_non_finite_, 25);
+  EXPECT_EQ(with_bad, Events(AlwaysTrigger(), 3, poses, zeroed));
+  EXPECT_EQ(last_non_finite_, 0);
+  for (const auto& l : with_bad) EXPECT_EQ(l.find("null"), std::string::npos) << l;  // no NaN turned into JSON null
 }
 
 TEST_F(SearchPipelineTest, ObservingTriggersOnlyGivesOneDoaPerTrigger) {

@@ -64,19 +64,26 @@ class SentinelTest : public ::testing::Test {
     return x;
   }
 
-  static std::vector<double> Scores(Sentinel& s, int rate, const std::vector<float>& x, uint64_t chunk_seed) {
+  // Every window of the stream, as a caller collects them from Decode.
+  static std::vector<SentinelWindow> Windows(Sentinel& s, int rate, const std::vector<float>& x, uint64_t chunk_seed) {
     s.Reset();
+    std::vector<SentinelWindow> windows;
     Rng rng(chunk_seed);
     for (size_t i = 0; i < x.size();) {
       const size_t n = chunk_seed == 0 ? x.size() : std::min<size_t>(x.size() - i, 1 + rng.Below(9000));
       s.AcceptWaveform(rate, x.data() + i, static_cast<int64_t>(n));
-      if (rng.Below(2)) s.Decode();  // decode at random moments, or let windows pile up
+      if (rng.Below(2)) s.Decode(&windows);  // decode at random moments, or let windows pile up
       i += n;
     }
     s.InputFinished();
-    s.Decode();
+    s.Decode(&windows);
+    EXPECT_EQ(s.windows_scored(), static_cast<int64_t>(windows.size()));
+    return windows;
+  }
+
+  static std::vector<double> Scores(Sentinel& s, int rate, const std::vector<float>& x, uint64_t chunk_seed) {
     std::vector<double> out;
-    for (const auto& w : s.windows()) out.push_back(w.d_re);
+    for (const auto& w : Windows(s, rate, x, chunk_seed)) out.push_back(w.d_re);
     return out;
   }
 
@@ -153,9 +160,8 @@ TEST_F(SentinelTest, AnAdaptiveModelComparesItsThresholdWithTheCfarScore) {
   EXPECT_EQ(model_->metadata().adaptive.mode, "none");
   const auto x = Audio(16000, 30.0, 9);
   Sentinel s(cfar, SentinelOptions{});
-  const auto d_re = Scores(s, 16000, x, 5);
-  std::vector<double> score;
-  for (const auto& w : s.windows()) score.push_back(w.score);
+  std::vector<double> d_re, score;
+  for (const auto& w : Windows(s, 16000, x, 5)) d_re.push_back(w.d_re), score.push_back(w.score);
   EXPECT_EQ(score, AdaptScores({}, d_re, cfar.metadata().adaptive));
   const int warmup = cfar.metadata().adaptive.warmup_windows();
   ASSERT_GT(static_cast<int>(score.size()), warmup + 10);
