@@ -116,9 +116,10 @@ std::string MaeSource(const MaeOptions& o, const PatchGrid& g, const MaeSizes& s
       << "    x = torch.cat([cls, x], 1)\n";
   for (int i = 0; i < o.depth; ++i) src << "    x = self.enc" << i << ".forward(x)\n";
   src << "    return torch.layer_norm(x, [" << D << "], self.norm_weight, self.norm_bias, 1e-06, False)\n\n";
-  // Decoder: embed, append mask tokens, unshuffle, add position: [B, 1 + L, D] -> [B, N, P*P].
+  // Decoder: [bottleneck,] embed, append mask tokens, unshuffle, add position: [B, 1 + L, D] -> [B, N, P*P].
   src << "def decode(self, latent: Tensor, ids_restore: Tensor) -> Tensor:\n"
       << "    B = latent.size(0)\n"
+      << (o.latent_dim > 0 ? "    latent = torch.linear(latent, self.latent_weight, self.latent_bias)\n" : "")
       << "    x = torch.linear(latent, self.decoder_embed_weight, self.decoder_embed_bias)\n"
       << "    tokens = torch.cat([x[:, 1:, :], self.mask_token.expand(B, " << N - L << ", " << Dd << ")], 1)\n"
       << "    tokens = torch.gather(tokens, 1, ids_restore.unsqueeze(-1).expand(B, " << N << ", " << Dd << "))\n"
@@ -336,7 +337,13 @@ Mae::Mae(const MaeOptions& options, const PatchGrid& grid, double norm_mean, dou
                             MakeBlock("skyear.EncoderBlock" + std::to_string(i), D, options_.num_heads, sizes_.mlp_hidden, init));
   AddParam(module_, "norm_weight", torch::ones({D}));
   AddParam(module_, "norm_bias", torch::zeros({D}));
-  AddParam(module_, "decoder_embed_weight", init.Xavier(Dd, D));
+  // The bottleneck (latent_dim > 0) is a linear map: with decoder_embed it is a rank-latent_dim map.
+  const int latent = options_.latent_dim > 0 ? options_.latent_dim : D;
+  if (options_.latent_dim > 0) {
+    AddParam(module_, "latent_weight", init.Xavier(latent, D));
+    AddParam(module_, "latent_bias", torch::zeros({latent}));
+  }
+  AddParam(module_, "decoder_embed_weight", init.Xavier(Dd, latent));
   AddParam(module_, "decoder_embed_bias", torch::zeros({Dd}));
   AddParam(module_, "mask_token", init.Normal({1, 1, Dd}, 0.02));
   module_.register_buffer("decoder_pos_embed", SinCosPositionalEmbedding(Dd, grid.freq_patches, grid.time_patches));

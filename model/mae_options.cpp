@@ -13,6 +13,9 @@ void MaeOptions::Validate() const {
     throw ConfigError("model.embed_dim: expected a multiple of 4 (2-D sin-cos embedding), got " + std::to_string(embed_dim));
   if (decoder_embed_dim < 4 || decoder_embed_dim % 4 != 0)
     throw ConfigError("model.decoder_embed_dim: expected a multiple of 4, got " + std::to_string(decoder_embed_dim));
+  if (latent_dim < 0 || latent_dim > embed_dim)
+    throw ConfigError("model.latent_dim: expected 0 (no bottleneck) .. embed_dim " + std::to_string(embed_dim) + ", got " +
+                      std::to_string(latent_dim));
   if (num_heads < 1 || embed_dim % num_heads != 0)
     throw ConfigError("model.num_heads: " + std::to_string(num_heads) + " must divide embed_dim " + std::to_string(embed_dim));
   if (decoder_num_heads < 1 || decoder_embed_dim % decoder_num_heads != 0)

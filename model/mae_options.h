@@ -12,6 +12,12 @@ struct MaeOptions {
   int depth = 4;
   int num_heads = 3;
   int decoder_embed_dim = 128;
+  // A per-token bottleneck between encoder and decoder (0: none, the paper's MAE): each encoded
+  // token is projected to latent_dim numbers before the decoder embeds it. The decoder then sees
+  // only what a low-rank code of background-trained tokens can carry, so a sound the training
+  // noise never had (a cry in the visible patches) cannot be passed on to the masked ones, as
+  // the dense-AE baseline's 8-number bottleneck cannot pass it.
+  int latent_dim = 0;
   int decoder_depth = 2;
   int decoder_num_heads = 4;
   double mlp_ratio = 4.0;
@@ -64,6 +70,7 @@ struct MaeOptions {
     v("depth", depth);
     v("num_heads", num_heads);
     v("decoder_embed_dim", decoder_embed_dim);
+    v("latent_dim", latent_dim);
     v("decoder_depth", decoder_depth);
     v("decoder_num_heads", decoder_num_heads);
     v("mlp_ratio", mlp_ratio);

@@ -12,6 +12,7 @@
 #include <cmath>
 #include <functional>
 #include <locale>
+#include <map>
 #include <set>
 #include <sstream>
 #include <utility>
@@ -318,6 +319,28 @@ TEST(MaeTest, GradientsReachEveryParameter) {
     EXPECT_GT(p.value.grad().abs().sum().item<float>(), 0.0f) << p.name;
   }
   EXPECT_EQ(mae.DecayParameters().size() + mae.NoDecayParameters().size(), mae.module().parameters(true).size());
+}
+
+// model.latent_dim: every encoded token through a rank-k linear map before the decoder.
+TEST(MaeTest, ALatentBottleneckProjectsEveryTokenToLatentDimNumbers) {
+  MaeOptions o = Tiny(0.25);
+  o.latent_dim = 4;
+  Mae mae(o, kGrid, -30.0, 6.0, 6);
+  std::map<std::string, std::vector<int64_t>> shapes;
+  for (const auto& p : mae.module().named_parameters(true)) shapes[p.name] = p.value.sizes().vec();
+  EXPECT_EQ(shapes.at("latent_weight"), (std::vector<int64_t>{4, o.embed_dim}));
+  EXPECT_EQ(shapes.at("decoder_embed_weight"), (std::vector<int64_t>{o.decoder_embed_dim, 4}));
+  // Without it the decoder embeds the encoder's tokens directly, as the paper's MAE.
+  Mae plain(Tiny(0.25), kGrid, -30.0, 6.0, 6);
+  for (const auto& p : plain.module().named_parameters(true)) EXPECT_NE(p.name, "latent_weight");
+  mae.Loss(Images(2), torch::rand({2, 96})).backward();
+  for (const auto& p : mae.module().named_parameters(true)) ASSERT_TRUE(p.value.grad().defined()) << p.name;
+  // The decoder's input really is rank 4: its embedding of any token batch spans 4 dimensions.
+  const torch::Tensor map =
+      torch::mm(mae.module().attr("decoder_embed_weight").toTensor(), mae.module().attr("latent_weight").toTensor());
+  EXPECT_EQ(torch::linalg_matrix_rank(map.detach()).item<int64_t>(), 4);
+  o.latent_dim = o.embed_dim + 1;
+  test::ExpectThrowNaming<ConfigError>([&] { o.Validate(); }, {"model.latent_dim", "embed_dim 32"});
 }
 
 TEST(MaeTest, InitialisationIsSeededAndSaveLoadRoundTrips) {
