@@ -94,8 +94,10 @@ int Run(const OnboardArgs& a) {
 
   SearchPipeline pipeline(model, array, *poses, options);
   EventLog events(a.events);
-  spdlog::info("onboard: {} -> {}; model {} (scenario {}, D_th {:.4f}); array {} ({} mics at {} Hz); poses {}; search options {}",
-               source->Describe(), a.events, a.model, model.metadata().scenario, pipeline.threshold(), a.array, array.num_mics(),
+  spdlog::info("onboard: {} -> {}; model {} (scenario {}, D_th {:.4f}, exported by skyear {}, format {}); array {} ({} mics at "
+               "{} Hz); poses {}; search options {}",
+               source->Describe(), a.events, a.model, model.metadata().scenario, pipeline.threshold(),
+               model.metadata().toolkit_version, model.metadata().format_version, a.array, array.num_mics(),
                array.sample_rate, stream ? "streamed from " + a.pose_stream : "from " + a.poses,
                a.config.empty() ? "built-in defaults" : a.config);
 

@@ -34,6 +34,8 @@ skyear_fuzzer(manifest_fuzzer LIBS skyear_datasets)
 skyear_fuzzer(config_fuzzer LIBS skyear_datasets)
 skyear_fuzzer(audio_fuzzer LIBS skyear_audio)
 skyear_fuzzer(pose_log_fuzzer SOURCES ${SRC}/runtime/pose_log.cpp ${SRC}/runtime/doa.cpp LIBS skyear_audio Eigen3::Eigen)
+skyear_fuzzer(stream_input_fuzzer SOURCES ${SRC}/runtime/pose_stream.cpp ${SRC}/runtime/pose_log.cpp ${SRC}/runtime/doa.cpp
+              ${SRC}/runtime/audio_source.cpp LIBS skyear_audio Eigen3::Eigen)
 skyear_fuzzer(export_metadata_fuzzer SOURCES ${SRC}/runtime/export_metadata.cpp ${SRC}/runtime/adaptive_score.cpp
               LIBS skyear_frontend)
 skyear_fuzzer(flight_evaluation_fuzzer SOURCES ${SRC}/evaluation/flight_evaluation.cpp LIBS Eigen3::Eigen)
