@@ -114,9 +114,10 @@ void PoseLog::DropBefore(double t) {
   const auto after = std::upper_bound(poses_.begin(), poses_.end(), t, [](double v, const Pose& p) { return v < p.t; });
   ptrdiff_t drop = (after - poses_.begin()) - 1;  // keep the row before t
   drop = std::min<ptrdiff_t>(drop, static_cast<ptrdiff_t>(poses_.size()) - 2);
-  if (drop <= 0) return;
-  // Erasing from the front of a vector is linear in what remains; a streamed log drops in
-  // batches of a second or more of rows, so that stays cheap.
+  // Erasing from the front of a vector moves what remains, so rows go in batches: at least 256
+  // and at least half the log (a stream that sent its rows far ahead of the audio), which
+  // keeps the cost per row constant and the log within twice what the windows need.
+  if (drop < std::max<ptrdiff_t>(256, static_cast<ptrdiff_t>(poses_.size()) / 2)) return;
   poses_.erase(poses_.begin(), poses_.begin() + drop);
   unwrapped_angles_.erase(unwrapped_angles_.begin(), unwrapped_angles_.begin() + drop);
 }

@@ -48,8 +48,9 @@ class PoseLog {
   // value that is not finite or a t that does not come after the last row's (a stream going
   // back in time); the log is unchanged then.
   void Append(const Pose& pose, const std::string& row);
-  // Forgets the rows before t, keeping the last row before it so that t stays covered, and
-  // at least 2 rows. Memory then stays flat over a streamed flight.
+  // Forgets the rows before t (in batches of at least 256 rows and half the log), keeping the
+  // last row before it so that t stays covered, and at least 2 rows. Memory then stays flat
+  // over a streamed flight.
   void DropBefore(double t);
   // Whether At(t) has a pose (within hold_seconds() of the rows; false with fewer than 2,
   // and false inside a gap between rows longer than max_gap_seconds()).

@@ -273,10 +273,11 @@ TEST(PoseLogTest, DroppingOldRowsKeepsTheRowBeforeTheCutAndMemoryFlat) {
     if (i % 50 == 0) log.DropBefore(0.02 * i - 9.0);
     most = std::max(most, log.size());
   }
-  EXPECT_LE(most, 10u * 50u + 52u);
+  EXPECT_LE(most, 2u * (9u * 50u + 2u) + 256u);  // in batches: within twice what is needed, plus one batch
   const double t = log.t_last() - 9.0;
   EXPECT_LE(log.t_first(), t);
   EXPECT_NEAR(log.At(t).position.x(), t, 1e-9);
+  for (int i = 0; i < 1000; ++i) log.Append(MakePose(log.t_last() + 0.02, 0), "row");
   log.DropBefore(1e9);
   EXPECT_EQ(log.size(), 2u);  // never fewer than 2 rows
 }
