@@ -20,6 +20,7 @@
 #include "audio/array.h"
 #include "core/allocator.h"
 #include "core/error.h"
+#include "core/files.h"
 #include "core/logging.h"
 #include "core/options.h"
 #include "core/resources.h"
@@ -92,6 +93,9 @@ int Run(const OnboardArgs& a) {
     stream = std::make_unique<PoseStream>(a.pose_stream);
   }
 
+  // The events file is created (truncated) at once: never over one of the inputs.
+  for (const std::string& in : {a.model, a.array, a.config, a.input, a.poses, a.pose_stream})
+    if (!in.empty()) RefuseOutputOverInput(in, a.events);
   SearchPipeline pipeline(model, array, *poses, options);
   EventLog events(a.events);
   spdlog::info("onboard: {} -> {}; model {} (scenario {}, D_th {:.4f}, exported by skyear {}, format {}); array {} ({} mics at "

@@ -52,11 +52,12 @@ trajectory:
   hover_seconds: 2
 EOF_FLIGHT
 run $skyear simulate-flight --config "$out/flight/flight.yaml" --manifest "$out/corpus/manifest.csv" --out "$out/flight/sim"
-run $skyear run --model "$out/models/desert_tiny.pt" --array configs/arrays/circular7.yaml --config $cfg \
+run $skyear --threads 1 run --model "$out/models/desert_tiny.pt" --array configs/arrays/circular7.yaml --config $cfg \
   --input "$out/flight/sim/array.wav" --poses "$out/flight/sim/poses.csv" --out "$out/flight/events.jsonl"
 run $skyear evaluate-flight --events "$out/flight/events.jsonl" --truth "$out/flight/sim/truth.json" --out "$out/flight/eval"
 # The flight program (runtime only) on the same flight, its poses streamed through a FIFO as
-# a flight controller would send them: the same events as skyear run's.
+# a flight controller would send them: the same events as skyear run's (both on one thread,
+# as the flight computer runs them: LibTorch's sums differ in the last bits with the thread count).
 rm -f "$out/flight/poses.fifo" && mkfifo "$out/flight/poses.fifo"
 cat "$out/flight/sim/poses.csv" > "$out/flight/poses.fifo" &
 run build/bin/skyear-onboard --log-level warn --model "$out/models/desert_tiny.pt" --array configs/arrays/circular7.yaml \

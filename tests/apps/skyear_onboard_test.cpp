@@ -217,6 +217,14 @@ TEST_F(SkyearOnboardTest, BadInputAtTheBoundaryIsNamedAndCounted) {
       EXPECT_FALSE(centre > 2.0 + 0.05 && centre < 4.0 - 0.05) << "a DoA inside the pose gap: " << l;
     }
   }
+  {  // an events file over an input: refused before anything is written
+    test::WriteBytes(Out("poses_copy.csv"), ReadTextFile(Poses()));
+    const auto r = test::RunCommand(Onboard("--input " + Wav().string() + " --poses " + Out("poses_copy.csv").string() +
+                                            " --events " + Out("poses_copy.csv").string()));
+    EXPECT_EQ(r.exit_code, 1) << r.output;
+    EXPECT_NE(r.output.find("is the input"), std::string::npos) << r.output;
+    EXPECT_EQ(ReadTextFile(Out("poses_copy.csv")), ReadTextFile(Poses()));
+  }
   {  // usage: no audio source, two pose sources
     const auto r = test::RunCommand(Onboard("--poses " + Poses().string() + " --pose-stream x --events " + Out("u.jsonl").string()));
     EXPECT_EQ(r.exit_code, 2) << r.output;
