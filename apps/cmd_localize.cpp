@@ -71,18 +71,12 @@ void RunSearch(const RunArgs& a, const GlobalOptions& g) {
   AtomicFile file(a.out);
   std::ofstream out(file.temp_path());
   if (!out) throw OutputError(a.out + ": cannot write " + file.temp_path().string());
-  int triggers = 0, doas = 0, usable = 0, fixes = 0;
-  std::string last_position;
+  SearchEventCounts counts;
   auto drain = [&] {
     for (const auto& e : pipeline.TakeEvents()) {
       const std::string line = SearchEventJson(e);
       out << line << "\n";
-      switch (e.type) {
-        case SearchEvent::Type::kTrigger: ++triggers; break;
-        case SearchEvent::Type::kDoa: ++doas, usable += e.observation.usable ? 1 : 0; break;
-        case SearchEvent::Type::kPosition: ++fixes, last_position = line; break;
-        default: break;
-      }
+      counts.Add(e, line);
       if (e.type != SearchEvent::Type::kWindow) spdlog::debug("run: {}", line);
     }
   };
@@ -114,10 +108,10 @@ void RunSearch(const RunArgs& a, const GlobalOptions& g) {
                       {"config", a.config.empty() ? "built-in defaults" : a.config},
                       {"options", OptionsToString(options)},
                       {"audio_seconds", duration},
-                      {"triggers", triggers},
-                      {"doas", doas},
-                      {"usable_doas", usable},
-                      {"positions", fixes},
+                      {"triggers", counts.triggers},
+                      {"doas", counts.doas},
+                      {"usable_doas", counts.usable_doas},
+                      {"positions", counts.positions},
                       {"cpu_s_per_flight_s",
                        {{"sentinel", sentinel_per_s},
                         {"responder_observations", c.responder_cpu_s / duration},
@@ -127,7 +121,7 @@ void RunSearch(const RunArgs& a, const GlobalOptions& g) {
                         {"always_on_responder", always_on_per_s},
                         {"always_on_observations", c.always_on_observations}}},
                       {"peak_rss_mib", PeakRssMib()}};
-  if (!last_position.empty()) s["final_position"] = nlohmann::json::parse(last_position);
+  if (!counts.last_position.empty()) s["final_position"] = nlohmann::json::parse(counts.last_position);
   out << s.dump() << "\n";
   out.close();
   if (!out) throw OutputError(a.out + ": write failed");
@@ -136,9 +130,9 @@ void RunSearch(const RunArgs& a, const GlobalOptions& g) {
               "%d position fixes -> %s\n",
               a.input.c_str(), duration, array.num_mics(), array.sample_rate, a.model.c_str(),
               model.metadata().scenario.c_str(), pipeline.threshold(), a.config.empty() ? "default options" : a.config.c_str(),
-              triggers, doas, usable, fixes, a.out.c_str());
-  if (!last_position.empty()) {
-    const auto p = nlohmann::json::parse(last_position);
+              counts.triggers, counts.doas, counts.usable_doas, counts.positions, a.out.c_str());
+  if (!counts.last_position.empty()) {
+    const auto p = nlohmann::json::parse(counts.last_position);
     std::printf("run: final position (%.2f, %.2f, %.2f) m from %d rays, 95%% ellipsoid semi-axes %.2f / %.2f / %.2f m\n",
                 p["x"].get<double>(), p["y"].get<double>(), p["z"].get<double>(), p["rays_used"].get<int>(),
                 p["ellipsoid95_semi_axes_m"][0].get<double>(), p["ellipsoid95_semi_axes_m"][1].get<double>(),

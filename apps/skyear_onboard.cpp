@@ -105,19 +105,12 @@ int Run(const OnboardArgs& a) {
                array.sample_rate, stream ? "streamed from " + a.pose_stream : "from " + a.poses,
                a.config.empty() ? "built-in defaults" : a.config);
 
-  int triggers = 0, doas = 0, usable = 0, fixes = 0, no_pose = 0;
-  nlohmann::json last_position;
+  SearchEventCounts counts;
   auto drain = [&] {
     for (const auto& e : pipeline.TakeEvents()) {
       const std::string line = SearchEventJson(e);
       events.Write(line);
-      switch (e.type) {
-        case SearchEvent::Type::kTrigger: ++triggers; break;
-        case SearchEvent::Type::kDoa: ++doas, usable += e.observation.usable ? 1 : 0; break;
-        case SearchEvent::Type::kPosition: ++fixes, last_position = nlohmann::json::parse(line); break;
-        case SearchEvent::Type::kNoPose: ++no_pose; break;
-        default: break;
-      }
+      counts.Add(e, line);
       if (e.type == SearchEvent::Type::kTrigger || e.type == SearchEvent::Type::kPosition) spdlog::info("onboard: {}", line);
     }
   };
@@ -168,7 +161,7 @@ int Run(const OnboardArgs& a) {
       const double cpu = ProcessCpuSeconds() - cpu0;
       spdlog::info("onboard: {:.0f} s of audio, {} events ({} triggers, {} DoAs, {} fixes), {:.4f} CPU s per flight s, "
                    "peak RSS {:.0f} MiB",
-                   t_end, events.lines(), triggers, doas, fixes, cpu / t_end, PeakRssMib());
+                   t_end, events.lines(), counts.triggers, counts.doas, counts.positions, cpu / t_end, PeakRssMib());
       next_status_s += a.status_seconds;
     }
   }
@@ -188,11 +181,11 @@ int Run(const OnboardArgs& a) {
                       {"config", a.config.empty() ? "built-in defaults" : a.config},
                       {"options", OptionsToString(options)},
                       {"audio_seconds", seconds},
-                      {"triggers", triggers},
-                      {"doas", doas},
-                      {"usable_doas", usable},
-                      {"positions", fixes},
-                      {"no_pose_windows", no_pose},
+                      {"triggers", counts.triggers},
+                      {"doas", counts.doas},
+                      {"usable_doas", counts.usable_doas},
+                      {"positions", counts.positions},
+                      {"no_pose_windows", counts.no_pose},
                       {"non_finite_samples", pipeline.non_finite_samples()},
                       {"truncated_bytes", source->truncated_bytes()},
                       {"lost_frames", source->lost_frames()},
@@ -205,7 +198,7 @@ int Run(const OnboardArgs& a) {
                         {"process", seconds > 0 ? cpu / seconds : 0.0}}},
                       {"wall_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count()},
                       {"peak_rss_mib", PeakRssMib()}};
-  if (!last_position.is_null()) s["final_position"] = last_position;
+  if (!counts.last_position.empty()) s["final_position"] = nlohmann::json::parse(counts.last_position);
   events.Write(s.dump());
   events.Sync();
   std::cout << s.dump() << "\n";

@@ -118,6 +118,16 @@ std::string SearchEventJson(const SearchEvent& e) {
   return j.dump();
 }
 
+void SearchEventCounts::Add(const SearchEvent& event, const std::string& json) {
+  switch (event.type) {
+    case SearchEvent::Type::kTrigger: ++triggers; break;
+    case SearchEvent::Type::kDoa: ++doas, usable_doas += event.observation.usable ? 1 : 0; break;
+    case SearchEvent::Type::kPosition: ++positions, last_position = json; break;
+    case SearchEvent::Type::kNoPose: ++no_pose; break;
+    default: break;
+  }
+}
+
 SearchPipeline::SearchPipeline(ExportedModel& model, const ArrayConfig& array, const PoseLog& poses,
                                const SearchOptions& options)
     : array_(array),

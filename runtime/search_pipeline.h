@@ -93,6 +93,14 @@ struct SearchEvent {
 // position, no_fix or no_pose.
 std::string SearchEventJson(const SearchEvent& event);
 
+// What a run's summary counts of its events (skyear run, skyear-onboard).
+struct SearchEventCounts {
+  int triggers = 0, doas = 0, usable_doas = 0, positions = 0, no_pose = 0;
+  std::string last_position;  // the latest position event as JSON (empty before the first fix)
+  // `json` is SearchEventJson(event).
+  void Add(const SearchEvent& event, const std::string& json);
+};
+
 struct SearchCompute {
   double sentinel_cpu_s = 0, responder_cpu_s = 0, localizer_cpu_s = 0;
   double background_cpu_s = 0;  // the Responder's noise estimate from cleared windows
