@@ -195,13 +195,14 @@ Pose PoseLog::At(double t) const {
   if (poses_.size() < 2)
     throw InputError("pose log " + source_ + ": no pose at t = " + Seconds(t) + " s: " + std::to_string(poses_.size()) +
                      " row(s) so far, 2 are needed to interpolate");
-  if (!Covers(t) && std::isfinite(t) && t > t_first() && t < t_last())
-    throw InputError("pose log " + source_ + ": no pose at t = " + Seconds(t) + " s: it falls in a gap between rows longer than " +
-                     Seconds(max_gap_seconds_) + " s");
-  if (!Covers(t))
+  if (!Covers(t)) {
+    if (std::isfinite(t) && t > t_first() && t < t_last())
+      throw InputError("pose log " + source_ + ": no pose at t = " + Seconds(t) + " s: it falls in a gap between rows longer than " +
+                       Seconds(max_gap_seconds_) + " s");
     throw InputError("pose log " + source_ + ": no pose at t = " + Seconds(t) + " s: the log covers [" +
                      Seconds(t_first()) + ", " + Seconds(t_last()) + "] s, and an end pose is held for " +
                      Seconds(hold_seconds_) + " s at most");
+  }
   const double asked = t;
   t = std::clamp(t, t_first(), t_last());
   // i0 and i1 bracket t; t = t_last falls in the last interval, at its end.
