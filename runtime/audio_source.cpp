@@ -128,17 +128,23 @@ class AlsaSource : public AudioSource {
     samples_.resize(static_cast<size_t>(frames) * channels_);
     int64_t done = 0;
     while (done < frames) {
+      if (silence_due_ > 0) {  // what an overrun lost comes first, in its place in time
+        const int64_t fill = std::min<int64_t>(silence_due_, frames - done);
+        std::fill(samples_.begin() + done * channels_, samples_.begin() + (done + fill) * channels_, 0);
+        done += fill;
+        silence_due_ -= fill;
+        continue;
+      }
       const snd_pcm_sframes_t got = snd_pcm_readi(pcm_, samples_.data() + done * channels_, frames - done);
       if (got == -EPIPE) {
         // Overrun: the device's buffer filled while the chain was busy. ALSA does not say how
-        // much was lost; its delay after recovery is the best estimate. Silence keeps the time.
+        // much was lost; the buffer's 0.5 s is what it held, so that much silence, spread over
+        // this and the next reads, keeps the stream's clock near the pose clock.
         snd_pcm_prepare(pcm_);
         const int64_t lost = std::max<int64_t>(1, rate_ / 2);
         lost_ += lost;
+        silence_due_ += lost;
         spdlog::warn("ALSA {}: capture overrun (the chain fell behind); about {} frames lost, replaced by silence", device_, lost);
-        const int64_t fill = std::min<int64_t>(lost, frames - done);
-        std::fill(samples_.begin() + done * channels_, samples_.begin() + (done + fill) * channels_, 0);
-        done += fill;
         continue;
       }
       if (got == -EINTR || got == -EAGAIN) continue;
@@ -155,7 +161,8 @@ class AlsaSource : public AudioSource {
   int rate_, channels_;
   snd_pcm_t* pcm_ = nullptr;
   std::vector<int16_t> samples_;
-  int64_t lost_ = 0;
+  int64_t lost_ = 0;          // frames counted lost (lost_frames())
+  int64_t silence_due_ = 0;   // of those, frames of silence not yet handed out
 };
 #endif
 
