@@ -1,20 +1,27 @@
 #!/usr/bin/env python3
-"""Sentinel cost per 0.96 s clip, Sky-Ear vs Python eager PyTorch + torchaudio, side by side.
+"""Sentinel cost per 0.96 s clip, Sky-Ear fp32 and bf16 vs Python with the same archive, side by side.
 
     /usr/bin/python3 bench/compare_sentinel.py --model models/desert_small_rho0.1.pt \
-        [--bench build/bin/sentinel_bench] [--repeats 3]
+        [--bench build/bin/sentinel_bench] [--repeats 3] [--eval NAME=runs/eval_dir ...]
 
-Both score one clip on one thread, frontend included, with the exported model's architecture
-(`small` preset sizes from configs/model/, the model's masking ratio and score mode): Sky-Ear's
-C++ log-Mel + the frozen TorchScript archive (Google Benchmark BM_SentinelClip), and
-torchaudio MelSpectrogram + AmplitudeToDB followed by the eager PyTorch MAE of
-bench/train_peer.py over the same number of score passes (complementary: ceil(N / masked);
-fixed: 1) and the top-K mean. Runs alternate; medians are reported with the ratio.
+Every row scores one clip on one thread, frontend included, in its own process:
+  skyear        Sky-Ear's C++ log-Mel + the frozen TorchScript archive (Google Benchmark
+                BM_SentinelClip) at the precision the archive was calibrated in (bf16 on a CPU with
+                bf16 matrix products, runtime/score_precision.h), and again with SKYEAR_CPU_BF16=0
+                (the fp32 path a CPU without bf16 takes);
+  archive       Python: torchaudio MelSpectrogram + AmplitudeToDB, then the same archive through
+                torch.jit.load, in fp32 and under torch.cpu.amp.autocast(bfloat16);
+  eager         Python: the eager PyTorch MAE of bench/train_peer.py with the archive's sizes over
+                the same number of score passes (complementary: ceil(N / masked); fixed: 1), fp32.
+Runs alternate; medians are reported with each row's ratio to Sky-Ear's default, and CPU
+seconds per audio second at the model's hop (0.5 s unless --hop). --eval NAME=DIR adds the
+window AUC per SNR of `skyear evaluate --snr-db` runs (DIR/summary.json) so the speed-up is
+read beside the accuracy of the same numerics.
 
 Memory allocation matters on this machine type: with glibc's defaults every multi-megabyte
 activation is mmap-ed, faulted in and unmapped again. `skyear` tunes glibc at start-up
-(core/allocator.h); the Python peer is measured both as a user runs it (glibc defaults) and
-with the same tuning through glibc's environment variables, each in its own process.
+(core/allocator.h); the Python rows run with the same tuning through glibc's environment
+variables.
 """
 import argparse
 import json
@@ -91,9 +98,39 @@ def python_ms_per_clip(meta, preset, seconds=3.0):
     return (time.perf_counter() - t0) / n * 1e3, passes
 
 
-def skyear_ms_per_clip(bench, model):
+def archive_ms_per_clip(model, meta, bf16, seconds=3.0):
+    archive = torch.jit.load(model)
+    f = meta["frontend"]
+    mel = torchaudio.transforms.MelSpectrogram(sample_rate=f["sample_rate"], n_fft=f["n_fft"], win_length=f["win_length"],
+                                               hop_length=f["hop_length"], n_mels=f["n_mels"], power=f["power"],
+                                               center=f["center"], pad_mode=f["pad_mode"], mel_scale=f["mel_scale"])
+    db = torchaudio.transforms.AmplitudeToDB("power", top_db=None)
+    wave = torch.randn(meta["clip_samples"]) * 0.05
+
+    def score():
+        x = db(mel(wave))[:, :f["n_frames"]].unsqueeze(0)
+        if bf16:
+            with torch.cpu.amp.autocast(dtype=torch.bfloat16):
+                return archive(x)
+        return archive(x)
+
+    with torch.inference_mode():
+        for _ in range(20):
+            score()
+        n, t0 = 0, time.perf_counter()
+        while time.perf_counter() - t0 < seconds:
+            score()
+            n += 1
+    return (time.perf_counter() - t0) / n * 1e3
+
+
+def skyear_ms_per_clip(bench, model, fp32):
+    env = dict(os.environ, SKYEAR_BENCH_MODEL=model)
+    env.pop("SKYEAR_CPU_BF16", None)
+    if fp32:
+        env["SKYEAR_CPU_BF16"] = "0"
     out = subprocess.run([bench, "--benchmark_format=json", "--benchmark_min_time=3", "--benchmark_filter=BM_SentinelClip$"],
-                         check=True, capture_output=True, text=True, env=dict(os.environ, SKYEAR_BENCH_MODEL=model)).stdout
+                         check=True, capture_output=True, text=True, env=env).stdout
     return json.loads(out)["benchmarks"][0]["cpu_time"]
 
 
@@ -101,25 +138,34 @@ def skyear_ms_per_clip(bench, model):
 TUNED_MALLOC = {"MALLOC_MMAP_THRESHOLD_": str(32 * 1024 * 1024), "MALLOC_TRIM_THRESHOLD_": str(1024 * 1024 * 1024)}
 
 
-def python_ms_in_process(args, tuned):
-    """The peer in a fresh interpreter, so that glibc reads the environment it starts with."""
-    env = {k: v for k, v in os.environ.items() if k not in TUNED_MALLOC}
-    if tuned:
-        env.update(TUNED_MALLOC)
+def python_ms_in_process(args, row):
+    """A Python row in a fresh interpreter, so that glibc reads the environment it starts with."""
+    env = dict(os.environ, **TUNED_MALLOC)
     out = subprocess.run([sys.executable, os.path.abspath(__file__), "--model", args.model, "--preset", args.preset,
-                          "--peer-only"], check=True, capture_output=True, text=True, env=env).stdout
+                          "--peer-only", row], check=True, capture_output=True, text=True, env=env).stdout
     ms, passes = out.split()
     return float(ms), int(passes)
 
 
+def window_aucs(spec):
+    name, path = spec.split("=", 1)
+    summary = json.load(open(os.path.join(path, "summary.json")))
+    for m in summary.get("models", []):
+        if m.get("detector") == "mae" and m.get("auc_by_snr"):
+            return name, {f"{r['snr_db']:g}": r["auc"] for r in m["auc_by_snr"]}, m.get("precision", "fp32")
+    raise SystemExit(f"{path}/summary.json: no MAE row with auc_by_snr (run skyear evaluate --snr-db)")
+
+
 def main():
     here = os.path.dirname(os.path.abspath(__file__))
-    a = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    a = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     a.add_argument("--model", required=True)
     a.add_argument("--bench", default=os.path.join(here, "..", "build", "bin", "sentinel_bench"))
     a.add_argument("--preset", default=os.path.join(here, "..", "configs", "model", "small.yaml"))
     a.add_argument("--repeats", type=int, default=3)
-    a.add_argument("--peer-only", action="store_true", help=argparse.SUPPRESS)
+    a.add_argument("--hop", type=float, default=0.5, help="seconds between clips, for CPU s per audio s")
+    a.add_argument("--eval", action="append", default=[], help="NAME=DIR of a `skyear evaluate --snr-db` run")
+    a.add_argument("--peer-only", choices=["eager", "archive-fp32", "archive-bf16"], help=argparse.SUPPRESS)
     args = a.parse_args()
     torch.set_num_threads(1)
     files = {"skyear_meta.json": ""}
@@ -127,22 +173,39 @@ def main():
     meta = json.loads(files["skyear_meta.json"])
     preset = read_preset(args.preset)
     if args.peer_only:
-        ms, passes = python_ms_per_clip(meta, preset)
-        print(ms, passes)
+        if args.peer_only == "eager":
+            print(*python_ms_per_clip(meta, preset))
+        else:
+            print(archive_ms_per_clip(args.model, meta, args.peer_only == "archive-bf16"), 0)
         return
-    ours, default, tuned = [], [], []
+    precision = meta.get("score_precision", "fp32")
+    rows = {f"skyear ({precision} as calibrated, this CPU)": [], "skyear fp32 (SKYEAR_CPU_BF16=0)": [],
+            "python archive fp32": [], "python archive bf16 autocast": [], "python eager fp32": []}
+    names = list(rows)
+    passes = 0
     for _ in range(args.repeats):
-        ours.append(skyear_ms_per_clip(args.bench, args.model))
-        ms, passes = python_ms_in_process(args, tuned=False)
-        default.append(ms)
-        tuned.append(python_ms_in_process(args, tuned=True)[0])
-    o, d, t = statistics.median(ours), statistics.median(default), statistics.median(tuned)
+        rows[names[0]].append(skyear_ms_per_clip(args.bench, args.model, fp32=False))
+        rows[names[1]].append(skyear_ms_per_clip(args.bench, args.model, fp32=True))
+        rows[names[2]].append(python_ms_in_process(args, "archive-fp32")[0])
+        rows[names[3]].append(python_ms_in_process(args, "archive-bf16")[0])
+        ms, passes = python_ms_in_process(args, "eager")
+        rows[names[4]].append(ms)
+    med = {k: statistics.median(v) for k, v in rows.items()}
+    ref = med[names[0]]
     print(f"sentinel per 0.96 s clip, 1 thread, frontend included; model {args.model} ({meta['scenario']}, "
-          f"rho {meta['mask_ratio']}, {meta['score_mode']} x {passes} passes, {meta['score_space']} space, preset "
-          f"{os.path.basename(args.preset)}); peer torch {torch.__version__} eager + torchaudio {torchaudio.__version__}; "
-          f"median of {args.repeats} alternating runs")
-    print(f"skyear {o:.2f} ms/clip; python {d:.2f} ms/clip with glibc defaults: {d / o:.2f}x; "
-          f"python {t:.2f} ms/clip with skyear's glibc tuning: {t / o:.2f}x")
+          f"rho {meta['mask_ratio']} scored at {meta.get('score_mask_ratio', meta['mask_ratio'])}, {meta['score_mode']} "
+          f"x {passes} passes, {meta['score_space']} space, {meta.get('score_norm', 'raw')} norm, calibrated in {precision}); "
+          f"peer torch {torch.__version__} + torchaudio {torchaudio.__version__}; median of {args.repeats} alternating runs; "
+          f"CPU s per audio s at hop {args.hop} s")
+    print("| row | ms per clip | CPU s per audio s | clips/s | time / skyear default |")
+    print("| --- | --- | --- | --- | --- |")
+    for k in names:
+        print(f"| {k} | {med[k]:.2f} | {med[k] / 1e3 / args.hop:.4f} | {1e3 / med[k]:.0f} | {med[k] / ref:.2f}x |")
+    for spec in args.eval:
+        name, aucs, prec = window_aucs(spec)
+        keys = sorted(aucs, key=float)
+        print(f"window AUC, {name} (scored in {prec}): " + " / ".join(f"{float(aucs[k]):.3f}" for k in keys) +
+              " at SNR " + " / ".join(keys) + " dB")
 
 
 if __name__ == "__main__":

@@ -33,6 +33,10 @@ struct CalibrateOptions {
   // barely sees: on the Bebop split the dense AE's AUC led the MAE's by 0.03 and its SNR90 by
   // 14 dB (docs/results: "Choosing by the operating point").
   std::string choose_by = "operating-point";
+  // Cost-aware choice: among the candidates within this much of the best's choose_by
+  // criterion (balanced accuracy or window AUC), the one with the cheapest score passes
+  // (GFLOP per window, calibrate/scoring_cost.h); 0: the best, whatever it costs.
+  double cost_tolerance = 0.0;
   // Candidate scorings (every shape x ratio x mode x space x norm x adaptive score).
   std::vector<std::string> score_modes = {"complementary", "fixed"};
   std::vector<std::string> score_spaces = {"normalized", "input"};
@@ -64,7 +68,14 @@ struct CalibrateOptions {
   // of the last n, as the Sentinel's confirmation, so D_th is set on what it will compare.
   std::vector<std::string> confirm = {"1/1"};
   int64_t seed = 0;
-  int batch_size = 64;               // windows per MAE call
+  // Windows per MAE call. Small on purpose: 64 windows x 10 score passes made activations of
+  // ~115 MB, above glibc's mmap threshold (core/allocator.h), so every call faulted in fresh
+  // pages: 2.7x slower per window in fp32 and 7x in bf16 than 8 windows (measured, docs/calibration.md).
+  int batch_size = 8;
+  // Numerics of the MAE's score passes (runtime/score_precision.h): auto (bf16 where the CPU
+  // has bf16 matrix products, else fp32), fp32 or bf16. Recorded in calib.json and the
+  // exported model, whose runtime scores the same way.
+  std::string precision = "auto";
 
   template <class V>
   void Visit(V& v) {
@@ -78,6 +89,7 @@ struct CalibrateOptions {
     v("window_overlap", window_overlap);
     v("pauc_max_fpr", pauc_max_fpr);
     v("choose_by", choose_by);
+    v("cost_tolerance", cost_tolerance);
     v("score_modes", score_modes);
     v("score_spaces", score_spaces);
     v("score_norms", score_norms);
@@ -89,6 +101,7 @@ struct CalibrateOptions {
     v("confirm", confirm);
     v("seed", seed);
     v("batch_size", batch_size);
+    v("precision", precision);
   }
   void Validate() const;
   // Every adaptive_modes x confirm candidate, with this section's cfar options.

@@ -11,6 +11,7 @@
 
 #include "calibrate/error_statistics.h"
 #include "calibrate/mae_detector.h"
+#include "calibrate/scoring_cost.h"
 #include "calibrate/metrics.h"
 #include "calibrate/set_metrics.h"
 #include "core/error.h"
@@ -65,6 +66,9 @@ void CalibrateOptions::Validate() const {
   if (confirm.empty()) throw ConfigError("calibrate.confirm: expected at least one k/n (1/1: each window on its own)");
   for (const auto& a : AdaptiveCandidates()) a.Validate("calibrate");
   if (batch_size < 1) throw ConfigError("calibrate.batch_size: expected >= 1");
+  if (!(cost_tolerance >= 0 && cost_tolerance < 1)) throw ConfigError("calibrate.cost_tolerance: expected a value in [0, 1)");
+  if (precision != "auto" && precision != "fp32" && precision != "bf16")
+    throw ConfigError("calibrate.precision: '" + precision + "', expected auto, fp32 or bf16");
 }
 
 std::vector<AdaptiveScoreOptions> CalibrateOptions::AdaptiveCandidates() const {
@@ -190,22 +194,20 @@ std::map<std::string, ErrorStatistics> FitStatistics(const StatisticsAudio& audi
                                                       const WindowLayout& layout, const CalibrateOptions& o) {
   std::vector<std::vector<double>> maps[2], bands[2], mels[2];
   const int Fp = detector.mae().grid().freq_patches, Tp = detector.mae().grid().time_patches;
-  // The mel profiles cost another set of score passes: only when a candidate uses them.
+  // The mel profiles come from the same score passes; they are kept only when a candidate uses them.
   const bool mel = std::any_of(o.score_norms.begin(), o.score_norms.end(), [](const std::string& n) { return n.rfind("mel-", 0) == 0; });
   Progress progress("calibrate: victim-free statistics", o.statistics_audios);
   for (int i = 0; i < o.statistics_audios; ++i) {
     const TestAudio t = audio.Make(o.seed, i);
-    auto both = detector.ErrorMaps(t.mix, layout);
+    const MaeDetector::WindowVectors v = detector.MapsAndProfiles(t.mix, layout, mel);
     for (int s = 0; s < 2; ++s)
-      for (auto& m : both[s]) {
+      for (const auto& m : v.maps[s]) {
         bands[s].push_back(LogErrors(BandMeans(m, Fp, Tp)));
         maps[s].push_back(LogErrors(m));
       }
-    if (mel) {
-      auto profiles = detector.MelProfiles(t.mix, layout);
+    if (mel)
       for (int s = 0; s < 2; ++s)
-        for (auto& m : profiles[s]) mels[s].push_back(LogErrors(m));
-    }
+        for (const auto& m : v.mels[s]) mels[s].push_back(LogErrors(m));
     progress.Update(i + 1);
   }
   progress.Finish();
@@ -324,6 +326,8 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
     return (shape_candidates ? c.shape + "/" : std::string()) + (ratio_candidates ? "rho" + Fixed(c.ratio, 2) + "/" : std::string()) +
            c.mode + "/" + c.scoring.name();
   };
+  const PrecisionChoice precision = ChooseCalibrationPrecision(o.precision, DetectCpuFeatures());
+  spdlog::info("calibrate: score passes in {}", precision.reason);
   std::map<size_t, std::map<std::string, ErrorStatistics>> statistics;  // detector -> space -> statistics
   std::unique_ptr<StatisticsAudio> stats_audio;  // the training recordings, loaded when a norm needs them
   for (const auto& shape : o.score_mask_shapes)
@@ -343,6 +347,7 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
         const size_t index = detectors.size();
         detectors.push_back(std::make_unique<MaeDetector>(std::move(mae), model.frontend, o.batch_size, scorings));
         MaeDetector& d = *detectors.back();
+        d.set_precision(precision.precision);
         if (std::any_of(scorings.begin(), scorings.end(), [](const MaeScoring& s) { return s.norm != "raw"; })) {
           if (!stats_audio) stats_audio = std::make_unique<StatisticsAudio>(model, h.config.data.test_audio, request.threads);
           statistics[index] = FitStatistics(*stats_audio, d, layout, o);
@@ -356,31 +361,33 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
                o.score_mask_shapes.size(), ratios.size(), o.score_modes.size(), o.hop_seconds);
   const auto sets = ScoreAudioSet(generator, spec, pointers, layout);
 
-  // Every candidate with every adaptive mode, compared by o.choose_by.
-  json candidate_auc = json::object(), candidate_operating_point = json::object();
-  size_t best = 0;
-  std::vector<ScoredAudio> set;
-  CandidateMeasure best_measure;
-  bool have_best = false;
+  // Every candidate with every adaptive mode, compared by o.choose_by (and its cost).
+  json candidate_auc = json::object(), candidate_operating_point = json::object(), candidate_cost = json::object();
   const std::vector<AdaptiveScoreOptions> adaptive_candidates = o.AdaptiveCandidates();
-  AdaptiveScoreOptions adaptive;
   std::vector<std::pair<std::string, CandidateMeasure>> measured;  // for the console's ranking
-  for (size_t d = 0; d < sets.size(); ++d)
-    for (const auto& candidate : adaptive_candidates) {
-      std::vector<ScoredAudio> adapted = WithAdaptiveScores(sets[d], candidate);
-      const CandidateMeasure c = MeasureCandidate(adapted, layout, o.window_overlap, o.threshold);
-      const std::string name = candidate_name(candidates[d]) + candidate.Suffix();
+  std::vector<CandidateMeasure> measures;
+  std::vector<double> costs;
+  std::vector<std::pair<size_t, size_t>> which;  // (scoring, adaptive candidate) of each measure
+  for (size_t d = 0; d < sets.size(); ++d) {
+    Mae& mae = detectors[candidates[d].detector]->mae();
+    const double cost = ScoreGflopPerWindow(mae.options(), mae.sizes());
+    for (size_t a = 0; a < adaptive_candidates.size(); ++a) {
+      const CandidateMeasure c = MeasureCandidate(WithAdaptiveScores(sets[d], adaptive_candidates[a]), layout, o.window_overlap, o.threshold);
+      const std::string name = candidate_name(candidates[d]) + adaptive_candidates[a].Suffix();
       candidate_auc[name] = c.auc;
       candidate_operating_point[name] = OperatingPointJson(c);
+      candidate_cost[name] = cost;
       measured.emplace_back(name, c);
-      if (!have_best || BetterCandidate(c, best_measure, o.choose_by)) {
-        have_best = true;
-        best_measure = c;
-        best = d;
-        adaptive = candidate;
-        set = std::move(adapted);
-      }
+      measures.push_back(c);
+      costs.push_back(cost);
+      which.emplace_back(d, a);
     }
+  }
+  const size_t chosen = ChooseCandidate(measures, costs, o.choose_by, o.cost_tolerance);
+  const size_t best = which[chosen].first;
+  const AdaptiveScoreOptions adaptive = adaptive_candidates[which[chosen].second];
+  const double chosen_cost = costs[chosen];
+  const std::vector<ScoredAudio> set = WithAdaptiveScores(sets[best], adaptive);
   const std::string mode = candidates[best].mode, space = candidates[best].scoring.space, norm = candidates[best].scoring.norm;
   const double score_ratio = candidates[best].ratio;
   const std::string score_shape = candidates[best].shape;
@@ -409,7 +416,12 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
   j["score_mode"] = mode;
   j["score_space"] = space;
   j["score_norm"] = norm;
+  j["precision"] = ToString(precision.precision);
+  j["precision_reason"] = precision.reason;
   j["choose_by"] = o.choose_by;
+  j["cost_tolerance"] = o.cost_tolerance;
+  j["score_gflop_per_window"] = chosen_cost;
+  j["scoring_cost_gflop"] = candidate_cost;  // GFLOP per window of every candidate's score passes
   j["scoring_auc"] = candidate_auc;  // window AUC of every ([rho/]mode/space/norm[+adaptive]) candidate
   j["scoring_operating_point"] = candidate_operating_point;  // and its threshold, detection, balanced accuracy
   j["adaptive"] = AdaptiveToJson(adaptive);
@@ -488,7 +500,7 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
 
   std::ostringstream prov;
   prov << "calibration of " << model.Describe() << "; corpus " << request.manifest << "; config "
-       << request.config_file.string() << "; seed " << o.seed << "; ";
+       << request.config_file.string() << "; seed " << o.seed << "; score passes in " << ToString(precision.precision) << "; ";
   if (snr_mode) prov << "victims scaled to span SNRs (no propagation law)";
   else prov << model.scenario.propagation.law << " law, alpha " << model.scenario.propagation.alpha;
   if (spec.lead_in_windows > 0) prov << "; every audio after a lead-in of " << spec.lead_in_windows << " windows of its background";
@@ -505,9 +517,12 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
   std::ostringstream s;
   s << prov.str() << "\n"
     << "scoring " << mode << " " << score_shape << " masks at rho " << Fixed(score_ratio, 2) << ", " << space << " space, " << norm
-    << " norm, adaptive " << adaptive.Describe() << " (chosen by " << o.choose_by << " from " << candidate_auc.size()
+    << " norm, adaptive " << adaptive.Describe() << ", score passes " << Fixed(chosen_cost, 3) << " GFLOP per window in "
+    << ToString(precision.precision) << " (chosen by " << o.choose_by
+    << (o.cost_tolerance > 0 ? ", the cheapest within " + Fixed(o.cost_tolerance, 3) + " of the best," : std::string())
+    << " from " << candidate_auc.size()
     << " candidates, all in calib.json's scoring_auc and scoring_operating_point; balanced accuracy / window AUC:";
-  // Ranked by the rule that chose, so the first is the chosen one.
+  // Ranked by choose_by (the first is the chosen one unless a cheaper one within cost_tolerance was).
   std::stable_sort(measured.begin(), measured.end(),
                    [&](const auto& a, const auto& b) { return BetterCandidate(a.second, b.second, o.choose_by); });
   for (size_t i = 0; i < std::min<size_t>(6, measured.size()); ++i)
@@ -575,6 +590,7 @@ CalibrationRecord ReadCalibration(const fs::path& file) {
     key = "mask_ratio", r.mask_ratio = j.at(key);
     key = "score_mask_ratio", r.score_mask_ratio = j.value(key, r.mask_ratio);
     key = "score_mask_shape", r.score_mask_shape = j.value(key, std::string("random"));
+    key = "precision", r.precision = ParseScorePrecision(j.value(key, std::string("fp32")), file.string());
     if (r.score_mask_shape != "random" && r.score_mask_shape != "time" && r.score_mask_shape != "frequency")
       throw InputError(file.string() + ": score_mask_shape '" + r.score_mask_shape + "', expected random, time or frequency");
     key = "threshold", r.threshold = j.at(key);

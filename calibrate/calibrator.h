@@ -20,6 +20,7 @@
 #include "datasets/corpus.h"
 #include "datasets/data_config.h"
 #include "datasets/test_audio.h"
+#include "runtime/score_precision.h"
 #include "train/checkpoint_state.h"
 
 namespace skyear {
@@ -90,6 +91,7 @@ struct CalibrationRecord {
   double mask_ratio = 0, threshold = 0;  // the training rho
   double score_mask_ratio = 0;           // the rho of the score masks (the training rho unless a candidate won)
   std::string score_mask_shape = "random";  // which patches a score pass hides together (random before the key)
+  ScorePrecision precision = ScorePrecision::kFp32;  // of the score passes D_th was set on (fp32 before the key)
   ScoreChoice scoring() const { return {score_mode, score_space, score_norm, score_mask_ratio, score_mask_shape}; }
   AudioSetSpec set;
   double hop_seconds = 0.5, window_overlap = 0.5, pauc_max_fpr = 0.1;

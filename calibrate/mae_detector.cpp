@@ -97,9 +97,20 @@ std::vector<std::vector<double>> MaeDetector::ScoreWindowOutputs(const std::vect
   for (int64_t first = 0; first < windows; first += batch_size_) {
     const int64_t count = std::min<int64_t>(batch_size_, windows - first);
     const torch::Tensor clips = Clips(audio, layout, first, count);
-    // The mel profiles need the pixel errors: another set of passes, each run only when asked for.
-    const auto maps = any_patch ? mae_->SpaceMaps(clips) : std::pair<torch::Tensor, torch::Tensor>{};
-    const auto mels = any_mel ? mae_->MelMaps(clips) : std::pair<torch::Tensor, torch::Tensor>{};
+    // The patch maps and the mel profiles come from one set of score passes when both are asked for.
+    std::pair<torch::Tensor, torch::Tensor> maps, mels;
+    {
+      PrecisionScope scope(precision_);
+      if (any_patch && any_mel) {
+        Mae::AllMaps all = mae_->MapsAndMels(clips);
+        maps = std::move(all.patch);
+        mels = std::move(all.mel);
+      } else if (any_patch) {
+        maps = mae_->SpaceMaps(clips);
+      } else {
+        mels = mae_->MelMaps(clips);
+      }
+    }
     for (size_t k = 0; k < scorings_.size(); ++k) {
       const MaeScoring& s = scorings_[k];
       const torch::Tensor& map = s.space == "input" ? maps.second : maps.first;
@@ -122,27 +133,46 @@ std::vector<std::vector<double>> MaeDetector::ScoreWindowOutputs(const std::vect
 
 std::vector<std::vector<std::vector<double>>> MaeDetector::ErrorMaps(const std::vector<float>& audio,
                                                                      const WindowLayout& layout) {
-  return PerWindowVectors(audio, layout, false);
+  return PerWindowVectors(audio, layout, true, false).maps;
 }
 
 std::vector<std::vector<std::vector<double>>> MaeDetector::MelProfiles(const std::vector<float>& audio,
                                                                        const WindowLayout& layout) {
-  return PerWindowVectors(audio, layout, true);
+  return PerWindowVectors(audio, layout, false, true).mels;
 }
 
-std::vector<std::vector<std::vector<double>>> MaeDetector::PerWindowVectors(const std::vector<float>& audio,
-                                                                            const WindowLayout& layout, bool mel) {
+MaeDetector::WindowVectors MaeDetector::MapsAndProfiles(const std::vector<float>& audio, const WindowLayout& layout,
+                                                        bool with_mels) {
+  return PerWindowVectors(audio, layout, true, with_mels);
+}
+
+MaeDetector::WindowVectors MaeDetector::PerWindowVectors(const std::vector<float>& audio, const WindowLayout& layout, bool patch,
+                                                         bool mel) {
   const int64_t windows = layout.Count(static_cast<int64_t>(audio.size()));
-  const int N = mel ? mae_->sizes().mel_bins : mae_->sizes().num_patches;
-  std::vector<std::vector<std::vector<double>>> out(2);
+  WindowVectors out;
+  if (patch) out.maps.resize(2);
+  if (mel) out.mels.resize(2);
+  auto append = [](std::vector<std::vector<std::vector<double>>>& to, const std::pair<torch::Tensor, torch::Tensor>& both,
+                   int64_t n) {
+    for (int space = 0; space < 2; ++space) {
+      const torch::Tensor d = (space == 0 ? both.first : both.second).to(torch::kDouble).contiguous();
+      const int64_t dims = d.size(1);
+      const double* p = d.data_ptr<double>();
+      for (int64_t i = 0; i < n; ++i) to[space].emplace_back(p + i * dims, p + (i + 1) * dims);
+    }
+  };
   for (int64_t first = 0; first < windows; first += batch_size_) {
     const int64_t count = std::min<int64_t>(batch_size_, windows - first);
     const torch::Tensor clips = Clips(audio, layout, first, count);
-    const auto maps = mel ? mae_->MelMaps(clips) : mae_->SpaceMaps(clips);
-    for (int space = 0; space < 2; ++space) {
-      const torch::Tensor d = (space == 0 ? maps.first : maps.second).to(torch::kDouble).contiguous();
-      const double* p = d.data_ptr<double>();
-      for (int64_t i = 0; i < count; ++i) out[space].emplace_back(p + i * N, p + (i + 1) * N);
+    PrecisionScope scope(precision_);
+    if (patch && mel) {
+      const Mae::AllMaps all = mae_->MapsAndMels(clips);
+      append(out.maps, all.patch, count);
+      append(out.mels, all.mel, count);
+    } else if (patch) {
+      append(out.maps, mae_->SpaceMaps(clips), count);
+    } else {
+      append(out.mels, mae_->MelMaps(clips), count);
     }
   }
   return out;

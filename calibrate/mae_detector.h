@@ -14,6 +14,7 @@
 #include "calibrate/window_detector.h"
 #include "frontend/log_mel.h"
 #include "model/mae.h"
+#include "runtime/score_precision.h"
 
 namespace skyear {
 
@@ -45,24 +46,33 @@ class MaeDetector : public WindowDetector {
   std::vector<std::string> outputs() const override;
   std::vector<std::vector<double>> ScoreWindowOutputs(const std::vector<float>& audio, const WindowLayout& layout) override;
   Mae& mae() { return *mae_; }
+  // The numerics of the score passes (fp32 until set); the statistics' norms always run in
+  // fp32 / fp64. Calibration sets the precision it records, evaluation the recorded one.
+  void set_precision(ScorePrecision precision) { precision_ = precision; }
+  ScorePrecision precision() const { return precision_; }
 
   // Per-window error maps of every window of `audio`, in both score spaces: [space][window][patch].
   std::vector<std::vector<std::vector<double>>> ErrorMaps(const std::vector<float>& audio, const WindowLayout& layout);
   // Per-window mel profiles (Mae::MelMaps) likewise: [space][window][mel bin].
   std::vector<std::vector<std::vector<double>>> MelProfiles(const std::vector<float>& audio, const WindowLayout& layout);
+  // Both from one set of score passes (mels empty unless with_mels).
+  struct WindowVectors {
+    std::vector<std::vector<std::vector<double>>> maps, mels;
+  };
+  WindowVectors MapsAndProfiles(const std::vector<float>& audio, const WindowLayout& layout, bool with_mels);
   // key: MaeScoring::statistics_key(); the statistics of N patches, of the freq rows for
   // "/band", of the F mel bins for "/mel".
   void SetStatistics(const std::string& key, const ErrorStatistics& stats);
 
  private:
   torch::Tensor Clips(const std::vector<float>& audio, const WindowLayout& layout, int64_t first, int64_t count);
-  // ErrorMaps (mel false) or MelProfiles (mel true).
-  std::vector<std::vector<std::vector<double>>> PerWindowVectors(const std::vector<float>& audio, const WindowLayout& layout,
-                                                                 bool mel);
+  // The patch maps and/or the mel profiles of every window.
+  WindowVectors PerWindowVectors(const std::vector<float>& audio, const WindowLayout& layout, bool patch, bool mel);
 
   std::unique_ptr<Mae> mae_;
   LogMel frontend_;
   int batch_size_;
+  ScorePrecision precision_ = ScorePrecision::kFp32;
   std::vector<MaeScoring> scorings_;
   std::map<std::string, Mae::ScoreStatistics> statistics_;  // by MaeScoring::statistics_key()
 };

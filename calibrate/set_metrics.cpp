@@ -107,4 +107,32 @@ bool BetterCandidate(const CandidateMeasure& a, const CandidateMeasure& b, const
   return a.auc > b.auc;
 }
 
+double ChoiceCriterion(const CandidateMeasure& measure, const std::string& choose_by) {
+  if (choose_by == "auc") return measure.auc;
+  if (choose_by != "operating-point")
+    throw ConfigError("calibrate.choose_by: expected operating-point or auc, got '" + choose_by + "'");
+  return measure.balanced_accuracy();
+}
+
+size_t ChooseCandidate(const std::vector<CandidateMeasure>& measures, const std::vector<double>& costs,
+                       const std::string& choose_by, double cost_tolerance) {
+  if (measures.empty()) throw ConfigError("ChooseCandidate: no candidates");
+  if (costs.size() != measures.size())
+    throw ConfigError("ChooseCandidate: " + std::to_string(costs.size()) + " costs for " + std::to_string(measures.size()) +
+                      " candidates");
+  if (!(cost_tolerance >= 0)) throw ConfigError("calibrate.cost_tolerance: expected >= 0");
+  size_t best = 0;
+  for (size_t i = 1; i < measures.size(); ++i)
+    if (BetterCandidate(measures[i], measures[best], choose_by)) best = i;
+  if (cost_tolerance == 0) return best;
+  const double floor = ChoiceCriterion(measures[best], choose_by) - cost_tolerance - 1e-12;
+  size_t chosen = best;
+  for (size_t i = 0; i < measures.size(); ++i) {
+    if (ChoiceCriterion(measures[i], choose_by) < floor) continue;
+    if (costs[i] < costs[chosen] || (costs[i] == costs[chosen] && BetterCandidate(measures[i], measures[chosen], choose_by)))
+      chosen = i;
+  }
+  return chosen;
+}
+
 }  // namespace skyear

@@ -60,4 +60,14 @@ nlohmann::json OperatingPointJson(const CandidateMeasure& measure);
 // Whether `a` is the better choice than `b`.
 bool BetterCandidate(const CandidateMeasure& a, const CandidateMeasure& b, const std::string& choose_by);
 
+// What choose_by compares: the balanced accuracy at D_th (operating-point) or the window AUC.
+double ChoiceCriterion(const CandidateMeasure& measure, const std::string& choose_by);
+
+// The candidate calibration keeps (an index into `measures`): the best by choose_by; with
+// cost_tolerance > 0, the cheapest (`costs`, e.g. GFLOP per window) of those whose criterion
+// lies within cost_tolerance of the best's, ties by BetterCandidate. Throws ConfigError for
+// empty or mismatched inputs.
+size_t ChooseCandidate(const std::vector<CandidateMeasure>& measures, const std::vector<double>& costs,
+                       const std::string& choose_by, double cost_tolerance);
+
 }  // namespace skyear

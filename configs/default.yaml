@@ -89,7 +89,9 @@ calibrate:
     guard_windows: 2         # most recent windows left out: they overlap the current clip
   confirm: [1/1]             # k-of-n candidates ("k/n"), each x adaptive mode: the k-th largest of the last n window scores
   seed: 0
-  batch_size: 64
+  batch_size: 8              # windows per MAE call: 8 keeps the passes' activations under glibc's mmap threshold
+  precision: auto            # score passes: auto (bf16 where the CPU has bf16 matrix products, else fp32) | fp32 | bf16;
+                             # recorded in calib.json and the exported model, whose runtime scores the same way
 evaluate:
   count: 100                 # audios with a victim per height, and victim-free audios
   seed: 0

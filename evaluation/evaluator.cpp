@@ -364,6 +364,7 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
     std::vector<std::unique_ptr<WindowDetector>> detectors;
     std::vector<double> thresholds;
     std::vector<AdaptiveScoreOptions> adaptives;  // per detector: the adaptive score its threshold was set on
+    std::vector<ScorePrecision> mae_precisions;   // per model: what its score passes run in
     for (const auto& m : models) {
       if (std::llround(m.calib.hop_seconds * sr) != layout.hop_samples)
         throw InputError(m.calib.file.string() + ": calibrated with hop " + Num(m.calib.hop_seconds, 3) + " s, " +
@@ -373,6 +374,12 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
           h.calibrate.batch_size, std::vector<MaeScoring>{{m.calib.score_space, m.calib.score_norm}});
       if (m.calib.score_norm != "raw")
         mae->SetStatistics(MaeScoring{m.calib.score_space, m.calib.score_norm}.statistics_key(), m.calib.statistics);
+      // As the runtime on this CPU would score it.
+      const PrecisionChoice precision = ChooseRuntimePrecision(m.calib.precision, DetectCpuFeatures());
+      if (precision.fallback) spdlog::warn("evaluate: {}: score passes in {}", m.calib.file.string(), precision.reason);
+      else spdlog::info("evaluate: {}: score passes in {}", m.calib.file.string(), precision.reason);
+      mae->set_precision(precision.precision);
+      mae_precisions.push_back(precision.precision);
       detectors.push_back(std::move(mae));
       thresholds.push_back(m.calib.threshold);
       adaptives.push_back(m.calib.adaptive);
@@ -514,6 +521,7 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
         mj["score_mode"] = models[d].calib.score_mode;
         mj["score_space"] = models[d].calib.score_space;
         mj["score_norm"] = models[d].calib.score_norm;
+        mj["precision"] = ToString(mae_precisions[d]);  // of the score passes here (runtime/score_precision.h)
         mj["calibration"] = models[d].calib.file.string();
         mj["config_hash"] = models[d].info.state.config_hash;
       } else if (baseline_scoring.contains(detector)) {

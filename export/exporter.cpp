@@ -109,6 +109,7 @@ ExportResult ExportModel(const ExportRequest& request) {
   meta["score_space"] = calib.score_space;
   meta["score_norm"] = calib.score_norm;  // the statistics are the frozen score_center/scale/precision
   meta["threshold"] = calib.threshold;
+  meta["score_precision"] = ToString(calib.precision);  // D_th was set on scores of this precision
   // The Sentinel compares D_th with this adaptive score of D_re, as calibration did.
   meta["adaptive"] = AdaptiveToJson(calib.adaptive);
   meta["config_hash"] = info.state.config_hash;
@@ -152,7 +153,12 @@ ExportResult ExportModel(const ExportRequest& request) {
   torch::manual_seed(0);
   const torch::Tensor x =
       info.state.norm_mean + info.state.norm_std * torch::randn({4, info.frontend.mel.n_mels, info.frontend.n_frames});
-  const torch::Tensor reference = mae->Score(x);
+  // At the precision the runtime will score in on this CPU (the calibrated one).
+  torch::Tensor reference;
+  {
+    PrecisionScope scope(loaded.precision().precision);
+    reference = mae->Score(x);
+  }
   // Relative to the score's size: a normalised score of random input can be large.
   const double diff = ((loaded.Score(x) - reference).abs() / reference.abs().clamp_min(1.0)).max().item<double>();
   if (!(diff <= 1e-5)) throw OutputError(request.out.string() + ": exported scores differ from the model's by " + std::to_string(diff));

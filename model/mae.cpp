@@ -160,13 +160,18 @@ std::string MaeSource(const MaeOptions& o, const PatchGrid& g, const MaeSizes& s
   // Deterministic per-patch errors: each patch's normalised-target error from the score
   // pass(es) that mask it (-1 for a patch no pass masks), and each target patch's variance.
   // All passes run as one batch of passes x B clips: bigger matrix products than a loop.
+  // score_passes runs them; error_parts_of and mel_maps_of reduce one run to the patch maps
+  // and to the mel profiles, so maps_and_mels gets both from one set of passes, with the
+  // same operations (and so the same numbers) as error_parts and mel_maps.
   const int K = s.score_passes;
-  src << "def error_parts(self, imgs: Tensor) -> Tuple[Tensor, Tensor]:\n"
+  src << "def score_passes(self, imgs: Tensor) -> Tuple[Tensor, Tensor, Tensor]:\n"
       << "    B = imgs.size(0)\n"
       << "    x = imgs.unsqueeze(0).expand(" << K << ", B, " << F << ", " << T << ").reshape(" << K << " * B, " << F << ", " << T
       << ")\n"
       << "    noise = self.score_noise.unsqueeze(1).expand(" << K << ", B, " << N << ").reshape(" << K << " * B, " << N << ")\n"
-      << "    errors, mask, pred = self.run(x, noise)\n"
+      << "    return self.run(x, noise)\n\n";
+  src << "def error_parts_of(self, imgs: Tensor, errors: Tensor, mask: Tensor) -> Tuple[Tensor, Tensor]:\n"
+      << "    B = imgs.size(0)\n"
       << "    errors = errors.reshape(" << K << ", B, " << N << ")\n";
   if (N == L) src << "    mask = torch.ones_like(errors)\n";
   else src << "    mask = mask.reshape(" << K << ", B, " << N << ")\n";
@@ -175,13 +180,18 @@ std::string MaeSource(const MaeOptions& o, const PatchGrid& g, const MaeSizes& s
       << "    errors = torch.where(count > 0, total / count.clamp_min(1.0), -torch.ones_like(total))\n"
       << "    target = self.patchify((imgs - self.norm_mean) / self.norm_std)\n"
       << "    return errors, target.var(-1, True)\n\n";
+  src << "def error_parts(self, imgs: Tensor) -> Tuple[Tensor, Tensor]:\n"
+      << "    errors, mask, pred = self.score_passes(imgs)\n"
+      << "    return self.error_parts_of(imgs, errors, mask)\n\n";
   // The error map and D_re in both score spaces (MaeOptions::score_space): normalized, and
   // input (scaled back by the target patch's variance). Pixel targets (no norm_pix_loss) give
   // input-space errors; normalized then divides by that variance.
-  src << "def space_maps(self, imgs: Tensor) -> Tuple[Tensor, Tensor]:\n"
-      << "    errors, var = self.error_parts(imgs)\n";
+  src << "def space_maps_of(self, errors: Tensor, var: Tensor) -> Tuple[Tensor, Tensor]:\n";
   if (o.norm_pix_loss) src << "    return errors, torch.where(errors >= 0, errors * (var + 1e-06), errors)\n\n";
   else src << "    return torch.where(errors >= 0, errors / (var + 1e-06), errors), errors\n\n";
+  src << "def space_maps(self, imgs: Tensor) -> Tuple[Tensor, Tensor]:\n"
+      << "    errors, var = self.error_parts(imgs)\n"
+      << "    return self.space_maps_of(errors, var)\n\n";
   // D_re: mean of the top-K% per-patch errors (patches never masked rank last at -1).
   src << "def space_scores(self, imgs: Tensor) -> Tuple[Tensor, Tensor]:\n"
       << "    normalized, input = self.space_maps(imgs)\n"
@@ -193,28 +203,28 @@ std::string MaeSource(const MaeOptions& o, const PatchGrid& g, const MaeSizes& s
   // Normalised scores of error maps (MaeOptions::score_norm) against victim-free statistics
   // of the log errors: (top-K% mean of the z-scores, Mahalanobis distance / N). One method
   // for calibration (its candidate statistics as arguments) and the runtime (the buffers).
+  // The quadratic form runs in fp64: a shrunk precision matrix has large entries of both
+  // signs, and fp64 is also what bf16 autocast leaves alone (runtime/score_precision.h).
   src << "def normalized_scores(self, maps: Tensor, center: Tensor, scale: Tensor, precision: Tensor) -> Tuple[Tensor, "
          "Tensor]:\n"
       << "    x = torch.log(maps.clamp_min(1e-08)) - center\n"
       << "    z = torch.topk(x / scale, " << s.top_k << ", 1)[0].mean(1)\n"
-      << "    m = (torch.matmul(x, precision) * x).sum(1) / " << N << ".0\n"
+      << "    xd = x.double()\n"
+      << "    m = ((torch.matmul(xd, precision.double()) * xd).sum(1) / " << N << ".0).float()\n"
       << "    return z, m\n\n";
   // The band norms: the same of the error map averaged over time, [B, N] -> [B, freq rows].
   src << "def band_scores(self, maps: Tensor, center: Tensor, scale: Tensor, precision: Tensor) -> Tuple[Tensor, Tensor]:\n"
       << "    bands = maps.reshape(maps.size(0), " << g.freq_patches << ", " << g.time_patches << ").mean(2)\n"
       << "    x = torch.log(bands.clamp_min(1e-08)) - center\n"
       << "    z = torch.topk(x / scale, " << s.band_top_k << ", 1)[0].mean(1)\n"
-      << "    m = (torch.matmul(x, precision) * x).sum(1) / " << g.freq_patches << ".0\n"
+      << "    xd = x.double()\n"
+      << "    m = ((torch.matmul(xd, precision.double()) * xd).sum(1) / " << g.freq_patches << ".0).float()\n"
       << "    return z, m\n\n";
   // The mel norms: per-pixel squared errors from the same score passes, in both spaces,
   // averaged over the window's frames: [B, F] per space. Pixels of a patch no pass masks
   // get -1 (rank last, as in error_parts).
-  src << "def mel_maps(self, imgs: Tensor) -> Tuple[Tensor, Tensor]:\n"
+  src << "def mel_maps_of(self, imgs: Tensor, mask: Tensor, pred: Tensor) -> Tuple[Tensor, Tensor]:\n"
       << "    B = imgs.size(0)\n"
-      << "    x = imgs.unsqueeze(0).expand(" << K << ", B, " << F << ", " << T << ").reshape(" << K << " * B, " << F << ", " << T
-      << ")\n"
-      << "    noise = self.score_noise.unsqueeze(1).expand(" << K << ", B, " << N << ").reshape(" << K << " * B, " << N << ")\n"
-      << "    errors, mask, pred = self.run(x, noise)\n"
       << "    target = self.patchify((imgs - self.norm_mean) / self.norm_std)\n"
       << "    var = target.var(-1, True).unsqueeze(-1)\n"
       << "    t = target.unsqueeze(0).expand(" << K << ", B, " << N << ", " << PP << ")\n";
@@ -232,10 +242,20 @@ std::string MaeSource(const MaeOptions& o, const PatchGrid& g, const MaeSizes& s
     src << "    normalized = torch.where(px >= 0, px / (var + 1e-06), px)\n"
         << "    input = px\n";
   src << "    return self.unpatchify(normalized).mean(2), self.unpatchify(input).mean(2)\n\n";
+  src << "def mel_maps(self, imgs: Tensor) -> Tuple[Tensor, Tensor]:\n"
+      << "    errors, mask, pred = self.score_passes(imgs)\n"
+      << "    return self.mel_maps_of(imgs, mask, pred)\n\n";
+  src << "def maps_and_mels(self, imgs: Tensor) -> Tuple[Tensor, Tensor, Tensor, Tensor]:\n"
+      << "    errors, mask, pred = self.score_passes(imgs)\n"
+      << "    errors, var = self.error_parts_of(imgs, errors, mask)\n"
+      << "    normalized, input = self.space_maps_of(errors, var)\n"
+      << "    mel_normalized, mel_input = self.mel_maps_of(imgs, mask, pred)\n"
+      << "    return normalized, input, mel_normalized, mel_input\n\n";
   src << "def mel_scores(self, profiles: Tensor, center: Tensor, scale: Tensor, precision: Tensor) -> Tuple[Tensor, Tensor]:\n"
       << "    x = torch.log(profiles.clamp_min(1e-08)) - center\n"
       << "    z = torch.topk(x / scale, " << s.mel_top_k << ", 1)[0].mean(1)\n"
-      << "    m = (torch.matmul(x, precision) * x).sum(1) / " << s.mel_bins << ".0\n"
+      << "    xd = x.double()\n"
+      << "    m = ((torch.matmul(xd, precision.double()) * xd).sum(1) / " << s.mel_bins << ".0).float()\n"
       << "    return z, m\n\n";
   src << "def forward(self, imgs: Tensor) -> Tensor:\n";
   if (o.score_norm == "raw") {
@@ -398,6 +418,13 @@ std::pair<torch::Tensor, torch::Tensor> Mae::SpaceMaps(const torch::Tensor& imgs
 
 std::pair<torch::Tensor, torch::Tensor> Mae::MelMaps(const torch::Tensor& imgs) {
   return CallPair(module_, "mel_maps", {imgs});
+}
+
+Mae::AllMaps Mae::MapsAndMels(const torch::Tensor& imgs) {
+  torch::NoGradGuard no_grad;
+  const auto t = module_.get_method("maps_and_mels")({imgs}).toTuple();
+  const auto& e = t->elements();
+  return {{e[0].toTensor(), e[1].toTensor()}, {e[2].toTensor(), e[3].toTensor()}};
 }
 
 std::pair<torch::Tensor, torch::Tensor> Mae::MelScores(const torch::Tensor& profiles, const ScoreStatistics& stats) {

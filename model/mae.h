@@ -26,6 +26,7 @@
 //                                      passes, averaged over frames, in both score spaces
 //   mel_scores(profiles, center, scale, precision) -> ([B], [B])   the normalised scores of
 //                                      mel profiles (score_norm mel-*)
+//   maps_and_mels(imgs) -> (space_maps..., mel_maps...)   both from one set of score passes
 //   patchify / unpatchify              [B, F, T] <-> [B, N, P*P]
 #pragma once
 
@@ -76,6 +77,12 @@ class Mae {
   // Per-window mel profiles [B, F] in the normalized and the input score space: each mel
   // bin's squared pixel error from the score passes, averaged over the frames.
   std::pair<torch::Tensor, torch::Tensor> MelMaps(const torch::Tensor& imgs);
+  // SpaceMaps and MelMaps from one set of score passes (half the cost of calling both), with
+  // the same numbers as each.
+  struct AllMaps {
+    std::pair<torch::Tensor, torch::Tensor> patch, mel;
+  };
+  AllMaps MapsAndMels(const torch::Tensor& imgs);
   // (z-score top-K mean, Mahalanobis / F) of mel profiles against statistics of F dimensions
   // (MaeOptions::score_norm mel-*).
   std::pair<torch::Tensor, torch::Tensor> MelScores(const torch::Tensor& profiles, const ScoreStatistics& stats);

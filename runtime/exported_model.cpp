@@ -3,6 +3,7 @@
 
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
 
 #include "core/error.h"
 #include "core/options.h"
@@ -41,7 +42,11 @@ ExportedModel ExportedModel::Load(const fs::path& path) {
   ExportMetadata m = ParseExportMetadata(text, name);
   for (const char* method : {"forward", "error_map", "logmel", "score_waveform", "reconstruct"})
     if (!module.find_method(method)) throw InputError(name + ": archive lacks the method '" + std::string(method) + "'");
-  return ExportedModel(std::move(module), std::move(m));
+  PrecisionChoice precision =
+      ChooseRuntimePrecision(ParseScorePrecision(m.score_precision, name + ": skyear_meta.json score_precision"), DetectCpuFeatures());
+  if (precision.fallback) spdlog::warn("{}: the Sentinel scores in {}", name, precision.reason);
+  else spdlog::info("{}: the Sentinel scores in {}", name, precision.reason);
+  return ExportedModel(std::move(module), std::move(m), std::move(precision));
 }
 
 void ExportedModel::CheckFrontend(const FrontendOptions& runtime, const std::string& runtime_source) const {
@@ -53,16 +58,19 @@ void ExportedModel::CheckFrontend(const FrontendOptions& runtime, const std::str
 
 torch::Tensor ExportedModel::Score(const torch::Tensor& logmel) {
   torch::NoGradGuard no_grad;
+  PrecisionScope scope(precision_.precision);
   return module_.forward({logmel}).toTensor();
 }
 
 torch::Tensor ExportedModel::ErrorMap(const torch::Tensor& logmel) {
   torch::NoGradGuard no_grad;
+  PrecisionScope scope(precision_.precision);
   return module_.get_method("error_map")({logmel}).toTensor();
 }
 
 torch::Tensor ExportedModel::Reconstruct(const torch::Tensor& logmel) {
   torch::NoGradGuard no_grad;
+  PrecisionScope scope(precision_.precision);
   return module_.get_method("reconstruct")({logmel}).toTensor();
 }
 

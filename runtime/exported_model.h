@@ -15,6 +15,7 @@
 
 #include "frontend/frontend_options.h"
 #include "runtime/export_metadata.h"
+#include "runtime/score_precision.h"
 
 namespace skyear {
 
@@ -23,6 +24,9 @@ class ExportedModel {
   static ExportedModel Load(const std::filesystem::path& path);
 
   const ExportMetadata& metadata() const { return metadata_; }
+  // The precision Score, ErrorMap and Reconstruct run at on this CPU: the calibrated one,
+  // or fp32 where bf16 was calibrated and the CPU has none (runtime/score_precision.h).
+  const PrecisionChoice& precision() const { return precision_; }
   torch::jit::Module& module() { return module_; }
 
   // Throws ConfigError when the runtime's frontend differs from the one the model was trained
@@ -34,10 +38,11 @@ class ExportedModel {
   torch::Tensor Reconstruct(const torch::Tensor& logmel);  // [B, F, T] -> [B, F, T] in dB
 
  private:
-  ExportedModel(torch::jit::Module module, ExportMetadata metadata)
-      : module_(std::move(module)), metadata_(std::move(metadata)) {}
+  ExportedModel(torch::jit::Module module, ExportMetadata metadata, PrecisionChoice precision)
+      : module_(std::move(module)), metadata_(std::move(metadata)), precision_(std::move(precision)) {}
   torch::jit::Module module_;
   ExportMetadata metadata_;
+  PrecisionChoice precision_;
 };
 
 }  // namespace skyear

@@ -84,6 +84,33 @@ TEST(SetMetricsTest, EqualOperatingPointsAreDecidedByAuc) {
   EXPECT_FALSE(BetterCandidate(a, a, "operating-point"));  // strict: the first of equals stays
 }
 
+// A measure with balanced accuracy (detected / 100 + 1) / 2 (no false alarms) and window AUC `auc`.
+CandidateMeasure Measured(int detected, double auc) {
+  CandidateMeasure c;
+  c.auc = auc;
+  c.counts.victim_audios = 100;
+  c.counts.detected = detected;
+  c.counts.victim_free_audios = 100;
+  return c;
+}
+
+TEST(SetMetricsTest, CostAwareChoiceTakesTheCheapestWithinTheToleranceOfTheBest) {
+  // balanced accuracy 0.80 / 0.795 / 0.70 / 0.80; GFLOP 1.7 / 0.2 / 0.01 / 1.7
+  const std::vector<CandidateMeasure> m = {Measured(60, 0.90), Measured(59, 0.91), Measured(40, 0.95), Measured(60, 0.89)};
+  const std::vector<double> cost = {1.7, 0.2, 0.01, 1.7};
+  EXPECT_EQ(ChooseCandidate(m, cost, "operating-point", 0.0), 0u);    // the best, ties by AUC
+  EXPECT_EQ(ChooseCandidate(m, cost, "operating-point", 0.01), 1u);   // 0.005 below the best, 8.5x cheaper
+  EXPECT_EQ(ChooseCandidate(m, cost, "operating-point", 0.004), 0u);  // not within 0.004
+  EXPECT_EQ(ChooseCandidate(m, cost, "operating-point", 0.2), 2u);    // the cheapest of all
+  EXPECT_EQ(ChooseCandidate(m, cost, "auc", 0.0), 2u);
+  EXPECT_EQ(ChooseCandidate(m, cost, "auc", 0.05), 2u);  // already the cheapest
+  // Equal costs within the tolerance: the better criterion.
+  EXPECT_EQ(ChooseCandidate({Measured(59, 0.9), Measured(60, 0.9)}, {1.0, 1.0}, "operating-point", 0.01), 1u);
+  EXPECT_THROW(ChooseCandidate({}, {}, "auc", 0.0), ConfigError);
+  EXPECT_THROW(ChooseCandidate(m, {1.0}, "auc", 0.0), ConfigError);
+  EXPECT_THROW(ChooseCandidate(m, cost, "auc", -0.1), ConfigError);
+}
+
 TEST(SetMetricsTest, AnUnknownCriterionIsAConfigError) {
   const CandidateMeasure c;
   EXPECT_THROW(BetterCandidate(c, c, "accuracy"), ConfigError);

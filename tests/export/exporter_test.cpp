@@ -85,20 +85,30 @@ TEST_F(ExporterTest, ArchiveEqualsTheInMemoryModelOnRandomAndRealInput) {
   EXPECT_EQ(meta.format_version, kExportFormatVersion);
   const auto calib = nlohmann::json::parse(ReadTextFile(Run() / "calib.json"));
   EXPECT_DOUBLE_EQ(meta.threshold, calib["threshold"].get<double>());
+  // The in-memory model at the precision the archive scores in on this CPU (calibration's).
+  const ScorePrecision precision = model.precision().precision;
+  auto in_memory = [&](const torch::Tensor& x, bool map) {
+    PrecisionScope scope(precision);
+    return map ? mae->ErrorMap(x) : mae->Score(x);
+  };
   const torch::Tensor random = meta.norm_mean + meta.norm_std * torch::randn({5, 64, 96});
-  EXPECT_LE(RelativeDiff(model.Score(random), mae->Score(random)), 1e-5);
-  EXPECT_LE((model.ErrorMap(random) - mae->ErrorMap(random)).abs().max().item<double>(), 1e-5);
+  EXPECT_LE(RelativeDiff(model.Score(random), in_memory(random, false)), 1e-5);
+  EXPECT_LE((model.ErrorMap(random) - in_memory(random, true)).abs().max().item<double>(), 1e-5);
   const LogMel frontend(meta.frontend);
   std::vector<float> waves;
   const torch::Tensor real = RealLogMel(frontend, &waves);
-  EXPECT_LE(RelativeDiff(model.Score(real), mae->Score(real)), 1e-5);
+  EXPECT_LE(RelativeDiff(model.Score(real), in_memory(real, false)), 1e-5);
   // The archive's own frontend (torch.stft) against the C++ one: log-Mel within 0.01 dB of
   // torchaudio on both sides, so scores agree to ~1e-3 relative, not to 1e-5.
   const torch::Tensor wave = torch::from_blob(waves.data(), {2, frontend.options().ClipSamples()}).clone();
   const torch::Tensor ts_logmel = model.module().get_method("logmel")({wave}).toTensor().slice(2, 0, 96);
   const torch::Tensor above_floor = real > -90.0;
   EXPECT_LE((ts_logmel - real).abs().masked_select(above_floor).max().item<double>(), 0.01);
-  const torch::Tensor from_wave = model.module().get_method("score_waveform")({wave}).toTensor();
+  torch::Tensor from_wave;
+  {
+    PrecisionScope scope(model.precision().precision);
+    from_wave = model.module().get_method("score_waveform")({wave}).toTensor();
+  }
   EXPECT_LE(((from_wave - model.Score(real)).abs() / model.Score(real)).max().item<double>(), 1e-3);
 }
 
@@ -121,8 +131,12 @@ TEST_F(ExporterTest, PythonLoadsTheArchiveAndGetsTheSameScores) {
   const auto error_map = test::ReadFloat32File(out / "error_map.f32");
   const auto from_wave = test::ReadFloat32File(out / "score_waveform.f32");
   const torch::Tensor cpp = model.Score(x), cpp_map = model.ErrorMap(x).contiguous();
-  const torch::Tensor cpp_wave = model.module().get_method("score_waveform")(
-      {torch::from_blob(waves.data(), {2, frontend.options().ClipSamples()}).clone()}).toTensor();
+  torch::Tensor cpp_wave;
+  {
+    PrecisionScope scope(model.precision().precision);
+    cpp_wave = model.module().get_method("score_waveform")(
+        {torch::from_blob(waves.data(), {2, frontend.options().ClipSamples()}).clone()}).toTensor();
+  }
   ASSERT_EQ(forward.size(), 5u);
   for (int i = 0; i < 5; ++i) EXPECT_NEAR(forward[i], cpp[i].item<float>(), 1e-5 * std::max(1.0f, std::abs(cpp[i].item<float>()))) << i;
   ASSERT_EQ(error_map.size(), static_cast<size_t>(cpp_map.numel()));
@@ -130,6 +144,7 @@ TEST_F(ExporterTest, PythonLoadsTheArchiveAndGetsTheSameScores) {
   for (int i = 0; i < 2; ++i)
     EXPECT_NEAR(from_wave[i], cpp_wave[i].item<float>(), 1e-5 * std::max(1.0f, std::abs(cpp_wave[i].item<float>()))) << i;
   EXPECT_NE(r.output.find("desert"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(ToString(model.precision().precision)), std::string::npos) << r.output;
 }
 
 void ExpectRefused(const fs::path& file, const std::string& needle) {

@@ -149,6 +149,25 @@ TEST(MaeTest, MelProfileIsEachMelBinsPixelErrorAveragedOverFrames) {
   EXPECT_EQ(mae.sizes().mel_bins, 64);
 }
 
+TEST(MaeTest, MapsAndMelsFromOnePassSetEqualTheSeparateMethodsExactly) {
+  for (bool norm_pix : {false, true}) {
+    MaeOptions o = Tiny(0.25);
+    o.norm_pix_loss = norm_pix;
+    o.score_mode = "complementary";
+    Mae mae(o, kGrid, -30.0, 6.0, 7);
+    const auto x = Images(3, 9);
+    const Mae::AllMaps all = mae.MapsAndMels(x);
+    const auto maps = mae.SpaceMaps(x), mels = mae.MelMaps(x);
+    EXPECT_TRUE(torch::equal(all.patch.first, maps.first)) << norm_pix;
+    EXPECT_TRUE(torch::equal(all.patch.second, maps.second)) << norm_pix;
+    EXPECT_TRUE(torch::equal(all.mel.first, mels.first)) << norm_pix;
+    EXPECT_TRUE(torch::equal(all.mel.second, mels.second)) << norm_pix;
+    // A patch's error is the mean of its pixels' errors, so the two views agree on the total.
+    EXPECT_NEAR(all.patch.second.mean().item<double>(), all.mel.second.mean().item<double>(),
+                1e-4 * all.mel.second.mean().item<double>());
+  }
+}
+
 TEST(MaeTest, PerPatchErrorIsAgainstTheNormalisedTarget) {
   // Zeroing the prediction head makes pred = 0, so each error is the mean square of the
   // per-patch-normalised target: (P^2 - 1) / P^2 with the unbiased variance.
