@@ -178,7 +178,7 @@ def main():
         else:
             print(archive_ms_per_clip(args.model, meta, args.peer_only == "archive-bf16"), 0)
         return
-    precision = meta.get("score_precision", "fp32")
+    precision = meta.get("score_numerics", "fp32")
     rows = {f"skyear ({precision} as calibrated, this CPU)": [], "skyear fp32 (SKYEAR_CPU_BF16=0)": [],
             "python archive fp32": [], "python archive bf16 autocast": [], "python eager fp32": []}
     names = list(rows)

@@ -35,8 +35,9 @@ struct CalibrateOptions {
   std::string choose_by = "operating-point";
   // Cost-aware choice: among the candidates within this much of the best's choose_by
   // criterion (balanced accuracy or window AUC), the one with the cheapest score passes
-  // (GFLOP per window, calibrate/scoring_cost.h); 0: the best, whatever it costs.
-  double cost_tolerance = 0.0;
+  // (GFLOP per window, calibrate/scoring_cost.h); 0: the best, whatever it costs. It decides
+  // only between candidates that differ in cost: score modes, and score_mask_ratios when given.
+  double cost_tolerance = 0.01;
   // Candidate scorings (every shape x ratio x mode x space x norm x adaptive score).
   std::vector<std::string> score_modes = {"complementary", "fixed"};
   std::vector<std::string> score_spaces = {"normalized", "input"};

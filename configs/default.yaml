@@ -76,6 +76,7 @@ calibrate:
   window_overlap: 0.5        # window-level positives: >= half the clip inside the victim span
   pauc_max_fpr: 0.1
   choose_by: operating-point   # candidates compared by balanced accuracy at their own D_th (ties: window AUC) | auc
+  cost_tolerance: 0.01       # of those within this much of the best, the one with the cheapest score passes (0: the best)
   score_modes: [complementary, fixed]   # candidate scorings: every mode x space;
   score_spaces: [normalized, input]     # x norm, each a candidate for choose_by
   score_norms: [raw, zscore, mahalanobis, mel-zscore, mel-mahalanobis]   # normalised norms: complementary masks (or rho 0) only

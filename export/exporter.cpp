@@ -109,7 +109,7 @@ ExportResult ExportModel(const ExportRequest& request) {
   meta["score_space"] = calib.score_space;
   meta["score_norm"] = calib.score_norm;  // the statistics are the frozen score_center/scale/precision
   meta["threshold"] = calib.threshold;
-  meta["score_precision"] = ToString(calib.precision);  // D_th was set on scores of this precision
+  meta["score_numerics"] = ToString(calib.precision);  // D_th was set on scores of this precision
   // The Sentinel compares D_th with this adaptive score of D_re, as calibration did.
   meta["adaptive"] = AdaptiveToJson(calib.adaptive);
   meta["config_hash"] = info.state.config_hash;

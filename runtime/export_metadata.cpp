@@ -58,8 +58,8 @@ ExportMetadata ParseExportMetadata(const std::string& text, const std::string& s
     key = "adaptive";
     if (j.contains(key)) m.adaptive = AdaptiveFromJson(j.at(key), where);
     // Exports before the key scored in fp32.
-    key = "score_precision", m.score_precision = j.value(key, std::string("fp32"));
-    if (m.score_precision != "fp32" && m.score_precision != "bf16") fail("fp32 or bf16", "'" + m.score_precision + "'");
+    key = "score_numerics", m.score_numerics = j.value(key, std::string("fp32"));
+    if (m.score_numerics != "fp32" && m.score_numerics != "bf16") fail("fp32 or bf16", "'" + m.score_numerics + "'");
     key = "norm_mean", m.norm_mean = finite(j.at(key));
     key = "norm_std", m.norm_std = finite(j.at(key));
     if (!(m.norm_std > 0)) fail("a standard deviation > 0", std::to_string(m.norm_std));

@@ -23,7 +23,7 @@ struct ExportMetadata {
   int num_patches = 0;       // (n_mels / P) x (n_frames / P)
   int64_t clip_samples = 0;  // n_frames x hop_length
   AdaptiveScoreOptions adaptive;  // what D_th applies to (mode none when the key is absent: older exports)
-  std::string score_precision = "fp32";  // what calibration scored in: fp32 | bf16 (fp32 when absent: older exports)
+  std::string score_numerics = "fp32";  // the precision calibration scored in: fp32 | bf16 (fp32 when absent: older exports)
   FrontendOptions frontend;
   std::string json;  // the whole metadata text
 };

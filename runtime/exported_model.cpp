@@ -43,7 +43,7 @@ ExportedModel ExportedModel::Load(const fs::path& path) {
   for (const char* method : {"forward", "error_map", "logmel", "score_waveform", "reconstruct"})
     if (!module.find_method(method)) throw InputError(name + ": archive lacks the method '" + std::string(method) + "'");
   PrecisionChoice precision =
-      ChooseRuntimePrecision(ParseScorePrecision(m.score_precision, name + ": skyear_meta.json score_precision"), DetectCpuFeatures());
+      ChooseRuntimePrecision(ParseScorePrecision(m.score_numerics, name + ": skyear_meta.json score_numerics"), DetectCpuFeatures());
   if (precision.fallback) spdlog::warn("{}: the Sentinel scores in {}", name, precision.reason);
   else spdlog::info("{}: the Sentinel scores in {}", name, precision.reason);
   return ExportedModel(std::move(module), std::move(m), std::move(precision));

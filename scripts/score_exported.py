@@ -5,7 +5,7 @@ Usage: score_exported.py MODEL LOGMEL.f32 WAVE.f32 OUT_DIR
   LOGMEL.f32: float32 [B, F, T] (B from the size); WAVE.f32: float32 [B, clip_samples].
 Writes OUT_DIR/forward.f32 (D_re of the log-Mel input), OUT_DIR/error_map.f32 and
 OUT_DIR/score_waveform.f32, and prints the metadata's scenario, threshold and score precision.
-A model calibrated in bf16 (metadata score_precision) is scored under CPU autocast to bf16,
+A model calibrated in bf16 (metadata score_numerics) is scored under CPU autocast to bf16,
 as Sky-Ear's runtime scores it: its threshold was set on those numbers.
 """
 import contextlib
@@ -24,7 +24,7 @@ def main(model_path, logmel_path, wave_path, out_dir):
     f, t = meta["frontend"]["n_mels"], meta["frontend"]["n_frames"]
     logmel = torch.from_numpy(np.fromfile(logmel_path, dtype=np.float32).reshape(-1, f, t))
     wave = torch.from_numpy(np.fromfile(wave_path, dtype=np.float32).reshape(-1, meta["clip_samples"]))
-    precision = meta.get("score_precision", "fp32")
+    precision = meta.get("score_numerics", "fp32")
     numerics = torch.cpu.amp.autocast(dtype=torch.bfloat16) if precision == "bf16" else contextlib.nullcontext()
     with torch.no_grad(), numerics:
         outputs = {"forward": model(logmel), "error_map": model.error_map(logmel), "score_waveform": model.score_waveform(wave)}

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "audio/audio_file.h"
 #include "calibrate/calibrator.h"
@@ -39,7 +40,7 @@ class ExporterTest : public ::testing::Test {
                    " --set train.samples_per_epoch=64 --set train.batch_size=32 --set train.validation_samples=32"
                    " --set train.warmup_epochs=1 --out " + Run().string(),
           skyear + "calibrate --checkpoint " + Run().string() + " --config " + cfg + " --manifest " + corpus +
-                   " --set calibrate.victims_per_height=2 --set calibrate.victim_free=4",
+                   " --set calibrate.victims_per_height=2 --set calibrate.victim_free=4 --set calibrate.precision=bf16",
           skyear + "export --checkpoint " + Run().string() + " --out " + Model().string()}) {
       const auto r = test::RunCommand(cmd);
       ASSERT_EQ(r.exit_code, 0) << cmd << "\n" << r.output;
@@ -145,6 +146,77 @@ TEST_F(ExporterTest, PythonLoadsTheArchiveAndGetsTheSameScores) {
     EXPECT_NEAR(from_wave[i], cpp_wave[i].item<float>(), 1e-5 * std::max(1.0f, std::abs(cpp_wave[i].item<float>()))) << i;
   EXPECT_NE(r.output.find("desert"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find(ToString(model.precision().precision)), std::string::npos) << r.output;
+}
+
+// The first clip of each of up to `count` UAV recordings: the development recordings when
+// they are there (real drone noise), else the fixture's synthetic ones.
+torch::Tensor RealClips(const LogMel& frontend, int count, std::vector<fs::path>* files) {
+  const fs::path dev = test::DevDataDir();
+  const fs::path root = dev.empty() ? fs::path() : dev / "uav";
+  std::vector<fs::path> found;
+  if (!root.empty() && fs::is_directory(root))
+    for (const auto& e : fs::recursive_directory_iterator(root))
+      if (e.path().extension() == ".wav") found.push_back(e.path());
+  std::sort(found.begin(), found.end());
+  const int64_t clip = frontend.options().ClipSamples();
+  std::vector<torch::Tensor> clips;
+  for (const auto& f : found) {
+    if (static_cast<int>(clips.size()) == count) break;
+    const AudioBuffer a = ReadAudio(f);
+    if (a.sample_rate != frontend.options().stft.sample_rate || a.channels != 1 || static_cast<int64_t>(a.samples.size()) < clip) continue;
+    torch::Tensor x = torch::empty({1, frontend.options().mel.n_mels, frontend.options().n_frames});
+    frontend.ComputeClip(a.samples.data(), x.data_ptr<float>());
+    clips.push_back(x);
+    files->push_back(f);
+  }
+  return clips.empty() ? torch::Tensor() : torch::cat(clips);
+}
+
+TEST_F(ExporterTest, Bf16ScoresAgreeWithFp32OnRealClipsAndACpuWithoutBf16ScoresInFp32AndSaysSo) {
+  ExportedModel model = ExportedModel::Load(Model());
+  ASSERT_EQ(model.metadata().score_numerics, "bf16");  // the fixture calibrates with calibrate.precision=bf16
+  const LogMel frontend(model.metadata().frontend);
+  std::vector<fs::path> files;
+  torch::Tensor x = RealClips(frontend, 16, &files);
+  if (!x.defined()) {
+    std::vector<float> waves;
+    x = RealLogMel(frontend, &waves);
+    files = {dir_->path() / "c" / "uav" / "synth_quad" / "synth_uav_r000.wav"};
+  }
+  torch::NoGradGuard no_grad;
+  const torch::Tensor fp32 = model.module().forward({x}).toTensor();
+  torch::Tensor bf16;
+  {
+    PrecisionScope scope(ScorePrecision::kBf16);
+    bf16 = model.module().forward({x}).toTensor();
+  }
+  // bf16 keeps 8 bits of mantissa (0.4% per product) and a score averages many errors: on the
+  // 6900 calibration windows of the desert `small` model the scores differed by 0.2% in the
+  // median and 1.6% at most (docs/calibration.md), so 2% per clip.
+  const double worst = ((bf16 - fp32).abs() / fp32.abs().clamp_min(1e-3)).max().item<double>();
+  EXPECT_LE(worst, 0.02) << files.size() << " clips";
+  EXPECT_GT(worst, 0.0) << "bf16 made no difference at all: was autocast on?";
+  // The CLI on a CPU without bf16 (simulated): fp32, with a warning that names why.
+  const std::string wav = files.front().string();
+  const auto r = test::RunCommand("SKYEAR_CPU_BF16=0 " + test::SkyearBinary().string() + " score --model " + Model().string() +
+                                  " --input " + wav);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("scores in fp32: the model was calibrated in bf16"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("hidden by SKYEAR_CPU_BF16=0"), std::string::npos) << r.output;
+  std::istringstream lines(r.output);
+  std::string line;
+  double printed = NAN;
+  while (std::getline(lines, line)) {  // the line that is a number alone (stdout; the log is on stderr)
+    char* end = nullptr;
+    const double v = std::strtod(line.c_str(), &end);
+    if (!line.empty() && end == line.c_str() + line.size()) printed = v;
+  }
+  EXPECT_NEAR(printed, fp32[0].item<double>(), 1e-5 * std::max(1.0, std::abs(fp32[0].item<double>()))) << r.output;
+  if (DetectCpuFeatures().HasBf16Matmul()) {
+    const auto native = test::RunCommand(test::SkyearBinary().string() + " score --model " + Model().string() + " --input " + wav);
+    ASSERT_EQ(native.exit_code, 0) << native.output;
+    EXPECT_NE(native.output.find("scores in bf16, as calibrated"), std::string::npos) << native.output;
+  }
 }
 
 void ExpectRefused(const fs::path& file, const std::string& needle) {

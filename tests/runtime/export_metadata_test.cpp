@@ -51,6 +51,10 @@ TEST(ExportMetadataTest, WhatTheExporterWritesParses) {
   EXPECT_EQ(m.clip_samples, FrontendOptions{}.ClipSamples());
   EXPECT_EQ(m.num_patches, PatchGrid::From(FrontendOptions{}, PatchOptions{}).num_patches());
   EXPECT_EQ(m.adaptive.mode, "none");  // absent in older exports
+  EXPECT_EQ(m.score_numerics, "fp32");  // likewise
+  json bf16 = ValidMetadata();
+  bf16["score_numerics"] = "bf16";
+  EXPECT_EQ(ParseExportMetadata(bf16.dump(), "model.pt").score_numerics, "bf16");
 }
 
 struct Broken {
@@ -81,6 +85,8 @@ TEST(ExportMetadataTest, EveryHostileFieldIsRefusedByName) {
       {"mask_ratio 1", [](json& m) { m["mask_ratio"] = 1.0; }, {"key 'mask_ratio'"}},
       {"top_k_percent 0", [](json& m) { m["top_k_percent"] = 0.0; }, {"key 'top_k_percent'"}},
       {"score_mode unknown", [](json& m) { m["score_mode"] = "all"; }, {"key 'score_mode'"}},
+      {"score_numerics unknown", [](json& m) { m["score_numerics"] = "fp16"; }, {"key 'score_numerics'", "fp32 or bf16"}},
+      {"score_numerics a number", [](json& m) { m["score_numerics"] = 16; }, {"key 'score_numerics'"}},
       {"scenario empty", [](json& m) { m["scenario"] = ""; }, {"key 'scenario'"}},
       {"format_version a float", [](json& m) { m["format_version"] = 1.5; }, {"key 'format_version'"}},
       {"format_version newer", [](json& m) { m["format_version"] = kExportFormatVersion + 1; }, {"newer than this runtime"}},
