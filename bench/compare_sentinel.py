@@ -30,6 +30,7 @@ import os
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 
 import torch
@@ -129,9 +130,10 @@ def skyear_ms_per_clip(bench, model, fp32):
     env.pop("SKYEAR_CPU_BF16", None)
     if fp32:
         env["SKYEAR_CPU_BF16"] = "0"
-    out = subprocess.run([bench, "--benchmark_format=json", "--benchmark_min_time=3", "--benchmark_filter=BM_SentinelClip$"],
-                         check=True, capture_output=True, text=True, env=env).stdout
-    return json.loads(out)["benchmarks"][0]["cpu_time"]
+    with tempfile.NamedTemporaryFile(suffix=".json") as out:  # the file, not stdout: the model's load is logged there
+        subprocess.run([bench, "--benchmark_min_time=3", "--benchmark_filter=BM_SentinelClip$", "--benchmark_out=" + out.name,
+                        "--benchmark_out_format=json"], check=True, capture_output=True, text=True, env=env)
+        return json.load(open(out.name))["benchmarks"][0]["cpu_time"]
 
 
 # The glibc settings of skyear::TuneAllocatorForTensors, as environment variables.
@@ -150,7 +152,7 @@ def python_ms_in_process(args, row):
 def window_aucs(spec):
     name, path = spec.split("=", 1)
     summary = json.load(open(os.path.join(path, "summary.json")))
-    for m in summary.get("models", []):
+    for m in (m for scenario in summary.get("scenarios", {}).values() for m in scenario.get("models", [])):
         if m.get("detector") == "mae" and m.get("auc_by_snr"):
             return name, {f"{r['snr_db']:g}": r["auc"] for r in m["auc_by_snr"]}, m.get("precision", "fp32")
     raise SystemExit(f"{path}/summary.json: no MAE row with auc_by_snr (run skyear evaluate --snr-db)")
