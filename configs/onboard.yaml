@@ -25,6 +25,7 @@ responder:
   snr_weight: none           # none | wiener | ml
   noise_smoothing_hz: 40
   weight_mics_by_peak: true
+  ground_side: true          # a flat array's sky-side DoA is replaced by its ground-side one
   min_quality: 0.1
 localizer:
   huber_delta: 2             # m
@@ -36,6 +37,17 @@ localizer:
   use_ground_prior: false
   ground_z: 0
   ground_sigma: 1
+consensus:                   # positions only from consistent rays (runtime/ray_consensus.h)
+  enabled: true              # false: every usable ray into one least squares (the old way)
+  max_elevation_deg: 0       # a usable ray above the horizon is sky-side: refused
+  consistency_deg: 10        # a ray agrees with a position when it points within this angle
+  min_rays: 4                # agreeing rays a position needs
+  min_spread_deg: 10         # angle their origins must span at the position (baseline / range)
+  max_range_m: 100           # no position farther than this from its nearest agreeing ray
+  min_pair_angle_deg: 1      # a pair of rays proposes a point only at this angle or more
+  pair_with_last: 64         # a new ray proposes with this many latest rays (0: all)
+  max_hypotheses: 50000      # beyond, the least supported half is dropped
+  refine_top: 8              # proposals refined, best first, until one passes
 ring_seconds: 8              # tau_b (what it holds beyond the Responder's needs is its retroactive reach)
 observe: anomalous-windows   # anomalous-windows (every window above D_th) | triggers
 awake_seconds: 10            # after (and, as far as the ring holds, before) a trigger, observe every window

@@ -34,6 +34,7 @@ struct DoaEvent {
   double t_trig, centre_s, quality;
   Eigen::Vector3d origin, direction;
   bool usable;
+  bool refused;  // usable, but refused before the localiser (a sky-side ray)
 };
 struct PositionEvent {
   double t;
@@ -101,7 +102,8 @@ Events ReadEvents(const fs::path& file) {
         key = "world_direction";
         const double start = j.at("window_start_s"), end = j.at("window_end_s");
         ev.doas.push_back({j.at("t_trig"), 0.5 * (start + end), j.at("quality"), Vec(j.at("origin")),
-                           UnitVec(j.at("world_direction"), where, "world_direction"), j.at("usable")});
+                           UnitVec(j.at("world_direction"), where, "world_direction"), j.at("usable"),
+                           j.contains("refused")});
       } else if (type == "position") {
         key = "x";
         ev.positions.push_back({j.at("t"), Eigen::Vector3d(j.at("x").get<double>(), j.at("y").get<double>(), j.at("z").get<double>()),
@@ -289,10 +291,13 @@ FlightEvaluation EvaluateFlight(const fs::path& events_file, const fs::path& tru
     for (const auto& [a, b] : truth.arrivals) hit = hit || (t.clip_start_s < b && t.clip_end_s > a);
     true_triggers += hit ? 1 : 0;
   }
-  std::vector<double> doa_errors, usable_errors;
+  std::vector<double> doa_errors, usable_errors, used_errors;
+  int refused = 0;
   for (const auto& d : ev.doas) {
     doa_errors.push_back(DoaErrorDeg(d, truth.victim));
     if (d.usable) usable_errors.push_back(doa_errors.back());
+    if (d.usable && !d.refused) used_errors.push_back(doa_errors.back());
+    refused += d.usable && d.refused;
   }
 
   // Per observation: events whose clip or window centre falls inside it.
@@ -342,6 +347,9 @@ FlightEvaluation EvaluateFlight(const fs::path& events_file, const fs::path& tru
   s["usable_doas"] = usable_errors.size();
   s["median_doa_error_deg"] = NumOrNull(Median(doa_errors));
   s["median_usable_doa_error_deg"] = NumOrNull(Median(usable_errors));
+  // Usable rays the pipeline refused before the localiser (sky-side), and the error of the rest.
+  s["refused_doas"] = refused;
+  s["median_used_doa_error_deg"] = NumOrNull(Median(used_errors));
   s["positions"] = ev.positions.size();
   s["final_error_m"] = NumOrNull(final_error);
   if (!ev.positions.empty()) {
@@ -368,8 +376,9 @@ FlightEvaluation EvaluateFlight(const fs::path& events_file, const fs::path& tru
     << truth.law << " law, alpha " << truth.alpha << ", seed " << truth.seed << ")\n"
     << "  " << truth.observations.size() << " observations, " << truth.arrivals.size() << " victim calls heard; "
     << ev.triggers.size() << " triggers (" << true_triggers << " during a call), " << ev.doas.size() << " DoAs ("
-    << usable_errors.size() << " usable), median DoA error " << Cell(Median(doa_errors), "%.2f") << " deg (usable "
-    << Cell(Median(usable_errors), "%.2f") << "), " << ev.positions.size() << " position fixes\n"
+    << usable_errors.size() << " usable, " << refused << " of them refused as sky-side), median DoA error "
+    << Cell(Median(doa_errors), "%.2f") << " deg (usable " << Cell(Median(usable_errors), "%.2f") << ", used "
+    << Cell(Median(used_errors), "%.2f") << "), " << ev.positions.size() << " position fixes\n"
     << "  final localisation error "
     << (std::isfinite(final_error) ? Cell(final_error, "%.2f") + " m" : std::string("none (no fix)")) << " -> "
     << out_dir.string() << (plotted ? "/{observations.csv,summary.json,flyover.png}\n"

@@ -71,7 +71,7 @@ DoaEstimate EstimateDoa(const ArrayConfig& array, const std::vector<double>& tdo
 }
 
 DoaEstimate EstimateDoa(const ArrayConfig& array, const std::vector<double>& tdoas,
-                        const std::vector<double>& weights) {
+                        const std::vector<double>& weights, PlaneSide side) {
   array.Validate();
   const int num_mics = array.num_mics();
   if (static_cast<int>(tdoas.size()) != num_mics)
@@ -100,7 +100,8 @@ DoaEstimate EstimateDoa(const ArrayConfig& array, const std::vector<double>& tdo
   auto observable = [](const Eigen::Vector3d& lambda, int i) {
     return lambda(2) > 0 && lambda(i) >= kRankTolerance * kRankTolerance * lambda(2);
   };
-  if (!observable(decompose({}).eigenvalues(), 1))
+  const Eigen::Vector3d geometry = decompose({}).eigenvalues();
+  if (!observable(geometry, 1))
     throw ConfigError("array.mics: the microphones of array '" + array.name +
                       "' are collinear, so no direction of arrival is observable");
   const auto eig = decompose(weights);
@@ -117,23 +118,31 @@ DoaEstimate EstimateDoa(const ArrayConfig& array, const std::vector<double>& tdo
   }
 
   DoaEstimate est;
-  est.planar = !observable(lambda, 0);
+  Eigen::Vector3d normal = eig.eigenvectors().col(0);
+  if (normal.z() > 0) normal = -normal;  // the ground side of the array plane
   // u = -(G^T G)^+ G^T V over the observable directions (all three unless planar).
-  Eigen::Vector3d solution = Eigen::Vector3d::Zero();
-  for (int i = est.planar ? 1 : 0; i < 3; ++i)
-    solution -= (eig.eigenvectors().col(i).dot(gtv) / lambda(i)) * eig.eigenvectors().col(i);
-  est.solution_norm = solution.norm();
-  if (est.planar) {
-    Eigen::Vector3d normal = eig.eigenvectors().col(0);
-    if (normal.z() > 0) normal = -normal;  // the ground side of the array plane
-    if (est.solution_norm <= 1.0)
-      est.u = solution + std::sqrt(1.0 - est.solution_norm * est.solution_norm) * normal;
-    else
-      est.u = solution / est.solution_norm;
-  } else if (est.solution_norm > 0) {
-    est.u = UnitLeastSquares(lambda, eig.eigenvectors(), gtv);
+  auto solve = [&](bool planar) {
+    est.planar = planar;
+    Eigen::Vector3d solution = Eigen::Vector3d::Zero();
+    for (int i = planar ? 1 : 0; i < 3; ++i)
+      solution -= (eig.eigenvectors().col(i).dot(gtv) / lambda(i)) * eig.eigenvectors().col(i);
+    est.solution_norm = solution.norm();
+    if (planar) {
+      if (est.solution_norm <= 1.0)
+        est.u = solution + std::sqrt(1.0 - est.solution_norm * est.solution_norm) * normal;
+      else
+        est.u = solution / est.solution_norm;
+    } else if (est.solution_norm > 0) {
+      est.u = UnitLeastSquares(lambda, eig.eigenvectors(), gtv);
+    }
+    est.u.normalize();
+  };
+  solve(!observable(lambda, 0));
+  const bool flat = geometry(0) < kFlatArrayRatio * kFlatArrayRatio * geometry(2);
+  if (side == PlaneSide::kGround && !est.planar && flat && est.u.dot(normal) < 0) {
+    solve(true);
+    est.ground_side_forced = true;
   }
-  est.u.normalize();
 
   double misfit = 0.0, weight_sum = 0.0;
   for (int m = 1; m < num_mics; ++m) {

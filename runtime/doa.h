@@ -37,7 +37,22 @@ struct DoaEstimate {
   // too long, and u is put in the array plane.
   double solution_norm = 0.0;
   bool planar = false;  // solved with the planar-array rule
+  // PlaneSide::kGround moved a sky-side solution of a flat array to the ground side (planar
+  // is then true as well).
+  bool ground_side_forced = false;
 };
+
+// Which side of the array plane a flat array's solution may lie on. kFree: where the TDoAs
+// put it (a planar array, which cannot tell, still takes the ground side). kGround: a
+// solution on the sky side of the plane (body +z side) of an array flatter than
+// kFlatArrayRatio is replaced by the planar rule's ground-side one. On such an array the
+// normal component comes from the short out-of-plane baselines alone (circular7: a centre
+// mic 2 cm above a 10 cm ring), so at low SNR its sign is noise, and a ground victim is
+// below a flying UAV. A truly 3-D array is left alone: its sky-side rays are refused later.
+enum class PlaneSide { kFree, kGround };
+// The array counts as flat when its smallest singular direction's singular value (of the
+// mic offsets from mic 0) is below this fraction of the largest.
+constexpr double kFlatArrayRatio = 0.5;
 
 // tdoas[m] = t_m - t_0 in seconds for every mic (tdoas[0] = 0; a common offset cancels).
 // weights (optional, one per mic, >= 0; weights[0] is unused) weight each mic's equation,
@@ -47,7 +62,7 @@ struct DoaEstimate {
 // and ConfigError for an invalid or collinear array (no direction is observable).
 DoaEstimate EstimateDoa(const ArrayConfig& array, const std::vector<double>& tdoas);
 DoaEstimate EstimateDoa(const ArrayConfig& array, const std::vector<double>& tdoas,
-                        const std::vector<double>& weights);
+                        const std::vector<double>& weights, PlaneSide side = PlaneSide::kFree);
 
 // Unit vector of an azimuth and elevation as DoaEstimate defines them.
 Eigen::Vector3d DirectionFromAngles(double azimuth, double elevation);

@@ -43,7 +43,7 @@ Ray ToRay(const Observation& observation) {
   Ray ray;
   ray.origin = observation.origin;
   ray.direction = observation.world_direction;
-  ray.weight = observation.usable ? observation.quality : 0.0;
+  ray.weight = observation.usable && observation.refused.empty() ? observation.quality : 0.0;
   return ray;
 }
 
@@ -337,12 +337,14 @@ Observation Responder::Observe(const RingBuffer& ring, int64_t trigger_sample, c
     // quality) solution instead of a rank-deficient one.
     for (int m = 1; m < num_mics; ++m) mic_weights[m] = std::max(tdoas_[m].peak, 1e-3);
   }
-  const DoaEstimate doa = EstimateDoa(array_, TdoaSeconds(tdoas_), mic_weights);
+  const DoaEstimate doa = EstimateDoa(array_, TdoaSeconds(tdoas_), mic_weights,
+                                     options_.ground_side ? PlaneSide::kGround : PlaneSide::kFree);
 
   obs.body_direction = doa.u;
   obs.azimuth = doa.azimuth;
   obs.elevation = doa.elevation;
   obs.planar = doa.planar;
+  obs.ground_side_forced = doa.ground_side_forced;
   obs.pose = pose;
   obs.origin = pose.position;
   obs.world_direction = (pose.BodyToWorld() * doa.u).normalized();

@@ -126,6 +126,9 @@ struct ResponderOptions {
   // Weights each mic's DoA equation by its correlation peak, so a mic that hears little
   // of the source (occluded, failing) pulls the direction less.
   bool weight_mics_by_peak = true;
+  // A flat array's sky-side solution is replaced by its ground-side one (PlaneSide::kGround
+  // in runtime/doa.h says when and why): the victim is on the ground below the UAV.
+  bool ground_side = true;
   // Observations of lower quality (Observation::quality) are kept but marked unusable and
   // give a ray of weight 0.
   double min_quality = 0.1;
@@ -143,6 +146,7 @@ struct ResponderOptions {
     v("snr_weight", snr_weight);
     v("noise_smoothing_hz", noise_smoothing_hz);
     v("weight_mics_by_peak", weight_mics_by_peak);
+    v("ground_side", ground_side);
     v("min_quality", min_quality);
   }
   void Validate() const;
@@ -165,6 +169,7 @@ struct Observation {
   Eigen::Vector3d body_direction = -Eigen::Vector3d::UnitZ();
   double azimuth = 0.0, elevation = 0.0;
   bool planar = false;  // solved with the planar-array rule (ground side of the array plane)
+  bool ground_side_forced = false;  // a sky-side solution moved to the ground side (ground_side)
 
   // World frame: the ray from the UAV position at the window centre along the DoA turned
   // by the attitude there.
@@ -184,6 +189,9 @@ struct Observation {
   // agree on one direction.
   double quality = 0.0;
   bool usable = false;  // quality >= min_quality
+  // Why the localiser must not use the ray although it is usable (a sky-side direction, see
+  // runtime/ray_consensus.h); empty when it may. Set by the search pipeline.
+  std::string refused;
 
   std::string weighting;  // the weighting applied: "phat" or "noise-aware"
   std::string note;       // why noise-aware weighting was not (fully) applied; empty otherwise

@@ -36,6 +36,7 @@ void SearchOptions::Validate() const {
   sentinel.Validate();
   responder.Validate();
   localizer.Validate();
+  consensus.Validate();
   RequirePositive(ring_seconds, "search.ring_seconds");
   RequireOneOf(observe, {"anomalous-windows", "triggers"}, "search.observe");
   if (!(awake_seconds >= 0) || !std::isfinite(awake_seconds))
@@ -46,6 +47,17 @@ void SearchOptions::Validate() const {
 namespace {
 // An adaptive score is -inf while the Sentinel is not armed: null in JSON.
 nlohmann::json JsonScore(double score) { return std::isfinite(score) ? nlohmann::json(score) : nlohmann::json(nullptr); }
+// What a position (or its refusal) rests on: the hypothesis' support and geometry.
+void AddEvidence(const ConsensusFix& c, nlohmann::json& j) {
+  j["support"] = c.support;
+  j["outliers"] = c.outliers;
+  j["spread_deg"] = c.spread_deg;
+  j["baseline_m"] = c.baseline_m;
+  j["hypotheses"] = c.hypotheses;
+  j["runner_up_support"] = c.runner_up_support;
+  if (c.runner_up_support > 0) j["runner_up"] = {c.runner_up.x(), c.runner_up.y(), c.runner_up.z()};
+}
+
 }  // namespace
 
 std::string SearchEventJson(const SearchEvent& e) {
@@ -80,9 +92,11 @@ std::string SearchEventJson(const SearchEvent& e) {
            {"sharpness", o.sharpness},
            {"residual_m", o.residual},
            {"usable", o.usable},
+           {"ground_side_forced", o.ground_side_forced},
            {"from", e.from},
            {"weighting", o.weighting}};
       if (!o.note.empty()) j["note"] = o.note;
+      if (!o.refused.empty()) j["refused"] = o.refused;
       break;
     }
     case SearchEvent::Type::kPosition: {
@@ -104,11 +118,13 @@ std::string SearchEventJson(const SearchEvent& e) {
            {"downweighted", p.downweighted},
            {"rms_distance_m", p.rms_distance},
            {"condition", p.condition}};
+      AddEvidence(e.evidence, j);
       break;
     }
     case SearchEvent::Type::kNoFix:
       j = {{"type", "no_fix"}, {"t", e.t}, {"reason", e.position.reason}, {"rays_used", e.position.rays_used},
            {"rays_total", e.rays_total}};
+      AddEvidence(e.evidence, j);
       break;
     case SearchEvent::Type::kNoPose:
       j = {{"type", "no_pose"}, {"t", e.t}, {"from", e.from}, {"window_centre_s", e.window_centre_s},
@@ -135,7 +151,8 @@ SearchPipeline::SearchPipeline(ExportedModel& model, const ArrayConfig& array, c
       options_(options),
       sentinel_(model, options.sentinel),
       responder_(array, options.responder),
-      ring_(array.num_mics(), static_cast<int64_t>(std::llround(options.ring_seconds * array.sample_rate))) {
+      ring_(array.num_mics(), static_cast<int64_t>(std::llround(options.ring_seconds * array.sample_rate))),
+      consensus_(options.consensus) {
   options_.Validate();
   observe_anomalous_ = options_.observe == "anomalous-windows";
   // Between a trigger's post window being written and Observe() reading it lie at most the
@@ -335,6 +352,7 @@ void SearchPipeline::RunResponder() {
       CpuClock clock(&compute_.responder_cpu_s);
       o = responder_.Observe(ring_, trigger_sample, poses_);
     }
+    if (o.usable) o.refused = SkySideReason(o.world_direction, options_.consensus);
     SearchEvent doa;
     doa.type = SearchEvent::Type::kDoa;
     doa.t = o.t_window_end_s;  // when it can be known, whatever the chunking
@@ -342,15 +360,19 @@ void SearchPipeline::RunResponder() {
     doa.from = from;
     events_.push_back(doa);
     observations_.push_back(o);
-    rays_.push_back(ToRay(o));
-    if (!o.usable) continue;
-    SearchEvent fix;
-    fix.t = doa.t;
-    fix.rays_total = static_cast<int>(rays_.size());
     {
       CpuClock clock(&compute_.localizer_cpu_s);
-      fix.position = IntersectRays(rays_, options_.localizer);
+      consensus_.Add(ToRay(o));
     }
+    if (!o.usable || !o.refused.empty()) continue;
+    SearchEvent fix;
+    fix.t = doa.t;
+    fix.rays_total = consensus_.rays();
+    {
+      CpuClock clock(&compute_.localizer_cpu_s);
+      fix.evidence = consensus_.Locate(options_.localizer);
+    }
+    fix.position = fix.evidence.fix;
     fix.type = fix.position.ok ? SearchEvent::Type::kPosition : SearchEvent::Type::kNoFix;
     events_.push_back(std::move(fix));
   }

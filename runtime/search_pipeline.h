@@ -36,6 +36,7 @@
 #include "runtime/exported_model.h"
 #include "runtime/localizer.h"
 #include "runtime/pose_log.h"
+#include "runtime/ray_consensus.h"
 #include "runtime/responder.h"
 #include "runtime/ring_buffer.h"
 #include "runtime/sentinel.h"
@@ -46,6 +47,9 @@ struct SearchOptions {
   SentinelOptions sentinel;
   ResponderOptions responder;
   LocalizerOptions localizer;
+  // Which rays make a position: hypotheses of consistent rays (runtime/ray_consensus.h),
+  // and the sky-side test every usable ray passes first.
+  RayConsensusOptions consensus;
   // tau_b: the ring buffer's length. It must hold the Responder's history (window, gap and
   // noise stretch) plus the Sentinel's latency (one clip and one hop); what it holds beyond
   // that, a quarter of itself (the most written between two Sentinel decisions) and a clip is
@@ -62,6 +66,7 @@ struct SearchOptions {
     v("sentinel", sentinel);
     v("responder", responder);
     v("localizer", localizer);
+    v("consensus", consensus);
     v("ring_seconds", ring_seconds);
     v("observe", observe);
     v("awake_seconds", awake_seconds);
@@ -81,7 +86,8 @@ struct SearchEvent {
   // kDoa: why the window was observed: "trigger", "window" (anomalous), "awake" (after a
   // trigger) or "retro" (before it, from the ring buffer).
   std::string from;
-  LocalizationResult position;     // kPosition, kNoFix (reason)
+  LocalizationResult position;     // kPosition, kNoFix (reason); position.rays_used: the agreeing rays
+  ConsensusFix evidence;           // kPosition, kNoFix: its support, outliers, spread, runner-up
   int rays_total = 0;              // kPosition, kNoFix: observations so far (usable or not)
   // kNoPose: a window the Responder would have observed, but the pose log has no pose at its
   // centre (a streamed log that lags or stopped): no DoA, no ray. t is the window's end.
@@ -174,7 +180,7 @@ class SearchPipeline {
   // Queues the window ending at t for the Responder unless it is already.
   void Queue(double t, const char* from);
   std::vector<Observation> observations_;
-  std::vector<Ray> rays_;
+  RayConsensus consensus_;
   std::vector<SearchEvent> events_;
   int64_t next_always_on_end_ = 0;
   SearchCompute compute_;

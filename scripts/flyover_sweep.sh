@@ -7,6 +7,9 @@
 # Usage: scripts/flyover_sweep.sh MODEL FLIGHT_CONFIG OUT_DIR "SPACINGS" "SEEDS" [run options...]
 #   e.g. scripts/flyover_sweep.sh models/desert_small_rho0.1.pt configs/flights/desert.yaml \
 #        runs/flyover_sweep_desert "10 5 2.5" "0 1 2"
+#   A spacing of "-" keeps the flight's own (the continuous flights have none):
+#        scripts/flyover_sweep.sh models/desert_small_rho0.1.pt configs/flights/desert_continuous.yaml \
+#        runs/continuous_desert - "0 1 2 3 4"
 set -euo pipefail
 model="$1"; flight="$2"; out="$3"; spacings="$4"; seeds="$5"; shift 5
 root="$(cd "$(dirname "$0")/.." && pwd)"
@@ -18,7 +21,8 @@ for spacing in $spacings; do
   for seed in $seeds; do
     dir="$out/spacing${spacing}_seed${seed}"
     if [ ! -f "$dir/eval/summary.json" ]; then
-      "$skyear" --log-level warn simulate-flight --config "$flight" --set "trajectory.spacing_m=$spacing" --seed "$seed" \
+      spacing_set=(); [ "$spacing" = "-" ] || spacing_set=(--set "trajectory.spacing_m=$spacing")
+      "$skyear" --log-level warn simulate-flight --config "$flight" "${spacing_set[@]}" --seed "$seed" \
         --manifest "$manifest" --out "$dir" > "$dir.simulate.log" 2>&1 || { cat "$dir.simulate.log"; exit 1; }
       "$skyear" --threads 1 --log-level warn run --model "$model" --array "$array" --config "$root/configs/default.yaml" \
         --input "$dir/array.wav" --poses "$dir/poses.csv" --out "$dir/events.jsonl" --no-always-on "$@" > "$dir.run.log" 2>&1 \
@@ -33,15 +37,15 @@ done
 import json, sys, statistics as st
 out, model, flight, spacings, seeds, extra = sys.argv[1:7]
 print(f"flyover sweep: model {model}, flight {flight}, dev corpus, default search options{(' + ' + extra) if extra else ''}")
-print("| spacing (m) | seed | observations | triggers (true) | DoAs | usable | median usable DoA error (deg) | final error (m) |")
-print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+print("| spacing (m) | seed | observations | triggers (true) | DoAs | usable | refused (sky-side) | median DoA error of the rays used (deg) | final error (m) |")
+print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
 rows = []
 for s in spacings.split():
     for seed in seeds.split():
         j = json.load(open(f"{out}/spacing{s}_seed{seed}/eval/summary.json"))
-        f = j["final_error_m"]; d = j["median_usable_doa_error_deg"]
+        f = j["final_error_m"]; d = j.get("median_used_doa_error_deg", j["median_usable_doa_error_deg"])
         rows.append((s, f))
-        print(f"| {s} | {seed} | {j['observations']} | {j['triggers']} ({j['true_triggers']}) | {j['doas']} | {j['usable_doas']} | "
+        print(f"| {s} | {seed} | {j['observations']} | {j['triggers']} ({j['true_triggers']}) | {j['doas']} | {j['usable_doas']} | {j.get('refused_doas', 0)} | "
               f"{'-' if d is None else f'{d:.1f}'} | {'no fix' if f is None else f'{f:.2f}'} |")
 for s in spacings.split():
     fs = [f for t, f in rows if t == s]

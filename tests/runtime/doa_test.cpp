@@ -1,7 +1,8 @@
 // Tests for runtime/doa: plane waves at 0 dB SNR through GCC-PHAT give DoAs within 2
 // degrees (median) for a planar and a non-planar array, the signs follow DESIGN.md, exact
 // TDoAs give exact directions, the unit-length constraint beats normalising the free
-// solution on the nearly planar circular7, the planar rule picks the ground side, and the attitude
+// solution on the nearly planar circular7, the planar rule picks the ground side, PlaneSide::kGround moves
+// a flat array's sky-side solution there (and leaves a 3-D array's), and the attitude
 // rotation and angle conventions are as documented.
 #include "runtime/doa.h"
 
@@ -215,6 +216,32 @@ TEST(DoaTest, PlanarArrayPutsTheSourceOnTheGroundSide) {
   const DoaEstimate tilted_est = EstimateDoa(tilted, ExactTdoas(tilted, below));
   EXPECT_TRUE(tilted_est.planar);
   EXPECT_LT((tilted_est.u - below).norm(), 1e-9);
+}
+
+TEST(DoaTest, GroundSideMovesAFlatArraysSkySideSolutionBelowThePlane) {
+  // circular7 (centre 2 cm above a 10 cm ring: flatness 0.28 < kFlatArrayRatio): a sky-side
+  // solution, as noise in the short out-of-plane baselines gives at low SNR, is mirrored to
+  // the ground side with PlaneSide::kGround, and left where it is with kFree.
+  const ArrayConfig array = test::Circular7(0.02);
+  const Eigen::Vector3d above = Eigen::Vector3d(0.4, -0.2, 0.3).normalized();
+  const DoaEstimate free = EstimateDoa(array, ExactTdoas(array, above), {}, PlaneSide::kFree);
+  EXPECT_LT((free.u - above).norm(), 1e-9);
+  EXPECT_FALSE(free.ground_side_forced);
+  const DoaEstimate ground = EstimateDoa(array, ExactTdoas(array, above), {}, PlaneSide::kGround);
+  EXPECT_TRUE(ground.ground_side_forced);
+  EXPECT_TRUE(ground.planar);
+  EXPECT_LT((ground.u - Eigen::Vector3d(above.x(), above.y(), -above.z())).norm(), 1e-9);
+  // A ground-side solution is not touched.
+  const Eigen::Vector3d below = Eigen::Vector3d(0.4, -0.2, -0.3).normalized();
+  const DoaEstimate kept = EstimateDoa(array, ExactTdoas(array, below), {}, PlaneSide::kGround);
+  EXPECT_FALSE(kept.ground_side_forced);
+  EXPECT_LT((kept.u - below).norm(), 1e-9);
+  // Nor is a 3-D array's sky-side solution (centre 5 cm up: flatness 0.71), whose normal
+  // component is measured.
+  const ArrayConfig solid = test::Circular7(0.05);
+  const DoaEstimate measured = EstimateDoa(solid, ExactTdoas(solid, above), {}, PlaneSide::kGround);
+  EXPECT_FALSE(measured.ground_side_forced);
+  EXPECT_LT((measured.u - above).norm(), 1e-9);
 }
 
 TEST(DoaTest, ZeroWeightDropsABadMic) {

@@ -143,6 +143,22 @@ TEST(LoadFlightTest, ShippedFlyoversReproduceThePaper) {
   }
 }
 
+TEST(LoadFlightTest, ShippedContinuousFlightsCruiseAt5MetresPerSecond) {
+  for (const auto& [name, h] : {std::pair<std::string, double>{"desert", 5.0}, {"forest", 15.0}}) {
+    const LoadedFlight f = LoadFlight(Repo("configs/flights/" + name + "_continuous.yaml"));
+    EXPECT_EQ(f.scenario.name, name);
+    EXPECT_EQ(f.flight.victim_position(), Vec3::Zero());
+    const FlightPlan plan = PlanFlight(f.flight.trajectory, f.array.sample_rate);
+    EXPECT_TRUE(plan.hovers.empty());
+    EXPECT_NEAR(plan.path_length_m, 160.0, 1e-9);
+    const std::vector<ArrayPose> poses = plan.PoseTrack(50.0);
+    ASSERT_GT(poses.size(), 100u);
+    EXPECT_EQ(poses.front().position, Vec3(-100, 5, h));
+    // 5 m/s: 32 s for 160 m.
+    EXPECT_NEAR(poses.back().t_s, 32.0, 0.05);
+  }
+}
+
 class BadFlightTest : public ::testing::Test {
  protected:
   // A valid flight with `body` appended (YAML keys given later must not repeat earlier ones).
