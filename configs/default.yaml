@@ -146,6 +146,7 @@ search:
   localizer:
     huber_delta: 2             # m
     irls_iterations: 20
+    angular_weights: true      # weigh rays by (nearest range / range)^2: angular misses
     convergence_tol: 1.0e-6
     max_condition: 1.0e5
     max_relative_uncertainty: 1  # refuse a fix whose 95% semi-axis exceeds its range

@@ -63,6 +63,8 @@ LocalizationResult IntersectRays(const std::vector<Ray>& rays, const LocalizerOp
 
   const double prior_weight = options.use_ground_prior ? 1.0 / (options.ground_sigma * options.ground_sigma) : 0.0;
   std::vector<double> huber(rays.size(), 1.0);
+  // angular_weights: (r_ref / r_k)^2 from the previous estimate, r_ref the nearest ray's range.
+  std::vector<double> range_factor(rays.size(), 1.0);
   Eigen::Matrix3d normal_rays;
   Eigen::Vector3d position = Eigen::Vector3d::Zero();
   // Solves with the current Huber weights; false (with the reason set) when ill-conditioned.
@@ -70,7 +72,7 @@ LocalizationResult IntersectRays(const std::vector<Ray>& rays, const LocalizerOp
     normal_rays.setZero();
     Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
     for (size_t k = 0; k < rays.size(); ++k) {
-      const double w = rays[k].weight * huber[k];
+      const double w = rays[k].weight * huber[k] * range_factor[k];
       if (w <= 0) continue;
       const Eigen::Matrix3d projector = Eigen::Matrix3d::Identity() - directions[k] * directions[k].transpose();
       normal_rays += w * projector;
@@ -98,9 +100,20 @@ LocalizationResult IntersectRays(const std::vector<Ray>& rays, const LocalizerOp
 
   if (!solve(0)) return result;
   for (int iteration = 1; iteration <= options.irls_iterations; ++iteration) {
+    double r_ref = std::numeric_limits<double>::infinity();
+    std::vector<double> ranges(rays.size(), 1.0);
+    if (options.angular_weights) {
+      for (size_t k = 0; k < rays.size(); ++k) {
+        ranges[k] = std::max(1.0, (position - rays[k].origin).norm());
+        if (rays[k].weight > 0) r_ref = std::min(r_ref, ranges[k]);
+      }
+    }
     for (size_t k = 0; k < rays.size(); ++k) {
-      const double distance = miss(k).norm();
+      // The miss as seen from the nearest ray's range: an angle, when angular_weights.
+      const double scale = options.angular_weights ? r_ref / ranges[k] : 1.0;
+      const double distance = miss(k).norm() * scale;
       huber[k] = distance <= options.huber_delta ? 1.0 : options.huber_delta / distance;
+      range_factor[k] = scale * scale;
     }
     const Eigen::Vector3d previous = position;
     if (!solve(iteration)) return result;
@@ -112,7 +125,7 @@ LocalizationResult IntersectRays(const std::vector<Ray>& rays, const LocalizerOp
   for (size_t k = 0; k < rays.size(); ++k) {
     if (rays[k].weight <= 0) continue;
     const double d2 = miss(k).squaredNorm();
-    weighted_sq += rays[k].weight * huber[k] * d2;
+    weighted_sq += rays[k].weight * huber[k] * range_factor[k] * d2;
     sq += d2;
     result.downweighted += huber[k] < 1.0;
     result.rays_behind += directions[k].dot(position - rays[k].origin) < 0;

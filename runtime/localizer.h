@@ -25,6 +25,12 @@ struct LocalizerOptions {
   // weight falls as huber_delta / distance, so a ray's pull is bounded.
   double huber_delta = 2.0;
   int irls_iterations = 20;      // 0: plain weighted least squares
+  // Weigh each ray by (r_ref / r_k)^2, its range r_k from the previous IRLS estimate against
+  // the nearest ray's r_ref, and apply huber_delta to the miss scaled the same way: the fit
+  // then minimises angular misses. A DoA's error is an angle, so its miss distance grows with
+  // range, and without this the far rays (up to the consensus' max_range_m) pull hardest.
+  // Needs irls_iterations > 0.
+  bool angular_weights = true;
   double convergence_tol = 1e-6;  // m; stop when the estimate moves less
   // Largest condition number of sum w_k P_k accepted; near-parallel rays meet far away
   // and badly. Two rays at angle theta give about 4 / theta^2 (1e5: about 0.36 degrees).
@@ -49,6 +55,7 @@ struct LocalizerOptions {
   void Visit(V& v) {
     v("huber_delta", huber_delta);
     v("irls_iterations", irls_iterations);
+    v("angular_weights", angular_weights);
     v("convergence_tol", convergence_tol);
     v("max_condition", max_condition);
     v("max_relative_uncertainty", max_relative_uncertainty);

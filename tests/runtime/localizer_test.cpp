@@ -1,5 +1,6 @@
-// Tests for runtime/localizer: noiseless rays meet exactly, the error with 5 degrees of
-// ray noise shrinks as observations accumulate, Huber IRLS resists outlier rays, the 95%
+// Tests for runtime/localizer: noiseless rays meet exactly, angular weights keep far rays
+// from pulling the fix, the error with 5 degrees of ray noise shrinks as observations
+// accumulate, Huber IRLS resists outlier rays, the 95%
 // ellipsoid covers the truth about 95% of the time, near-parallel or too few rays are
 // refused with a reason, the ground prior pulls z to the ground, and bad input throws.
 #include "runtime/localizer.h"
@@ -126,6 +127,37 @@ TEST(LocalizerTest, HuberIrlsBeatsPlainLeastSquaresWithOutlierRays) {
   EXPECT_LT(Median(robust_errors), 0.5 * Median(plain_errors));
   EXPECT_EQ(outliers_flagged, 3 * 50) << "every outlier ends with less than half its weight";
   EXPECT_GT(inliers_kept, 0.9 * 17 * 50) << "nearly every inlier keeps its full weight";
+}
+
+TEST(LocalizerTest, AngularWeightsKeepFarRaysFromPullingTheFix) {
+  // A DoA's error is an angle: 6 rays from 6-10 m and 14 from 50-90 m, all with 2 degrees of
+  // error, as a pass over a victim gives when rays from far along the route agree with it.
+  // Weighing by (nearest range / range)^2 fits the angles; the plain miss distances let the
+  // far rays, whose misses are ten times larger, decide.
+  Rng rng(8);
+  LocalizerOptions by_distance;
+  by_distance.angular_weights = false;
+  std::vector<double> angular_errors, distance_errors;
+  for (int trial = 0; trial < 50; ++trial) {
+    const Eigen::Vector3d victim(rng.Uniform(-20, 20), rng.Uniform(-20, 20), 0.0);
+    std::vector<Ray> rays;
+    for (int k = 0; k < 20; ++k) {
+      const double r = k < 6 ? rng.Uniform(6, 10) : rng.Uniform(50, 90), a = rng.Uniform(-M_PI, M_PI);
+      const double horizontal = std::sqrt(std::max(0.0, r * r - 25.0));
+      Ray ray;
+      ray.origin = victim + Eigen::Vector3d(horizontal * std::cos(a), horizontal * std::sin(a), 5.0);
+      ray.direction = Perturb((victim - ray.origin).normalized(), 2 * kDeg, rng);
+      rays.push_back(ray);
+    }
+    const LocalizationResult angular = IntersectRays(rays), distance = IntersectRays(rays, by_distance);
+    ASSERT_TRUE(angular.ok && distance.ok) << angular.reason << distance.reason;
+    angular_errors.push_back((angular.position - victim).norm());
+    distance_errors.push_back((distance.position - victim).norm());
+  }
+  std::printf("6 near + 14 far rays, 2 deg: median error %.3f m with angular weights, %.3f m by distance\n",
+              Median(angular_errors), Median(distance_errors));
+  EXPECT_LT(Median(angular_errors), 0.7 * Median(distance_errors));
+  EXPECT_LT(Median(angular_errors), 0.5);
 }
 
 TEST(LocalizerTest, EllipsoidCoversTheTruthAboutNinetyFivePercentOfTheTime) {
