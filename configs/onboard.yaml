@@ -8,7 +8,7 @@ sentinel:
   confirm_n: 1
   threshold: 0               # 0: the model's calibrated D_th
 responder:
-  retro_seconds: 1           # tau_retro: window starts this long before t_trig (the triggering clip)
+  retro_seconds: 0.5           # tau_retro: window starts this long before t_trig (end of the triggering clip)
   post_seconds: 0            # tau_post: and ends this long after it
   gcc:
     max_lag_margin_samples: 2
@@ -25,7 +25,7 @@ responder:
   snr_weight: none           # none | wiener | ml
   noise_smoothing_hz: 40
   weight_mics_by_peak: true
-  ground_side: true          # a flat array's sky-side DoA is replaced by its ground-side one
+  ground_side: false         # true: a flat array's sky-side DoA is mirrored to the ground side (else refused)
   min_quality: 0.1
 localizer:
   huber_delta: 2             # m

@@ -104,9 +104,15 @@ inline GccPhatOptions ResponderGccDefaults() {
 
 struct ResponderOptions {
   // tau_retro: the window starts this long before t_trig. The Sentinel fires at the end of
-  // the clip in which it heard the victim (0.96 s by default), so the default window is that
-  // clip: the audio the Sentinel found anomalous. What comes after it may be a pause.
-  double retro_seconds = 1.0;
+  // the clip in which it heard the victim (0.96 s by default), so the window is the end of
+  // that clip: audio the Sentinel found anomalous (what comes after it may be a pause). Half
+  // a second, not the whole clip, because the UAV moves while the window is recorded and
+  // one pose (the window centre) serves the whole window: passing 3 m over a source at
+  // 10 m/s the median DoA error is 8 degrees with 0.5 s and 19 with 1 s
+  // (responder_motion_test); on the shipped flights the shorter window gave the better fixes
+  // (docs/results, "Localisation from consistent rays"). With the Sentinel's 0.5 s hop the
+  // windows still tile the audio.
+  double retro_seconds = 0.5;
   // tau_post: and ends this long after it; the Responder waits until it is recorded.
   double post_seconds = 0.0;
   GccPhatOptions gcc = ResponderGccDefaults();
@@ -127,8 +133,11 @@ struct ResponderOptions {
   // of the source (occluded, failing) pulls the direction less.
   bool weight_mics_by_peak = true;
   // A flat array's sky-side solution is replaced by its ground-side one (PlaneSide::kGround
-  // in runtime/doa.h says when and why): the victim is on the ground below the UAV.
-  bool ground_side = true;
+  // in runtime/doa.h says when and why). Off by default: the search pipeline refuses
+  // sky-side rays instead (search.consensus.max_elevation_deg), which on the shipped
+  // flyover gave better fixes than mirroring them (docs/results): a mirrored ray's elevation
+  // is computed from |u| = 1, not measured.
+  bool ground_side = false;
   // Observations of lower quality (Observation::quality) are kept but marked unusable and
   // give a ray of weight 0.
   double min_quality = 0.1;

@@ -267,6 +267,9 @@ void SearchPipeline::RunSentinel() {
       recent_window_ends_s_.push_back(e.window.end_s);
       NoteWindow(e.window, !(anomalous || awake || triggering), triggering);
       events_.push_back(std::move(e));
+      // Observe what is ready now, before the next window releases more background: how
+      // many windows one chunk decodes must not change the noise estimate an observation uses.
+      RunResponder();
     }
     for (auto& t : triggers) {
       SearchEvent e;

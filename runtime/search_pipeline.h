@@ -53,7 +53,7 @@ struct SearchOptions {
   // tau_b: the ring buffer's length. It must hold the Responder's history (window, gap and
   // noise stretch) plus the Sentinel's latency (one clip and one hop); what it holds beyond
   // that, a quarter of itself (the most written between two Sentinel decisions) and a clip is
-  // how far back a trigger can reach (retro_seconds(): 2.6 s of the default 8 s).
+  // how far back a trigger can reach (retro_seconds(): 3.1 s of the default 8 s with the default 0.5 s Responder window).
   double ring_seconds = 8.0;
   std::string observe = "anomalous-windows";  // "anomalous-windows" | "triggers" (see above)
   double awake_seconds = 10.0;  // see above; 0: only the windows `observe` names

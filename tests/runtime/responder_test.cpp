@@ -652,14 +652,14 @@ TEST(ResponderTest, TriggerTooEarlyForANoiseStretchFallsBackToPhat) {
   EXPECT_LT(AngleDeg(obs.body_direction, scene.victim), 1.5);
 }
 
-TEST(ResponderTest, DefaultWindowIsTheTriggeringClipAndNoiseComesFromBackground) {
+TEST(ResponderTest, DefaultWindowIsTheEndOfTheTriggeringClipAndNoiseComesFromBackground) {
   const ArrayConfig array = test::Circular7(0.02);
   Responder responder(array);
-  EXPECT_EQ(responder.window_samples(), kRate);
+  EXPECT_EQ(responder.window_samples(), kRate / 2) << "the last 0.5 s of the triggering clip";
   const ResponderWindow w = responder.Window(kTrigger);
-  EXPECT_EQ(w.begin_sample, kTrigger - kRate);
+  EXPECT_EQ(w.begin_sample, kTrigger - kRate / 2);
   EXPECT_EQ(w.end_sample, kTrigger) << "no post window: the Responder runs at the trigger";
-  EXPECT_EQ(responder.history_samples(), kRate) << "the background needs no stretch before the window";
+  EXPECT_EQ(responder.history_samples(), kRate / 2) << "the background needs no stretch before the window";
   // No background noted yet: plain PHAT, and it says why.
   Scene scene;
   scene.white_snr_db = 10;

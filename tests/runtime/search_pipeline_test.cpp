@@ -214,7 +214,7 @@ TEST_F(SearchPipelineTest, ATriggerWakesTheResponderForTheWindowsAroundIt) {
     if (end != top->first) others = std::max(others, d);
   if (!(others < top->second)) GTEST_SKIP() << "tiny model: no single highest window";
   o.sentinel.threshold = 0.5 * (top->second + others);
-  o.awake_seconds = 2.0;  // the retroactive reach: min(awake, 2.6 s the 8 s ring holds beyond its needs)
+  o.awake_seconds = 2.0;  // the retroactive reach: min(awake, 3.1 s the 8 s ring holds beyond its needs)
   const auto lines = Events(o, 0);
   ASSERT_EQ(Count(lines, "trigger"), 1);
   std::map<std::string, std::vector<double>> from;
@@ -233,7 +233,7 @@ TEST_F(SearchPipelineTest, ATriggerWakesTheResponderForTheWindowsAroundIt) {
   EXPECT_TRUE(from["window"].empty()) << "no other window is anomalous";
   EXPECT_GE(want_retro.size(), 2u);
   EXPECT_GE(want_awake.size(), 2u);
-  // Streaming equals offline here too, with a ring buffer short enough (6 s, a 1.1 s reach)
+  // Streaming equals offline here too, with a ring buffer short enough (6 s, a 1.6 s reach)
   // that the held background and the retroactive windows are read near its oldest end.
   o.ring_seconds = 6.0;
   const auto short_ring = Sorted(Events(o, 0));
