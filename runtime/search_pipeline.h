@@ -1,7 +1,9 @@
 // The whole onboard chain on one multi-channel stream: the Sentinel listens to channel 0;
 // each trigger wakes the Responder, which waits until the ring buffer holds its window,
 // estimates the direction of arrival and turns it into a world-frame ray with the pose log;
-// every new usable ray re-runs the continuous localisation over all rays so far. Events come
+// a usable ray that points above the horizon is refused; every other new usable ray joins
+// the hypotheses of consistent rays (runtime/ray_consensus.h), and the best-supported one
+// is localised from its agreeing rays (or the position is refused with why). Events come
 // out as they are raised (a DoA once its post window is in); their values do not depend on
 // how the stream is chunked. Streaming API as the Sentinel's:
 // AcceptWaveform() any chunk of interleaved frames, InputFinished(), TakeEvents().
