@@ -61,9 +61,9 @@ TEST_F(FlightEvaluationTest, RunThenEvaluateGivesARowPerObservationAndTheSummary
   EXPECT_EQ(s["observations"], truth["observations"].size());
   EXPECT_EQ(s["seed"], 5);
   EXPECT_GE(s["triggers"].get<int>(), 2);
-  // Every window is anomalous at this threshold, and each gets a DoA but the first (its
-  // clip ends at 0.96 s, before a whole 1 s Responder window has been recorded).
-  EXPECT_EQ(s["doas"].get<int>(), s["windows"].get<int>() - 1);
+  // Every window is anomalous at this threshold, and each gets a DoA, the first too (its
+  // clip ends at 0.96 s, after the default 0.5 s Responder window has been recorded).
+  EXPECT_EQ(s["doas"].get<int>(), s["windows"].get<int>());
   // The median DoA error recomputed here from the events and the truth: the angle between
   // each doa event's world_direction and the direction from its origin to the victim.
   const std::vector<double> v = truth["victim"]["position_m"].get<std::vector<double>>();
