@@ -31,8 +31,6 @@ void LocalizerOptions::Validate() const {
 
 namespace {
 
-std::string RayField(size_t k, const char* field) { return "localizer: rays[" + std::to_string(k) + "]." + field; }
-
 double ConditionNumber(const Eigen::Matrix3d& symmetric) {
   const Eigen::Vector3d eig = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(symmetric, Eigen::EigenvaluesOnly).eigenvalues();
   if (!(eig(0) > 1e-15 * eig(2))) return std::numeric_limits<double>::infinity();
@@ -41,19 +39,22 @@ double ConditionNumber(const Eigen::Matrix3d& symmetric) {
 
 }  // namespace
 
+void CheckRay(const Ray& ray, const std::string& name) {
+  if (!ray.origin.allFinite()) throw InputError(name + ".origin is not finite");
+  if (!ray.direction.allFinite()) throw InputError(name + ".direction is not finite");
+  if (!(ray.direction.norm() > 1e-12)) throw InputError(name + ".direction is zero");
+  if (!(ray.weight >= 0) || !std::isfinite(ray.weight))
+    throw InputError(name + ".weight: expected a finite number >= 0, got " + std::to_string(ray.weight));
+}
+
 LocalizationResult IntersectRays(const std::vector<Ray>& rays, const LocalizerOptions& options) {
   options.Validate();
   std::vector<Eigen::Vector3d> directions(rays.size());
   LocalizationResult result;
   for (size_t k = 0; k < rays.size(); ++k) {
     const Ray& ray = rays[k];
-    if (!ray.origin.allFinite()) throw InputError(RayField(k, "origin") + " is not finite");
-    if (!ray.direction.allFinite()) throw InputError(RayField(k, "direction") + " is not finite");
-    const double length = ray.direction.norm();
-    if (!(length > 1e-12)) throw InputError(RayField(k, "direction") + " is zero");
-    if (!(ray.weight >= 0) || !std::isfinite(ray.weight))
-      throw InputError(RayField(k, "weight") + ": expected a finite number >= 0, got " + std::to_string(ray.weight));
-    directions[k] = ray.direction / length;
+    CheckRay(ray, "localizer: rays[" + std::to_string(k) + "]");
+    directions[k] = ray.direction / ray.direction.norm();
     result.rays_used += ray.weight > 0;
   }
   if (result.rays_used < 2) {

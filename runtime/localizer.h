@@ -93,6 +93,11 @@ struct LocalizationResult {
   int iterations = 0;         // IRLS iterations run
 };
 
+// Throws InputError, `name` + ".origin" (".direction", ".weight") and what is wrong, for a
+// ray IntersectRays cannot use: a non-finite origin or direction, a zero direction, or a
+// negative or non-finite weight. name: e.g. "localizer: rays[3]".
+void CheckRay(const Ray& ray, const std::string& name);
+
 // Throws InputError naming the ray for a non-finite origin or direction, a zero
 // direction or a negative or non-finite weight, and ConfigError for invalid options;
 // too few or near-parallel rays give ok = false with the reason.

@@ -91,12 +91,7 @@ std::vector<int> RayConsensus::AgreeingRays(const Eigen::Vector3d& point) const 
 
 void RayConsensus::Add(const Ray& ray) {
   const size_t k = rays_.size();
-  std::string field = "consensus: rays[" + std::to_string(k) + "].";
-  if (!ray.origin.allFinite()) throw InputError(field + "origin is not finite");
-  if (!ray.direction.allFinite() || !(ray.direction.norm() > 1e-12))
-    throw InputError(field + "direction: expected a finite, non-zero vector");
-  if (!(ray.weight >= 0) || !std::isfinite(ray.weight))
-    throw InputError(field + "weight: expected a finite number >= 0, got " + std::to_string(ray.weight));
+  CheckRay(ray, "consensus: rays[" + std::to_string(k) + "]");
   rays_.push_back(ray);
   directions_.push_back(ray.direction.normalized());
   if (!options_.enabled || !(ray.weight > 0)) return;
@@ -150,8 +145,7 @@ ConsensusFix RayConsensus::Locate(const LocalizerOptions& localizer) const {
     out.support = out.fix.rays_used;
     return out;
   }
-  int weighted = 0;
-  for (const Ray& r : rays_) weighted += r.weight > 0;
+  const int weighted = static_cast<int>(weighted_.size());
   if (hypotheses_.empty()) {
     out.fix.rays_used = 0;
     out.fix.reason = "no two of the " + std::to_string(weighted) + " rays meet ahead of both within max_range_m " +
@@ -160,17 +154,16 @@ ConsensusFix RayConsensus::Locate(const LocalizerOptions& localizer) const {
     return out;
   }
 
-  // The best-supported proposals, best first (index order breaks ties).
+  // Every proposal, best-supported first (index order breaks ties): the first refine_top
+  // are refined, and the runner-up is looked for down the same order.
   std::vector<int> order(hypotheses_.size());
   std::iota(order.begin(), order.end(), 0);
-  auto better = [&](int a, int b) {
+  std::sort(order.begin(), order.end(), [&](int a, int b) {
     const Hypothesis &x = hypotheses_[a], &y = hypotheses_[b];
     if (x.support != y.support) return x.support > y.support;
     if (x.weight != y.weight) return x.weight > y.weight;
     return a < b;
-  };
-  const int top = std::min<int>(static_cast<int>(order.size()), std::max(options_.refine_top, 2 * options_.refine_top));
-  std::partial_sort(order.begin(), order.begin() + top, order.end(), better);
+  });
 
   struct Refined {
     LocalizationResult fix;
@@ -180,20 +173,17 @@ ConsensusFix RayConsensus::Locate(const LocalizerOptions& localizer) const {
   auto refine = [&](const Hypothesis& h) {
     Refined r;
     r.agreeing = AgreeingRays(h.point);
-    for (int pass = 0; pass < 3; ++pass) {
+    // Fit, re-select the agreeing rays at the fit, and fit again while they change: three
+    // re-selections at most, the last set always fitted.
+    for (int pass = 0;; ++pass) {
       std::vector<Ray> subset;
       for (int k : r.agreeing) subset.push_back(rays_[k]);
       r.fix = IntersectRays(subset, localizer);
-      if (!r.fix.ok) break;
+      if (!r.fix.ok || pass == 3) break;
       std::vector<int> again = AgreeingRays(r.fix.position);
       if (again == r.agreeing) break;
       if (static_cast<int>(again.size()) < 2) break;  // keep the last fit and its set
       r.agreeing = std::move(again);
-      if (pass == 2) {  // the set moved on the last pass: fit the final one
-        subset.clear();
-        for (int k : r.agreeing) subset.push_back(rays_[k]);
-        r.fix = IntersectRays(subset, localizer);
-      }
     }
     const Eigen::Vector3d at = r.fix.ok ? r.fix.position : h.point;
     std::vector<Eigen::Vector3d> origins, bearings;
@@ -227,7 +217,7 @@ ConsensusFix RayConsensus::Locate(const LocalizerOptions& localizer) const {
   Refined chosen;
   bool found = false;
   Refined first;
-  const int tries = std::min(top, options_.refine_top);
+  const int tries = std::min(static_cast<int>(order.size()), options_.refine_top);
   for (int i = 0; i < tries && !found; ++i) {
     Refined r = refine(hypotheses_[order[i]]);
     if (i == 0) first = r;
@@ -253,7 +243,6 @@ ConsensusFix RayConsensus::Locate(const LocalizerOptions& localizer) const {
   // shared-ray count costs a pass over those rays, so at most kRunnerUpChecks proposals are
   // checked.
   constexpr int kRunnerUpChecks = 2000;
-  std::sort(order.begin(), order.end(), better);
   int runner_up = -1, checks = 0;
   for (int i : order) {
     const Hypothesis& h = hypotheses_[i];
