@@ -258,6 +258,22 @@ void Responder::ComputeSnrWeights(std::string& note) {
   }
 }
 
+void OrientObservation(const Eigen::Vector3d& body_direction, const Pose& pose, Observation* observation) {
+  if (!body_direction.allFinite() || !(std::abs(body_direction.norm() - 1.0) < 1e-6))
+    throw InputError("responder: the direction at t = " + Seconds(pose.t) + " s is not a finite unit vector");
+  if (!pose.position.allFinite() || !std::isfinite(pose.roll) || !std::isfinite(pose.pitch) || !std::isfinite(pose.yaw))
+    throw InputError("responder: the pose at t = " + Seconds(pose.t) + " s is not finite");
+  Observation& obs = *observation;
+  obs.body_direction = body_direction;
+  obs.azimuth = std::atan2(obs.body_direction.y(), obs.body_direction.x());
+  obs.elevation = std::asin(std::clamp(obs.body_direction.z(), -1.0, 1.0));
+  obs.pose = pose;
+  obs.origin = pose.position;
+  obs.world_direction = (pose.BodyToWorld() * obs.body_direction).normalized();
+  obs.world_azimuth = std::atan2(obs.world_direction.y(), obs.world_direction.x());
+  obs.world_elevation = std::asin(std::clamp(obs.world_direction.z(), -1.0, 1.0));
+}
+
 Observation Responder::Observe(const RingBuffer& ring, int64_t trigger_sample, const PoseLog& poses) {
   return Observe(ring, trigger_sample, poses.At(Window(trigger_sample).centre_s));
 }
@@ -340,16 +356,9 @@ Observation Responder::Observe(const RingBuffer& ring, int64_t trigger_sample, c
   const DoaEstimate doa = EstimateDoa(array_, TdoaSeconds(tdoas_), mic_weights,
                                      options_.ground_side ? PlaneSide::kGround : PlaneSide::kFree);
 
-  obs.body_direction = doa.u;
-  obs.azimuth = doa.azimuth;
-  obs.elevation = doa.elevation;
+  OrientObservation(doa.u, pose, &obs);
   obs.planar = doa.planar;
   obs.ground_side_forced = doa.ground_side_forced;
-  obs.pose = pose;
-  obs.origin = pose.position;
-  obs.world_direction = (pose.BodyToWorld() * doa.u).normalized();
-  obs.world_azimuth = std::atan2(obs.world_direction.y(), obs.world_direction.x());
-  obs.world_elevation = std::asin(std::clamp(obs.world_direction.z(), -1.0, 1.0));
   obs.residual = doa.residual;
   obs.fit_quality = doa.quality;
   obs.sharpness = sharpness / (num_mics - 1);

@@ -207,6 +207,15 @@ struct Observation {
   std::vector<TdoaEstimate> peaks;  // per mic; peaks[0] is mic 0 against itself
 };
 
+// Points `observation` along a body-frame unit direction seen from `pose`: sets body_direction,
+// azimuth and elevation (DoaEstimate's definitions), pose, origin (the pose's
+// position), world_direction (BodyToWorld() turns it) and its world azimuth and elevation.
+// Responder::Observe ends with it; directions estimated elsewhere (skyear localize: another
+// DoA system's) become rays through it too, exactly as the Responder's do. Throws
+// InputError for a direction that is not a finite unit vector (within 1e-6) or a
+// non-finite pose.
+void OrientObservation(const Eigen::Vector3d& body_direction, const Pose& pose, Observation* observation);
+
 // The observation as a ray for IntersectRays: weight quality if usable, else 0. Only the
 // ratios between rays matter to the position; the scale matters only beside the
 // localiser's ground prior.

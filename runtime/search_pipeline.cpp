@@ -152,7 +152,7 @@ SearchPipeline::SearchPipeline(ExportedModel& model, const ArrayConfig& array, c
       sentinel_(model, options.sentinel),
       responder_(array, options.responder),
       ring_(array.num_mics(), static_cast<int64_t>(std::llround(options.ring_seconds * array.sample_rate))),
-      consensus_(options.consensus) {
+      rays_(options.consensus, options.localizer) {
   options_.Validate();
   observe_anomalous_ = options_.observe == "anomalous-windows";
   // Between a trigger's post window being written and Observe() reading it lie at most the
@@ -355,30 +355,44 @@ void SearchPipeline::RunResponder() {
       CpuClock clock(&compute_.responder_cpu_s);
       o = responder_.Observe(ring_, trigger_sample, poses_);
     }
-    if (o.usable) o.refused = SkySideReason(o.world_direction, options_.consensus);
-    SearchEvent doa;
-    doa.type = SearchEvent::Type::kDoa;
-    doa.t = o.t_window_end_s;  // when it can be known, whatever the chunking
-    doa.observation = o;
-    doa.from = from;
-    events_.push_back(doa);
-    observations_.push_back(o);
-    {
-      CpuClock clock(&compute_.localizer_cpu_s);
-      consensus_.Add(ToRay(o));
-    }
-    if (!o.usable || !o.refused.empty()) continue;
-    SearchEvent fix;
-    fix.t = doa.t;
-    fix.rays_total = consensus_.rays();
-    {
-      CpuClock clock(&compute_.localizer_cpu_s);
-      fix.evidence = consensus_.Locate(options_.localizer);
-    }
-    fix.position = fix.evidence.fix;
-    fix.type = fix.position.ok ? SearchEvent::Type::kPosition : SearchEvent::Type::kNoFix;
-    events_.push_back(std::move(fix));
+    const double known_s = o.t_window_end_s;  // when its window is in, whatever the chunking
+    observations_.push_back(rays_.Add(std::move(o), known_s, from, &events_, &compute_.localizer_cpu_s));
   }
+}
+
+RayLocalization::RayLocalization(const RayConsensusOptions& consensus, const LocalizerOptions& localizer)
+    : consensus_options_(consensus), localizer_(localizer), consensus_(consensus) {
+  consensus_options_.Validate();
+  localizer_.Validate();
+}
+
+Observation RayLocalization::Add(Observation o, double t, const std::string& from, std::vector<SearchEvent>* events,
+                                 double* localizer_cpu_s) {
+  double unused_cpu_s = 0;
+  double* cpu_s = localizer_cpu_s ? localizer_cpu_s : &unused_cpu_s;
+  if (o.usable) o.refused = SkySideReason(o.world_direction, consensus_options_);
+  SearchEvent doa;
+  doa.type = SearchEvent::Type::kDoa;
+  doa.t = t;
+  doa.observation = o;
+  doa.from = from;
+  events->push_back(std::move(doa));
+  {
+    CpuClock clock(cpu_s);
+    consensus_.Add(ToRay(o));
+  }
+  if (!o.usable || !o.refused.empty()) return o;
+  SearchEvent fix;
+  fix.t = t;
+  fix.rays_total = consensus_.rays();
+  {
+    CpuClock clock(cpu_s);
+    fix.evidence = consensus_.Locate(localizer_);
+  }
+  fix.position = fix.evidence.fix;
+  fix.type = fix.position.ok ? SearchEvent::Type::kPosition : SearchEvent::Type::kNoFix;
+  events->push_back(std::move(fix));
+  return o;
 }
 
 void SearchPipeline::AlwaysOnResponder() {

@@ -116,6 +116,31 @@ struct SearchCompute {
   int always_on_observations = 0;
 };
 
+// What becomes of each observation after the Responder: a usable ray that points above
+// consensus.max_elevation_deg is refused (Observation::refused says why), every observation
+// joins the hypotheses of consistent rays (with weight 0 unless it is usable and not refused),
+// and each new usable, unrefused ray gives a position or a no_fix event. SearchPipeline runs
+// one; `skyear localize` runs one over the directions of another DoA system, so that both are
+// held to the same checks and the same localiser.
+class RayLocalization {
+ public:
+  // Throws ConfigError for invalid options.
+  RayLocalization(const RayConsensusOptions& consensus, const LocalizerOptions& localizer);
+  // Appends the doa event (known at t; `from`: why the window was observed) and, for a ray the
+  // localiser uses, the position or no_fix event to *events; returns the observation with
+  // `refused` set. Adds the localiser's CPU seconds to *localizer_cpu_s when given. Throws
+  // InputError for a ray the localiser cannot take (runtime/localizer.h, CheckRay).
+  Observation Add(Observation observation, double t, const std::string& from, std::vector<SearchEvent>* events,
+                  double* localizer_cpu_s = nullptr);
+  // Observations added so far.
+  int rays() const { return consensus_.rays(); }
+
+ private:
+  RayConsensusOptions consensus_options_;
+  LocalizerOptions localizer_;
+  RayConsensus consensus_;
+};
+
 class SearchPipeline {
  public:
   // model, array and poses must outlive the pipeline. Throws ConfigError for invalid options
@@ -182,7 +207,7 @@ class SearchPipeline {
   // Queues the window ending at t for the Responder unless it is already.
   void Queue(double t, const char* from);
   std::vector<Observation> observations_;
-  RayConsensus consensus_;
+  RayLocalization rays_;
   std::vector<SearchEvent> events_;
   int64_t next_always_on_end_ = 0;
   SearchCompute compute_;
