@@ -1,7 +1,8 @@
 // The localisation subcommands: `run` (Sentinel -> Responder -> localiser over a
-// multi-channel recording and its pose log) and `evaluate-flight` (events against a
-// simulated flight's truth). Thin layers over runtime/search_pipeline and
-// evaluation/flight_evaluation.
+// multi-channel recording and its pose log), `localize` (another system's directions of
+// arrival through the same localiser) and `evaluate-flight` (events against a simulated
+// flight's truth). Thin layers over runtime/search_pipeline, evaluation/direction_localization
+// and evaluation/flight_evaluation.
 #include <spdlog/spdlog.h>
 
 #include <cstdio>
@@ -13,6 +14,7 @@
 #include "apps/cli_checks.h"
 #include "apps/commands.h"
 #include "audio/audio_file.h"
+#include "evaluation/direction_localization.h"
 #include "evaluation/flight_evaluation.h"
 #include "core/error.h"
 #include "core/files.h"
@@ -144,6 +146,74 @@ void RunSearch(const RunArgs& a, const GlobalOptions& g) {
               sentinel_per_s, gated_per_s, options.sentinel.hop_seconds, c.always_on_observations, always_on_per_s);
 }
 
+struct LocalizeArgs {
+  std::string directions, poses, out, config, audio;
+};
+
+void LocalizeExternal(const LocalizeArgs& a, const GlobalOptions& g) {
+  SearchOptions options;
+  if (!a.config.empty()) {
+    const LoadedConfig config = LoadConfig(a.config, g.overrides);
+    ReadOptions(config.root["search"], a.config, options, "search");
+  } else if (!g.overrides.empty()) {
+    throw ConfigError("--set needs --config (the overrides apply to its search: section)");
+  }
+  options.Validate();
+  const PoseLog poses = PoseLog::Load(a.poses);
+  const std::vector<ExternalDirection> directions = ReadDirections(a.directions);
+  double duration = std::nan("");
+  if (!a.audio.empty()) {
+    const AudioInfo info = AudioReader(a.audio).info();
+    duration = static_cast<double>(info.frames) / info.sample_rate;
+  }
+  for (const std::string& in : {a.directions, a.poses, a.audio, a.config})
+    if (!in.empty()) RefuseOutputOverInput(in, a.out);
+  const DirectionLocalization result = LocalizeDirections(directions, a.directions, poses, options);
+
+  if (!fs::path(a.out).parent_path().empty()) EnsureDirectory(fs::path(a.out).parent_path());
+  AtomicFile file(a.out);
+  std::ofstream out(file.temp_path());
+  if (!out) throw OutputError(a.out + ": cannot write " + file.temp_path().string());
+  SearchEventCounts counts;
+  for (const auto& e : result.events) {
+    const std::string line = SearchEventJson(e);
+    out << line << "\n";
+    counts.Add(e, line);
+  }
+  nlohmann::json s = {{"type", "summary"},
+                      {"command", "localize"},
+                      {"directions", a.directions},
+                      {"poses", a.poses},
+                      {"config", a.config.empty() ? "built-in defaults" : a.config},
+                      {"options", OptionsToString(options)},
+                      {"triggers", 0},
+                      {"doas", counts.doas},
+                      {"usable_doas", counts.usable_doas},
+                      {"refused_doas", result.refused},
+                      {"positions", counts.positions},
+                      {"localizer_cpu_s", result.localizer_cpu_s}};
+  if (!a.audio.empty()) {
+    s["input"] = a.audio;
+    s["audio_seconds"] = duration;
+    s["cpu_s_per_flight_s"] = {{"localizer", result.localizer_cpu_s / duration}};
+  }
+  if (!counts.last_position.empty()) s["final_position"] = nlohmann::json::parse(counts.last_position);
+  out << s.dump() << "\n";
+  out.close();
+  if (!out) throw OutputError(a.out + ": write failed");
+  file.Commit();
+  std::printf("localize: %s (%d directions, %d usable, %d refused sky-side), poses %s, %s: %d position fixes -> %s\n",
+              a.directions.c_str(), counts.doas, counts.usable_doas, result.refused, a.poses.c_str(),
+              a.config.empty() ? "default options" : a.config.c_str(), counts.positions, a.out.c_str());
+  if (!counts.last_position.empty()) {
+    const auto p = nlohmann::json::parse(counts.last_position);
+    std::printf("localize: final position (%.2f, %.2f, %.2f) m from %d rays, 95%% ellipsoid semi-axes %.2f / %.2f / %.2f m\n",
+                p["x"].get<double>(), p["y"].get<double>(), p["z"].get<double>(), p["rays_used"].get<int>(),
+                p["ellipsoid95_semi_axes_m"][0].get<double>(), p["ellipsoid95_semi_axes_m"][1].get<double>(),
+                p["ellipsoid95_semi_axes_m"][2].get<double>());
+  }
+}
+
 struct EvaluateFlightArgs {
   std::string events, truth, out;
 };
@@ -172,11 +242,35 @@ void RegisterLocalizeCommands(CLI::App& app, GlobalOptions& global) {
   run->add_flag("--no-always-on", r.no_always_on, "skip measuring an always-on Responder (the compute comparison)");
   run->callback([&global] { RunSearch(r, global); });
 
+  static LocalizeArgs l;
+  auto* loc = app.add_subcommand(
+      "localize",
+      "another system's directions of arrival through the toolkit's localiser: each CSV row (t, a unit direction in the "
+      "array frame, optional weight) becomes a ray with the pose at t as the Responder's observations do, with the same "
+      "sky-side test, hypotheses of consistent rays and localiser (search.consensus, search.localizer) as run; doa, "
+      "position, no_fix and summary events as run writes them, for evaluate-flight");
+  loc->add_option("--directions", l.directions,
+                  "CSV with the header t,x,y,z or t,x,y,z,weight: seconds on the recording's clock, a unit direction from "
+                  "the array towards the source in the frame of the array config's mic positions (the body frame: x "
+                  "forward, y left, z up), the ray's weight (default 1; 0: reported, not used)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  loc->add_option("--poses", l.poses, "pose log CSV t,x,y,z,roll,pitch,yaw covering the directions' times")->required()->check(CLI::ExistingFile);
+  loc->add_option("--out", l.out, "events file (JSON lines)")->required();
+  loc->add_option("--config", l.config, "config whose search.consensus and search.localizer sections set the localiser")
+      ->check(CLI::ExistingFile);
+  loc->add_option("--set", global.overrides, "override a config value: search.consensus.enabled=false (repeatable)");
+  loc->add_option("--audio", l.audio,
+                  "the recording the directions come from (read for its length only): recorded in the summary, so that "
+                  "evaluate-flight checks that events and truth belong together, and the localiser's CPU per flight second")
+      ->check(CLI::ExistingFile);
+  loc->callback([&global] { LocalizeExternal(l, global); });
+
   static EvaluateFlightArgs e;
   auto* ev = app.add_subcommand("evaluate-flight",
                                 "score a run's events against a simulated flight's truth: per-observation CSV, summary.json "
                                 "and the flyover figure (route, triggers and rays; SNR and D_re along x; error along x)");
-  ev->add_option("--events", e.events, "events of skyear run")->required()->check(CLI::ExistingFile);
+  ev->add_option("--events", e.events, "events of skyear run (or skyear localize)")->required()->check(CLI::ExistingFile);
   ev->add_option("--truth", e.truth, "truth.json of skyear simulate-flight")->required()->check(CLI::ExistingFile);
   ev->add_option("--out", e.out, "output folder")->required();
   ev->callback([] {

@@ -32,7 +32,7 @@ void RegisterPlotResultsCommand(CLI::App& app, GlobalOptions& global);
 void RegisterExportCommand(CLI::App& app, GlobalOptions& global);
 // detect, score
 void RegisterRuntimeCommands(CLI::App& app, GlobalOptions& global);
-// run, evaluate-flight
+// run, localize, evaluate-flight
 void RegisterLocalizeCommands(CLI::App& app, GlobalOptions& global);
 // simulate-flight
 void RegisterFlightCommand(CLI::App& app, GlobalOptions& global);

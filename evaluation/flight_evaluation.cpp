@@ -117,8 +117,11 @@ Events ReadEvents(const fs::path& file) {
       throw InputError(where + ": key '" + key + "' missing or malformed (" + e.what() + ")");
     }
   }
-  if (ev.windows.empty())
-    throw InputError(file.string() + ": no window events; expected the events file of `skyear run`");
+  // `skyear localize` triangulates another system's directions: no Sentinel, so no windows.
+  const bool directions_only = ev.summary.is_object() && ev.summary.value("command", "") == "localize";
+  if (ev.windows.empty() && !directions_only)
+    throw InputError(file.string() + ": no window events; expected the events file of `skyear run` (or `skyear localize`, "
+                     "whose summary says so)");
   return ev;
 }
 
@@ -244,6 +247,8 @@ bool WriteFlyoverPlot(const fs::path& png, const Truth& truth, const Events& ev,
   }
   PlotPanel snr_panel("Received SNR along the route", "UAV x (m)", "SNR (dB)", false, {snr});
   std::vector<PlotSeries> dre_series = {dre, {"D_th", {x_min, x_max}, {threshold, threshold}, "lines dashtype 2"}};
+  // skyear localize's events (another system's directions) have no Sentinel windows.
+  if (dre.x.empty()) dre_series = {{"no Sentinel scores", {x_min, x_max}, {0, 0}, "lines"}};
   if (!trig_dre.x.empty()) dre_series.push_back(trig_dre);
   PlotPanel dre_panel("Sentinel score along the route (max D_re per hover point)", "UAV x (m)", "D_re", false, dre_series);
   const bool any_fix = !err.x.empty();

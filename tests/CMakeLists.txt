@@ -107,6 +107,8 @@ add_dependencies(simulate_flight_cli_test skyear)
 skyear_test(runtime/search_pipeline_test LIBS skyear_runtime TORCH LABELS slow)
 add_dependencies(search_pipeline_test skyear)
 skyear_test(evaluation/flight_evaluation_test LIBS skyear_evaluation nlohmann_json::nlohmann_json LABELS slow)
+skyear_test(evaluation/direction_localization_test LIBS skyear_evaluation nlohmann_json::nlohmann_json TORCH)
+add_dependencies(direction_localization_test skyear)
 add_dependencies(flight_evaluation_test skyear)
 
 # Fuzz harnesses, replaying their seeds and past findings (tests/fuzz/CMakeLists.txt).
