@@ -326,7 +326,7 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
     return (shape_candidates ? c.shape + "/" : std::string()) + (ratio_candidates ? "rho" + Fixed(c.ratio, 2) + "/" : std::string()) +
            c.mode + "/" + c.scoring.name();
   };
-  const PrecisionChoice precision = ChooseCalibrationPrecision(o.precision, DetectCpuFeatures());
+  const PrecisionChoice precision = ChoosePrecision(o.precision, DetectCpuFeatures());
   spdlog::info("calibrate: score passes in {}", precision.reason);
   std::map<size_t, std::map<std::string, ErrorStatistics>> statistics;  // detector -> space -> statistics
   std::unique_ptr<StatisticsAudio> stats_audio;  // the training recordings, loaded when a norm needs them

@@ -58,6 +58,7 @@ train:
   early_stop_patience: 0
   workers: 2
   seed: 0
+  precision: auto        # auto | fp32 | bf16: bf16 autocast of the steps where the CPU has bf16 matrix products
   foreground:            # denoising target (docs/training.md): synthetic sounds added to the input only
     probability: 0       # share of clips given one; 0: background alone (the paper)
     snr_min_db: -10      # its RMS over its span against the clip's RMS

@@ -15,18 +15,18 @@ ScorePrecision ParseScorePrecision(const std::string& text, const std::string& w
   throw InputError(where + ": precision '" + text + "', expected fp32 or bf16");
 }
 
-PrecisionChoice ChooseCalibrationPrecision(const std::string& requested, const CpuFeatures& cpu) {
+PrecisionChoice ChoosePrecision(const std::string& requested, const CpuFeatures& cpu, const std::string& setting) {
   const std::string hw = "CPU bf16: " + cpu.Bf16Summary();
-  if (requested == "fp32") return {ScorePrecision::kFp32, "fp32 (calibrate.precision fp32; " + hw + ")", false};
+  if (requested == "fp32") return {ScorePrecision::kFp32, "fp32 (" + setting + " fp32; " + hw + ")", false};
   if (requested == "bf16")
     return {ScorePrecision::kBf16,
-            cpu.HasBf16Matmul() ? "bf16 (calibrate.precision bf16; " + hw + ")"
-                                : "bf16 emulated in software, slow (calibrate.precision bf16; " + hw + ")",
+            cpu.HasBf16Matmul() ? "bf16 (" + setting + " bf16; " + hw + ")"
+                                : "bf16 emulated in software, slow (" + setting + " bf16; " + hw + ")",
             false};
   if (requested == "auto")
-    return cpu.HasBf16Matmul() ? PrecisionChoice{ScorePrecision::kBf16, "bf16 (calibrate.precision auto; " + hw + ")", false}
-                               : PrecisionChoice{ScorePrecision::kFp32, "fp32 (calibrate.precision auto; " + hw + ")", false};
-  throw ConfigError("calibrate.precision: '" + requested + "', expected auto, fp32 or bf16");
+    return cpu.HasBf16Matmul() ? PrecisionChoice{ScorePrecision::kBf16, "bf16 (" + setting + " auto; " + hw + ")", false}
+                               : PrecisionChoice{ScorePrecision::kFp32, "fp32 (" + setting + " auto; " + hw + ")", false};
+  throw ConfigError(setting + ": '" + requested + "', expected auto, fp32 or bf16");
 }
 
 PrecisionChoice ChooseRuntimePrecision(ScorePrecision recorded, const CpuFeatures& cpu) {

@@ -24,9 +24,11 @@ struct PrecisionChoice {
   bool fallback = false;  // bf16 was asked for and fp32 is used
 };
 
-// calibrate.precision: auto (bf16 where the CPU has it, else fp32), fp32 or bf16 (emulated,
-// and slow, on a CPU without it: for a threshold meant for a bf16 target).
-PrecisionChoice ChooseCalibrationPrecision(const std::string& requested, const CpuFeatures& cpu);
+// calibrate.precision (and train.precision, named by `setting`): auto (bf16 where the CPU has
+// it, else fp32), fp32 or bf16 (emulated, and slow, on a CPU without it: for a threshold meant
+// for a bf16 target, or a training run to be resumed on a bf16 machine).
+PrecisionChoice ChoosePrecision(const std::string& requested, const CpuFeatures& cpu,
+                                const std::string& setting = "calibrate.precision");
 // The precision a model calibrated at `recorded` scores with on this CPU: the recorded one,
 // except bf16 without the hardware, which falls back to fp32.
 PrecisionChoice ChooseRuntimePrecision(ScorePrecision recorded, const CpuFeatures& cpu);

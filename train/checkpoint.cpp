@@ -64,6 +64,7 @@ void WriteCheckpointDir(const fs::path& dir, const std::string& name, Mae& mae, 
     j["parent_run"] = state.parent_run;
     j["parent_config_hash"] = state.parent_config_hash;
   }
+  j["precision"] = state.precision;
   j["history"] = json::array();
   for (const auto& e : state.history) j["history"].push_back(json::parse(EpochRecordJson(e)));
   WriteTextFileAtomic(tmp / "state.json", j.dump(2) + "\n");

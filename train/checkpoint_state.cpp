@@ -22,6 +22,7 @@ EpochRecord RecordFromJson(const json& j) {
   e.val_loss = j.at("val_loss");
   e.samples_per_s = j.at("samples_per_s");
   e.seconds = j.at("seconds");
+  e.step_seconds = j.value("step_seconds", 0.0);
   return e;
 }
 
@@ -45,7 +46,8 @@ void ReadSection(const YAML::Node& root, const std::string& file, const std::str
 
 std::string EpochRecordJson(const EpochRecord& e) {
   return json{{"epoch", e.epoch}, {"step", e.step}, {"lr", e.lr}, {"train_loss", e.train_loss},
-              {"val_loss", e.val_loss}, {"samples_per_s", e.samples_per_s}, {"seconds", e.seconds}}
+              {"val_loss", e.val_loss}, {"samples_per_s", e.samples_per_s}, {"seconds", e.seconds},
+               {"step_seconds", e.step_seconds}}
       .dump();
 }
 
@@ -78,6 +80,7 @@ CheckpointState ReadCheckpointState(const fs::path& dir, const std::string& expe
     c.norm_std = j.at("norm_std");
     c.parent_run = j.value("parent_run", "");
     c.parent_config_hash = j.value("parent_config_hash", "");
+    c.precision = j.value("precision", std::string("fp32"));
     for (const auto& e : j.at("history")) c.history.push_back(RecordFromJson(e));
     return c;
   } catch (const json::exception& e) {

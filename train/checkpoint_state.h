@@ -23,6 +23,9 @@ struct EpochRecord {
   int epoch = 0;
   int64_t step = 0;
   double lr = 0, train_loss = 0, val_loss = 0, samples_per_s = 0, seconds = 0;
+  // Of `seconds`, the time inside the training steps (forward, backward, all-reduce, clip,
+  // AdamW); the rest is waiting for the data loader's mixes and log-Mels.
+  double step_seconds = 0;
 };
 
 struct CheckpointState {
@@ -35,6 +38,7 @@ struct CheckpointState {
   std::string config_hash;
   std::string parent_run;          // fine-tuned from this weights folder (--init-from); empty: trained from scratch
   std::string parent_config_hash;  // and that run's config hash
+  std::string precision = "fp32";  // the training steps' numerics (train.precision resolved); older runs: fp32
   std::vector<EpochRecord> history;
 };
 

@@ -24,6 +24,7 @@ void TrainOptions::Validate() const {
   if (early_stop_patience < 0) throw ConfigError("train.early_stop_patience: expected >= 0");
   if (norm_samples < 1) throw ConfigError("train.norm_samples: expected >= 1");
   if (workers < 0) throw ConfigError("train.workers: expected >= 0");
+  RequireOneOf(precision, {"auto", "fp32", "bf16"}, "train.precision");
 }
 
 double LearningRateAt(const TrainOptions& o, int64_t step) {

@@ -27,6 +27,11 @@ struct TrainOptions {
   int norm_samples = 256;         // training mixes used for the input normalisation statistics
   int workers = 2;                // data-loader threads
   int64_t seed = 0;
+  // Numerics of the training steps: auto (bf16 where the CPU has bf16 matrix products, else
+  // fp32), fp32 or bf16. bf16 is LibTorch's CPU autocast around the forward pass (matrix
+  // products in bfloat16); weights, gradients and the AdamW state stay fp32, and the
+  // validation loss is computed in fp32 so that runs of either precision compare.
+  std::string precision = "auto";
   // Synthetic sounds added to the encoder's input, the clean clip kept as the target
   // (datasets/foreground.h); probability 0 trains on background alone, as the paper.
   ForegroundOptions foreground;
@@ -51,6 +56,7 @@ struct TrainOptions {
     v("norm_samples", norm_samples);
     v("workers", workers);
     v("seed", seed);
+    v("precision", precision);
     v("foreground", foreground);
   }
   // The foreground's frequencies are checked against the sample rate by the trainer.

@@ -36,6 +36,7 @@
 #include "datasets/foreground.h"
 #include "train/torch_dataset.h"
 #include "model/mae.h"
+#include "runtime/score_precision.h"
 #include "skyear/version.h"
 #include "train/checkpoint.h"
 #include "train/distributed.h"
@@ -89,9 +90,12 @@ Setup Resolve(const TrainRequest& r) {
   root["manifest"] = s.manifest;
   if (!r.init_from.empty()) root["init_from"] = fs::absolute(r.init_from).lexically_normal().string();
   s.resolved_yaml = YamlToString(root);
-  // The identity of a run: everything but the epoch budget and the file names.
+  // The identity of a run: everything but the epoch budget, the file names and the numerics
+  // (a resume in other numerics than the checkpoint's is refused by Train with its own message).
   YAML::Node id = YAML::Clone(root);
   id["train_resolved"]["epochs"] = 0;
+  id["train_resolved"]["precision"] = "";
+  if (id["config"]["train"]["precision"]) id["config"]["train"]["precision"] = "";
   id.remove("config_file");
   id.remove("overrides");
   char hex[17];
@@ -402,12 +406,13 @@ void LoadOptimizerState(torch::optim::AdamW& optimizer, const fs::path& file) {
 // One epoch of steps over this rank's rows of every global batch. Returns the mean loss
 // and the last learning rate; advances state.step.
 struct EpochSteps {
-  double loss_sum = 0, lr = 0;
+  double loss_sum = 0, lr = 0, step_seconds = 0;
   int64_t batches = 0;
 };
 
 EpochSteps TrainOneEpoch(Mae& mae, torch::optim::AdamW& optimizer, std::vector<torch::Tensor>& params,
-                         const TrainingData& data, const TrainOptions& t, const Ranks& ranks, CheckpointState& state) {
+                         const TrainingData& data, const TrainOptions& t, const Ranks& ranks, ScorePrecision precision,
+                         CheckpointState& state) {
   const int epoch = state.epoch;  // 0-based index of the epoch being trained
   const int rank = ranks.env.rank, world = ranks.env.world_size;
   const int64_t local_batch = ranks.local_batch, spe = t.steps_per_epoch();
@@ -423,13 +428,19 @@ EpochSteps TrainOneEpoch(Mae& mae, torch::optim::AdamW& optimizer, std::vector<t
   Progress progress("epoch " + std::to_string(epoch + 1) + "/" + std::to_string(t.epochs), spe);
   EpochSteps e;
   for (auto& batch : *loader) {
+    const auto step_start = std::chrono::steady_clock::now();
     const int64_t step = state.step;
     e.lr = LearningRateAt(t, step);
     SetLearningRate(optimizer, e.lr);
     const auto noise = MaskNoise(static_cast<uint64_t>(t.seed), step, t.batch_size, mae.sizes().num_patches)
                            .narrow(0, rank * local_batch, local_batch);
     optimizer.zero_grad();
-    const auto loss = mae.Loss(batch.data, batch.target, noise);
+    torch::Tensor loss;
+    {
+      // Autocast covers the forward pass only; backward runs each op in the dtype it recorded.
+      PrecisionScope scope(precision);
+      loss = mae.Loss(batch.data, batch.target, noise);
+    }
     double l = 0;
     if (comm) {
       // Every rank masks the same number of patches per clip, so the global mean is the
@@ -453,6 +464,7 @@ EpochSteps TrainOneEpoch(Mae& mae, torch::optim::AdamW& optimizer, std::vector<t
     if (!comm) l = loss.item<double>();
     if (!std::isfinite(l)) throw Error("train: loss became " + std::to_string(l) + " at step " + std::to_string(step));
     e.loss_sum += l;
+    e.step_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - step_start).count();
     ++state.step;
     progress.Update(++e.batches);
   }
@@ -510,6 +522,12 @@ TrainResult Train(const TrainRequest& request) {
     run_log.emplace(folder.out / "train.log");
   }
   CheckpointState state = StartingState(s, folder, data, parent, ranks, request.threads);
+  const PrecisionChoice precision = ChoosePrecision(t.precision, DetectCpuFeatures(), "train.precision");
+  if (folder.resuming && state.precision != ToString(precision.precision))
+    throw ConfigError("train.precision: " + folder.last.string() + " was trained in " + state.precision + ", this run would go on in " +
+                      ToString(precision.precision) + " (" + precision.reason + "); an exact resume needs the same numerics: --set train.precision=" +
+                      state.precision);
+  state.precision = ToString(precision.precision);
   Mae mae(s.model, data.grid, state.norm_mean, state.norm_std, DeriveSeed(static_cast<uint64_t>(t.seed), {HashString("init")}));
   const auto optimizer_ptr = MakeOptimizer(mae, t);
   torch::optim::AdamW& optimizer = *optimizer_ptr;
@@ -540,15 +558,17 @@ TrainResult Train(const TrainRequest& request) {
     std::snprintf(fg, sizeof fg, ", denoising: synthetic foreground in %.0f%% of clips at %g..%g dB", 100 * t.foreground.probability,
                   t.foreground.snr_min_db, t.foreground.snr_max_db);
   char desc[1100];
-  std::snprintf(desc, sizeof desc, "scenario %s, model %s (rho %.2f, %lld parameters)%s, seed %lld, corpus %s, config %s%s%s",
+  std::snprintf(desc, sizeof desc, "scenario %s, model %s (rho %.2f, %lld parameters)%s, %s steps, seed %lld, corpus %s, config %s%s%s",
                 s.scenario.name.c_str(), t.model_preset.c_str(), s.model.mask_ratio,
-                static_cast<long long>(mae.NumParameters()), fg, static_cast<long long>(t.seed), s.manifest.c_str(),
+                static_cast<long long>(mae.NumParameters()), fg, state.precision.c_str(), static_cast<long long>(t.seed), s.manifest.c_str(),
                 request.config_file.string().c_str(),
                 state.parent_run.empty() ? "" : (", fine-tuned from " + state.parent_run).c_str(),
                 ranks.comm ? (", " + std::to_string(world) + " processes x batch " + std::to_string(ranks.local_batch)).c_str()
                            : "");
   result.describe = desc;
   spdlog::info("train: {}", result.describe);
+  spdlog::info("train: training steps in {}; weights, gradients and optimiser state in fp32; validation loss in fp32",
+               precision.reason);
   if (ranks.comm)
     spdlog::info("train: distributed over {} ranks, global batch {} = {} x {}, timeout {} s, buckets of {} MiB", world,
                  t.batch_size, world, ranks.local_batch, request.distributed_options.timeout_s,
@@ -559,7 +579,7 @@ TrainResult Train(const TrainRequest& request) {
   result.already_complete = stop;
   while (!stop) {
     const auto start = std::chrono::steady_clock::now();
-    const EpochSteps steps = TrainOneEpoch(mae, optimizer, params, data, t, ranks, state);
+    const EpochSteps steps = TrainOneEpoch(mae, optimizer, params, data, t, ranks, precision.precision, state);
     EpochRecord rec;
     rec.epoch = state.epoch + 1;
     rec.step = state.step;
@@ -567,10 +587,12 @@ TrainResult Train(const TrainRequest& request) {
     rec.train_loss = steps.loss_sum / std::max<int64_t>(1, steps.batches);
     rec.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     rec.samples_per_s = steps.batches * t.batch_size / rec.seconds;  // the global batch
+    rec.step_seconds = steps.step_seconds;
     rec.val_loss = ValidationLoss(mae, data.val_mixer, data.frontend, data.val_foreground, t, ranks.comm.get());
     const bool improved = RecordEpoch(state, rec);
-    spdlog::info("epoch {}/{}: train_loss {:.4f} val_loss {:.4f} lr {:.3g} {:.1f} samples/s{}", rec.epoch, t.epochs,
-                 rec.train_loss, rec.val_loss, rec.lr, rec.samples_per_s, improved ? " (best)" : "");
+    spdlog::info("epoch {}/{}: train_loss {:.4f} val_loss {:.4f} lr {:.3g} {:.1f} samples/s, steps {:.0f}% of the epoch{}",
+                 rec.epoch, t.epochs, rec.train_loss, rec.val_loss, rec.lr, rec.samples_per_s,
+                 100 * rec.step_seconds / std::max(1e-9, rec.seconds), improved ? " (best)" : "");
     if (ranks.writer()) result.loss_plot_written = WriteEpochOutputs(folder.out, mae, optimizer, state, improved, result.describe);
     if (t.early_stop_patience > 0 && state.epochs_without_improvement >= t.early_stop_patience) {
       result.early_stopped = true;

@@ -20,14 +20,14 @@ CpuFeatures WithBf16() {
 }
 
 TEST(ScorePrecisionTest, CalibrationTakesBf16WhereTheCpuHasItUnlessAskedOtherwise) {
-  EXPECT_EQ(ChooseCalibrationPrecision("auto", WithBf16()).precision, ScorePrecision::kBf16);
-  EXPECT_EQ(ChooseCalibrationPrecision("auto", CpuFeatures{}).precision, ScorePrecision::kFp32);
-  EXPECT_EQ(ChooseCalibrationPrecision("fp32", WithBf16()).precision, ScorePrecision::kFp32);
-  const PrecisionChoice emulated = ChooseCalibrationPrecision("bf16", CpuFeatures{});
+  EXPECT_EQ(ChoosePrecision("auto", WithBf16()).precision, ScorePrecision::kBf16);
+  EXPECT_EQ(ChoosePrecision("auto", CpuFeatures{}).precision, ScorePrecision::kFp32);
+  EXPECT_EQ(ChoosePrecision("fp32", WithBf16()).precision, ScorePrecision::kFp32);
+  const PrecisionChoice emulated = ChoosePrecision("bf16", CpuFeatures{});
   EXPECT_EQ(emulated.precision, ScorePrecision::kBf16);
   EXPECT_NE(emulated.reason.find("emulated"), std::string::npos) << emulated.reason;
-  EXPECT_NE(ChooseCalibrationPrecision("auto", WithBf16()).reason.find("avx512_bf16"), std::string::npos);
-  EXPECT_THROW(ChooseCalibrationPrecision("fp16", WithBf16()), ConfigError);
+  EXPECT_NE(ChoosePrecision("auto", WithBf16()).reason.find("avx512_bf16"), std::string::npos);
+  EXPECT_THROW(ChoosePrecision("fp16", WithBf16()), ConfigError);
 }
 
 TEST(ScorePrecisionTest, RuntimeScoresAsCalibratedAndFallsBackToFp32WithoutBf16) {

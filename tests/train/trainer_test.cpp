@@ -193,6 +193,66 @@ TEST_F(TrainerTest, FineTunedRunStartsFromItsParentRecordsItAndResumesExactly) {
   for (const auto& [name, t] : wa) EXPECT_TRUE(torch::equal(t, wb.at(name))) << name;
 }
 
+// train.precision bf16 (CPU autocast of the forward pass, fp32 weights and AdamW state) against
+// fp32, the same seed and data: the loss curves agree and so do the window AUCs of the two
+// models under one fixed scoring. Measured here (tiny, 6 epochs of 8 steps, synthetic corpus,
+// seed 5): training losses within 0.03% per epoch, validation losses (fp32) equal to 4
+// decimals, the same window AUC (0.981); the bounds below are 2% and 0.05. Each precision resumes exactly within itself, and a resume in the other
+// precision is refused.
+TEST_F(TrainerTest, Bf16StepsTrackTheFp32RunAndRecordTheirPrecision) {
+  const fs::path f = dir_ / "fp32", b = dir_ / "bf16", bb = dir_ / "bf16_resumed";
+  const std::string more = "--set train.samples_per_epoch=256 --epochs 6 ";
+  auto r = test::RunCommand(Train(f, more + "--set train.precision=fp32"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = test::RunCommand(Train(b, more + "--set train.precision=bf16"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto sf = nlohmann::json::parse(ReadTextFile(f / "last" / "state.json"));
+  const auto sb = nlohmann::json::parse(ReadTextFile(b / "last" / "state.json"));
+  EXPECT_EQ(sf["precision"], "fp32");
+  EXPECT_EQ(sb["precision"], "bf16");
+  ASSERT_EQ(sf["history"].size(), 6u);
+  ASSERT_EQ(sb["history"].size(), 6u);
+  for (size_t e = 0; e < 6; ++e)
+    for (const char* key : {"train_loss", "val_loss"}) {
+      const double lf = sf["history"][e][key], lb = sb["history"][e][key];
+      EXPECT_NEAR(lb, lf, 0.02 * lf) << key << " at epoch " << e + 1;
+    }
+  // The bf16 run learned as much: its last validation loss is below its first as the fp32 one's is.
+  EXPECT_LT(sb["history"][5]["val_loss"].get<double>(), sb["history"][0]["val_loss"].get<double>());
+  // The step loop's share of each epoch is recorded.
+  EXPECT_GT(sb["history"][5]["step_seconds"].get<double>(), 0.0);
+  EXPECT_LE(sb["history"][5]["step_seconds"].get<double>(), sb["history"][5]["seconds"].get<double>());
+
+  // Exact resume within bf16 (the first leg is the warm-up epoch, whose learning rates do not
+  // depend on the planned length); the other precision is refused with the setting to use.
+  const std::string half = "--set train.samples_per_epoch=256 --set train.precision=bf16 ";
+  r = test::RunCommand(Train(bb, half + "--epochs 1"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = test::RunCommand(Train(bb, "--set train.samples_per_epoch=256 --set train.precision=fp32 --epochs 6 --resume"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("train.precision=bf16"), std::string::npos) << r.output;
+  r = test::RunCommand(Train(bb, half + "--epochs 6 --resume"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto wb = Weights(b / "last" / "model.pt"), wr = Weights(bb / "last" / "model.pt");
+  for (const auto& [name, t] : wb) EXPECT_TRUE(torch::equal(t, wr.at(name))) << name;
+
+  // Window AUC of each model on the same small calibration set, one fixed scoring in fp32, so
+  // only the training numerics differ.
+  auto auc = [&](const fs::path& run) {
+    const auto c = test::RunCommand(test::SkyearBinary().string() + " --threads 1 --log-level warn calibrate --checkpoint " +
+                                    run.string() + " --config " + (test::SourceDir() / "configs" / "default.yaml").string() +
+                                    " --manifest " + (corpus_->path() / "c" / "manifest.csv").string() +
+                                    " --set calibrate.victims_per_height=4 --set calibrate.victim_free=8 --set calibrate.snr_db=[]"
+                                    " --set calibrate.score_modes=[complementary] --set calibrate.score_spaces=[normalized]"
+                                    " --set calibrate.score_norms=[raw] --set calibrate.precision=fp32");
+    EXPECT_EQ(c.exit_code, 0) << c.output;
+    return nlohmann::json::parse(ReadTextFile(run / "calib.json"))["auc"].get<double>();
+  };
+  const double af = auc(f), ab = auc(b);
+  EXPECT_GE(af, 0.8) << "the fp32 tiny model should separate victim windows";
+  EXPECT_NEAR(ab, af, 0.05);
+}
+
 TEST_F(TrainerTest, InitFromRefusesAnotherFrontendPatchGridOrArchitecture) {
   const fs::path parent = dir_ / "parent";
   auto r = test::RunCommand(Train(parent, "--epochs 1"));
