@@ -95,18 +95,21 @@ void RunCorpus(const CorpusArgs& a, const GlobalOptions& g) {
 void RunFeatures(const FeatureArgs& a, const GlobalOptions& g) {
   const LoadedConfig config = LoadConfig(a.config, g.overrides);
   const auto frontend = std::make_shared<LogMel>(config.data.frontend);
-  FeatureStore store;
   std::optional<ScenarioConfig> scenario_used;
   nlohmann::json prov;
   prov["toolkit_version"] = SKYEAR_VERSION;
   prov["config"] = config.file.string();
   prov["overrides"] = config.overrides;
+  int64_t clips = 0;
+  double norm_mean = 0, norm_std = 1;
   if (!a.input.empty()) {
     RefuseOutputOverInput(a.input, a.output);
-    store = FeaturesFromAudioFile(*frontend, a.input, a.channel, a.hop);
     prov["input"] = a.input;
     prov["channel"] = a.channel;
     prov["hop_seconds"] = a.hop > 0 ? a.hop : config.data.frontend.ClipSeconds();
+    // Streamed: read, resampled, computed and written block by block (bounded memory).
+    const AudioFeatureSummary s = WriteFeaturesFromAudioFile(*frontend, a.input, a.channel, a.hop, a.output, prov.dump(), g.threads);
+    clips = s.clips, norm_mean = s.norm_mean, norm_std = s.norm_std;
   } else {
     RefuseOutputOverInput(a.manifest, a.output);
     if (a.scenario.empty()) throw ConfigError("features --manifest: --scenario is required to mix training samples");
@@ -120,23 +123,24 @@ void RunFeatures(const FeatureArgs& a, const GlobalOptions& g) {
         amb(EntriesOfRole(chosen, Role::kAmbience), sr, config.data.corpus, g.threads);
     const TrainingMixer mixer(uav, amb, scenario, config.array.full_scale_db_spl, config.data.mixer,
                               config.data.frontend.ClipSamples());
-    store = FeaturesFromMixer(*frontend, mixer, a.first_index, a.count, g.threads);
+    FeatureStore store = FeaturesFromMixer(*frontend, mixer, a.first_index, a.count, g.threads);
     prov["manifest"] = a.manifest;
     prov["scenario"] = scenario.name;
     prov["split"] = a.split;
     prov["mixer_seed"] = config.data.mixer.seed;
     prov["first_index"] = a.first_index;
     prov["recordings"] = {{"uav", uav.size()}, {"ambience", amb.size()}};
+    store.provenance_json = prov.dump();
+    WriteFeatureStore(a.output, store);
+    clips = store.clips, norm_mean = store.norm_mean, norm_std = store.norm_std;
   }
-  store.provenance_json = prov.dump();
-  WriteFeatureStore(a.output, store);
   fs::path resolved = a.output;
   resolved.replace_extension(".resolved_config.yaml");
   WriteTextFileAtomic(resolved, config.ResolvedYaml(scenario_used ? &*scenario_used : nullptr));
-  std::cout << "features: " << store.clips << " clips of [" << config.data.frontend.mel.n_mels << " x "
+  std::cout << "features: " << clips << " clips of [" << config.data.frontend.mel.n_mels << " x "
             << config.data.frontend.n_frames << "] log-Mel (" << config.data.frontend.mel.mel_scale << " scale, "
-            << config.data.frontend.stft.sample_rate << " Hz) -> " << a.output << "; norm mean " << store.norm_mean
-            << " dB, std " << store.norm_std << " dB; provenance " << store.provenance_json << "\n";
+            << config.data.frontend.stft.sample_rate << " Hz) -> " << a.output << "; norm mean " << norm_mean
+            << " dB, std " << norm_std << " dB; provenance " << prov.dump() << "\n";
 }
 
 void RunMix(const MixArgs& a, const GlobalOptions& g) {

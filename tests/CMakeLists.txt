@@ -48,6 +48,7 @@ skyear_test(datasets/test_audio_test LIBS skyear_datasets LABELS devdata)
 add_dependencies(test_audio_test skyear)  # test::AnyCorpus writes the synthetic corpus without the dev data
 skyear_test(datasets/synth_corpus_test LIBS skyear_datasets)
 skyear_test(datasets/feature_store_test LIBS skyear_datasets LABELS python)
+skyear_test(datasets/feature_extraction_test LIBS skyear_datasets)
 skyear_test(train/torch_dataset_test LIBS skyear_train TORCH)
 skyear_test(apps/skyear_cli_test LIBS skyear_core LABELS devdata)
 skyear_test(apps/skyear_onboard_test LIBS skyear_audio LABELS slow)
