@@ -1,5 +1,5 @@
-// The `skyear` program's subcommands. Each Register* adds subcommands to the app; each
-// subcommand is a thin layer over a library call.
+// The `skyear` program's subcommands (and `skyear-data`'s: RegisterDataCommands). Each
+// Register* adds subcommands to the app; each subcommand is a thin layer over a library call.
 #pragma once
 
 #include <CLI/CLI.hpp>
@@ -19,8 +19,10 @@ struct GlobalOptions {
 // Adds the options every config-reading subcommand takes: --config and --set.
 void AddConfigOptions(CLI::App* cmd, std::string* config, GlobalOptions* global);
 
-// synth-corpus, corpus, features, mix
+// synth-corpus, corpus, features (torch-free: also in skyear-data)
 void RegisterDataCommands(CLI::App& app, GlobalOptions& global);
+// mix
+void RegisterMixCommand(CLI::App& app, GlobalOptions& global);
 // train, sweep, launch
 void RegisterTrainCommands(CLI::App& app, GlobalOptions& global);
 void RegisterSweepCommand(CLI::App& app, GlobalOptions& global);

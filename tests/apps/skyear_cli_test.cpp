@@ -2,6 +2,7 @@
 // no partial output after a failure.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
 
 #include "core/files.h"
@@ -12,6 +13,7 @@ namespace {
 namespace fs = std::filesystem;
 
 std::string Skyear() { return test::SkyearBinary().string(); }
+std::string SkyearData() { return SKYEAR_DATA_BINARY; }
 std::string Config() { return (test::SourceDir() / "configs" / "default.yaml").string(); }
 
 bool Contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
@@ -145,6 +147,95 @@ TEST_F(CliDataTest, FeaturesPastTheFileSizeLimitFailCleanly) {
   EXPECT_FALSE(fs::exists(out));
   if (fs::exists(out.parent_path()))
     EXPECT_TRUE(fs::is_empty(out.parent_path())) << "no temporary file left";
+}
+
+// A 16-bit mono WAV of a slow chirp.
+void WriteChirpWav(const fs::path& path, int rate, double seconds) {
+  const uint32_t frames = static_cast<uint32_t>(seconds * rate), bytes = frames * 2;
+  std::string w = "RIFF";
+  auto u32 = [&w](uint32_t v) { for (int i = 0; i < 4; ++i) w += static_cast<char>((v >> (8 * i)) & 0xff); };
+  auto u16 = [&w](uint16_t v) { w += static_cast<char>(v & 0xff), w += static_cast<char>(v >> 8); };
+  u32(36 + bytes), w += "WAVEfmt ", u32(16), u16(1), u16(1), u32(rate), u32(rate * 2), u16(2), u16(16), w += "data", u32(bytes);
+  for (uint32_t i = 0; i < frames; ++i) {
+    const double t = static_cast<double>(i) / rate;
+    u16(static_cast<uint16_t>(static_cast<int16_t>(8000 * std::sin(2 * M_PI * (200 + 20 * t) * t))));
+  }
+  test::WriteBytes(path, w);
+}
+
+// The streamed --input path past the file size limit: with 64 KiB its first reservation fails,
+// with 1 MiB a later one, after chunks were written; either way before libhdf5 writes
+// anything it could not finish, and nothing is left.
+TEST_F(CliDataTest, FeaturesOfAFilePastTheFileSizeLimitFailCleanly) {
+  const fs::path out = dir_ / "limited" / "f.h5";
+  const fs::path wav = dir_ / "chirp.wav";
+  WriteChirpWav(wav, 16000, 90);
+  for (const std::string& run : {"ulimit -f 64; exec " + Skyear(), "ulimit -f 1024; exec " + Skyear(),
+                                 "ulimit -f 64; exec " + SkyearData(), "ulimit -f 1024; exec " + SkyearData()}) {
+    const auto r = test::RunCommand(run + " --threads 1 features --config " + Config() + " --input " + wav.string() +
+                                    " --output " + out.string());
+    EXPECT_EQ(r.exit_code, 1) << r.output;
+    EXPECT_TRUE(Contains(r.output, "f.h5: cannot reserve")) << r.output;
+    EXPECT_FALSE(Contains(r.output, "Segmentation")) << r.output;
+    EXPECT_FALSE(fs::exists(out));
+    if (fs::exists(out.parent_path())) {
+      EXPECT_TRUE(fs::is_empty(out.parent_path())) << "no temporary file left";
+    }
+  }
+}
+
+// skyear-data: the data subcommands from the same definitions, without LibTorch.
+TEST(SkyearDataCliTest, HelpVersionAndTheSubcommandsItHas) {
+  auto r = test::RunCommand(SkyearData() + " --help");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  for (const char* cmd : {"synth-corpus", "corpus", "features"}) EXPECT_TRUE(Contains(r.output, cmd)) << cmd;
+  for (const char* cmd : {"mix", "train", "detect"}) EXPECT_FALSE(Contains(r.output, std::string(" ") + cmd + " ")) << cmd;
+  r = test::RunCommand(SkyearData() + " --version");
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_TRUE(Contains(r.output, "skyear-data 0.")) << r.output;
+  r = test::RunCommand(SkyearData() + " mix");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  r = test::RunCommand(SkyearData() + " features --config " + Config() + " --input /nonexistent.wav --output /tmp/x.h5");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  r = test::RunCommand(Skyear() + " features --help");
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_TRUE(Contains(r.output, "`skyear-data features` is the same command without LibTorch")) << r.output;
+  r = test::RunCommand(SkyearData() + " features --help");
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_FALSE(Contains(r.output, "without LibTorch's start-up")) << "no pointer to itself: " << r.output;
+}
+
+// What the program asks the loader for (its NEEDED entries) and what ldd resolves: no LibTorch,
+// c10 or Gloo, so none of LibTorch's ~0.8 s start-up.
+TEST(SkyearDataCliTest, ItLinksNoLibTorch) {
+  const auto needed = test::RunCommand("readelf -d " + SkyearData() + " | grep NEEDED");
+  ASSERT_EQ(needed.exit_code, 0) << needed.output;
+  EXPECT_TRUE(Contains(needed.output, "libhdf5")) << needed.output;
+  for (const char* lib : {"torch", "c10", "gloo"}) EXPECT_FALSE(Contains(needed.output, lib)) << lib << "\n" << needed.output;
+  const auto ldd = test::RunCommand("ldd " + SkyearData());
+  ASSERT_EQ(ldd.exit_code, 0) << ldd.output;
+  for (const char* lib : {"libtorch", "libc10"}) EXPECT_FALSE(Contains(ldd.output, lib)) << lib << "\n" << ldd.output;
+}
+
+// Both modes of `features` print the same store from both programs.
+TEST_F(CliDataTest, SkyearDataFeaturesAreSkyearFeatures) {
+  const fs::path wav = dir_ / "corpus" / "uav" / "synth_quad" / "synth_uav_r000.wav";
+  for (const std::string& mode : {" --input " + wav.string() + " --hop 0.5", " --manifest " + manifest_ + " --scenario desert --count 8"}) {
+    std::string lines[2];
+    int i = 0;
+    for (const std::string& program : {Skyear(), SkyearData()}) {
+      const fs::path out = dir_ / ("same" + std::to_string(i) + ".h5");
+      const auto r = test::RunCommand(program + " --threads 2 --log-level warn features --config " + Config() + mode +
+                                      " --output " + out.string());
+      ASSERT_EQ(r.exit_code, 0) << r.output;
+      ASSERT_TRUE(fs::exists(out));
+      std::string line = r.output;
+      for (size_t at; (at = line.find(out.string())) != std::string::npos;) line.replace(at, out.string().size(), "OUT");
+      lines[i++] = line;
+    }
+    EXPECT_EQ(lines[0], lines[1]) << mode;
+    EXPECT_TRUE(Contains(lines[0], "clips of [64 x 96]")) << lines[0];
+  }
 }
 
 TEST_F(CliDataTest, MixThenFeaturesEndToEnd) {
