@@ -165,6 +165,7 @@ def main():
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--model", default="ref", help="ref: 192x4x3 / 128x2x4 (DESIGN.md)")
+    p.add_argument("--bf16", action="store_true", help="torch.autocast('cpu', bfloat16) around the forward pass")
     a = p.parse_args()
     torch.set_num_threads(a.threads)
     torch.manual_seed(0)
@@ -181,7 +182,8 @@ def main():
     for step, x in enumerate(loader):
         if step == a.warmup:
             t0 = time.perf_counter()
-        loss = model(x, torch.rand(x.shape[0], model.N))
+        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=a.bf16):
+            loss = model(x, torch.rand(x.shape[0], model.N))
         opt.zero_grad()
         loss.backward()
         torch.nn.utils.clip_grad_norm_(model.parameters(), 1.0)
@@ -191,6 +193,7 @@ def main():
     elapsed = time.perf_counter() - t0
     print(json.dumps({"samples_per_s": n / elapsed, "rho": a.rho, "steps": a.steps, "batch": a.batch,
                       "threads": a.threads, "workers": a.workers, "model": a.model, "loss": float(loss),
+                      "precision": "bf16" if a.bf16 else "fp32",
                       "torch": torch.__version__}))
 
 
