@@ -178,8 +178,11 @@ test::TempDir* DistributedTrainTest::corpus_ = nullptr;
 TEST_F(DistributedTrainTest, TwoRanksOfHalfBatchEqualOneProcessOfFullBatchAndResumeExactly) {
   const fs::path single = dir_ / "single", dist = dir_ / "dist", killed = dir_ / "killed";
   // A peak lr of 1.25e-3 (not the default 1.9e-5 of batch 32), so that AdamW's steps are far
-  // above float rounding and the comparison below means something.
-  const std::string run = "--epochs 4 --set train.base_lr=0.01";
+  // above float rounding and the comparison below means something. fp32 steps: the claim is
+  // equality to float rounding; in bf16 (train.precision auto on a bf16 CPU) the matrix
+  // products of a half batch round differently, and after these 16 steps the weights differ by
+  // up to 0.011 (measured), within bf16's rounding but not fp32's.
+  const std::string run = "--epochs 4 --set train.base_lr=0.01 --set train.precision=fp32";
   auto r = test::RunCommand(test::SkyearBinary().string() + " " + TrainArgs(single, 32, run));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   r = test::RunCommand(Launch2(dist, run));
