@@ -30,6 +30,28 @@ namespace skyear {
 namespace {
 namespace fs = std::filesystem;
 
+// The search: section of --config (with --set applied), or the built-in defaults; not yet validated.
+SearchOptions LoadSearchOptions(const std::string& config_file, const GlobalOptions& g) {
+  SearchOptions options;
+  if (!config_file.empty()) {
+    const LoadedConfig config = LoadConfig(config_file, g.overrides);
+    ReadOptions(config.root["search"], config_file, options, "search");
+  } else if (!g.overrides.empty()) {
+    throw ConfigError("--set needs --config (the overrides apply to its search: section)");
+  }
+  return options;
+}
+
+// The last position event's point and ellipsoid on stdout (nothing without one).
+void PrintFinalPosition(const char* command, const std::string& last_position) {
+  if (last_position.empty()) return;
+  const auto p = nlohmann::json::parse(last_position);
+  std::printf("%s: final position (%.2f, %.2f, %.2f) m from %d rays, 95%% ellipsoid semi-axes %.2f / %.2f / %.2f m\n", command,
+              p["x"].get<double>(), p["y"].get<double>(), p["z"].get<double>(), p["rays_used"].get<int>(),
+              p["ellipsoid95_semi_axes_m"][0].get<double>(), p["ellipsoid95_semi_axes_m"][1].get<double>(),
+              p["ellipsoid95_semi_axes_m"][2].get<double>());
+}
+
 struct RunArgs {
   std::string model, array, input, poses, out, config;
   double chunk = 0.1;
@@ -37,13 +59,7 @@ struct RunArgs {
 };
 
 void RunSearch(const RunArgs& a, const GlobalOptions& g) {
-  SearchOptions options;
-  if (!a.config.empty()) {
-    const LoadedConfig config = LoadConfig(a.config, g.overrides);
-    ReadOptions(config.root["search"], a.config, options, "search");
-  } else if (!g.overrides.empty()) {
-    throw ConfigError("--set needs --config (the overrides apply to its search: section)");
-  }
+  SearchOptions options = LoadSearchOptions(a.config, g);
   options.always_on_responder = !a.no_always_on;
   options.Validate();
   const ArrayConfig array = LoadOptionsFile<ArrayConfig>(a.array);
@@ -133,13 +149,7 @@ void RunSearch(const RunArgs& a, const GlobalOptions& g) {
               a.input.c_str(), duration, array.num_mics(), array.sample_rate, a.model.c_str(),
               model.metadata().scenario.c_str(), pipeline.threshold(), a.config.empty() ? "default options" : a.config.c_str(),
               counts.triggers, counts.doas, counts.usable_doas, counts.positions, a.out.c_str());
-  if (!counts.last_position.empty()) {
-    const auto p = nlohmann::json::parse(counts.last_position);
-    std::printf("run: final position (%.2f, %.2f, %.2f) m from %d rays, 95%% ellipsoid semi-axes %.2f / %.2f / %.2f m\n",
-                p["x"].get<double>(), p["y"].get<double>(), p["z"].get<double>(), p["rays_used"].get<int>(),
-                p["ellipsoid95_semi_axes_m"][0].get<double>(), p["ellipsoid95_semi_axes_m"][1].get<double>(),
-                p["ellipsoid95_semi_axes_m"][2].get<double>());
-  }
+  PrintFinalPosition("run", counts.last_position);
   std::printf("run: CPU seconds per flight second (1 thread): Sentinel only %.4f; with the Responder (observations and "
               "background noise estimate) and the localiser "
               "%.4f; an always-on full-array Responder (every %.2f s hop, %d observations) %.4f\n",
@@ -151,13 +161,7 @@ struct LocalizeArgs {
 };
 
 void LocalizeExternal(const LocalizeArgs& a, const GlobalOptions& g) {
-  SearchOptions options;
-  if (!a.config.empty()) {
-    const LoadedConfig config = LoadConfig(a.config, g.overrides);
-    ReadOptions(config.root["search"], a.config, options, "search");
-  } else if (!g.overrides.empty()) {
-    throw ConfigError("--set needs --config (the overrides apply to its search: section)");
-  }
+  SearchOptions options = LoadSearchOptions(a.config, g);
   options.Validate();
   const PoseLog poses = PoseLog::Load(a.poses);
   const std::vector<ExternalDirection> directions = ReadDirections(a.directions);
@@ -205,13 +209,7 @@ void LocalizeExternal(const LocalizeArgs& a, const GlobalOptions& g) {
   std::printf("localize: %s (%d directions, %d usable, %d refused sky-side), poses %s, %s: %d position fixes -> %s\n",
               a.directions.c_str(), counts.doas, counts.usable_doas, result.refused, a.poses.c_str(),
               a.config.empty() ? "default options" : a.config.c_str(), counts.positions, a.out.c_str());
-  if (!counts.last_position.empty()) {
-    const auto p = nlohmann::json::parse(counts.last_position);
-    std::printf("localize: final position (%.2f, %.2f, %.2f) m from %d rays, 95%% ellipsoid semi-axes %.2f / %.2f / %.2f m\n",
-                p["x"].get<double>(), p["y"].get<double>(), p["z"].get<double>(), p["rays_used"].get<int>(),
-                p["ellipsoid95_semi_axes_m"][0].get<double>(), p["ellipsoid95_semi_axes_m"][1].get<double>(),
-                p["ellipsoid95_semi_axes_m"][2].get<double>());
-  }
+  PrintFinalPosition("localize", counts.last_position);
 }
 
 struct EvaluateFlightArgs {
