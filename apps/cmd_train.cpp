@@ -1,6 +1,7 @@
 // The `train`, `sweep` and `launch` subcommands: thin layers over skyear::Train, the sweep
 // grid and the local launcher.
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <iostream>
 #include <map>
@@ -12,6 +13,7 @@
 #include "core/options.h"
 #include "core/resources.h"
 #include "datasets/data_config.h"
+#include "evaluation/sweep_evaluation.h"
 #include "train/launch.h"
 #include "train/sweep.h"
 #include "train/train_options.h"
@@ -99,7 +101,7 @@ namespace fs = std::filesystem;
 namespace {
 struct SweepArgs {
   std::string config, manifest;
-  bool list = false;
+  bool list = false, train_only = false, report_only = false;
   int index = -1;
   int jobs = 1;
 };
@@ -108,14 +110,21 @@ struct SweepArgs {
 
 void RegisterSweepCommand(CLI::App& app, GlobalOptions& global) {
   static SweepArgs a;
-  auto* s = app.add_subcommand("sweep", "the masking-ratio sweep: a grid of training runs (all, one by --index, or --list)");
+  auto* s = app.add_subcommand(
+      "sweep",
+      "the masking-ratio sweep: trains every run of the grid, calibrates each and evaluates every scenario's models at its "
+      "heights and at the sweep file's SNRs, then writes <out>/report (figures, table, the best rho); resumable: done "
+      "stages are skipped");
   AddConfigOptions(s, &a.config, &global);
   s->get_option("--config")->required()->description("sweep YAML (e.g. configs/sweep.yaml)");
   s->get_option("--set")->description("override a value of the base training config: section.key=value");
   s->add_option("--manifest", a.manifest, "corpus manifest CSV")->check(CLI::ExistingFile);
   s->add_flag("--list", a.list, "print one line per run and exit");
-  s->add_option("--index", a.index, "run only run I (for a scheduler's job array)")->check(NonNegative());
-  s->add_option("--jobs", a.jobs, "runs at once locally (threads are split between them)")->check(Positive("", 1024))
+  s->add_option("--index", a.index, "train only run I (for a scheduler's job array); no calibration or evaluation")
+      ->check(NonNegative());
+  s->add_flag("--train-only", a.train_only, "train the grid, then stop (no calibration, evaluation or report)");
+  s->add_flag("--report-only", a.report_only, "only redraw <out>/report from the finished evaluations");
+  s->add_option("--jobs", a.jobs, "trainings and calibrations at once locally (threads are split between them)")->check(Positive("", 1024))
       ->capture_default_str();
   s->callback([&global] {
     const LoadedSweep sweep = LoadSweep(a.config);
@@ -128,6 +137,10 @@ void RegisterSweepCommand(CLI::App& app, GlobalOptions& global) {
                   static_cast<long long>(sweep.options.seed), sweep.base_config.string().c_str());
       return;
     }
+    if (a.report_only) {
+      std::cout << WriteSweepReport(sweep, fs::path(sweep.options.out) / "report").report;
+      return;
+    }
     if (a.manifest.empty()) throw CLI::RequiredError("--manifest");
     const int target = SweepTargetEpochs(sweep, global.overrides);
     if (a.index >= 0) {
@@ -137,6 +150,7 @@ void RegisterSweepCommand(CLI::App& app, GlobalOptions& global) {
       TrainSweepRun(sweep, sweep.runs[a.index], {a.manifest, global.overrides, global.threads}, target);
       return;
     }
+    const auto train_start = std::chrono::steady_clock::now();
     TrainSweepInParallel(sweep, target, a.jobs, global.threads, [&](const SweepRun& run, int threads) {
       std::vector<std::string> argv = {"/proc/self/exe", "--threads", std::to_string(threads), "--log-level",
                                        global.log_level, "sweep", "--config", a.config, "--manifest", a.manifest,
@@ -147,8 +161,18 @@ void RegisterSweepCommand(CLI::App& app, GlobalOptions& global) {
       }
       return SweepChildCommand{"/proc/self/exe", argv};
     });
+    const double train_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - train_start).count();
     std::cout << WriteSweepSummary(sweep) << "sweep: summary in " << (fs::path(sweep.options.out) / "summary.csv").string()
               << "\n";
+    if (a.train_only) return;
+    SweepEvaluationRequest e;
+    e.manifest = a.manifest;
+    e.overrides = global.overrides;
+    e.jobs = a.jobs;
+    e.threads = global.threads;
+    e.log_level = global.log_level;
+    const SweepEvaluationResult res = EvaluateSweep(sweep, e, train_seconds > 1 ? train_seconds : 0);
+    std::cout << res.report << "sweep: report in " << res.report_dir.string() << "\n";
   });
 }
 

@@ -82,6 +82,8 @@ add_dependencies(dense_autoencoder_test skyear)  # test::AnyCorpus writes the sy
 skyear_test(evaluation/evaluator_test LIBS skyear_core nlohmann_json::nlohmann_json LABELS slow)
 add_dependencies(evaluator_test skyear)
 skyear_test(evaluation/snr_curve_test LIBS skyear_evaluation)
+skyear_test(evaluation/sweep_evaluation_test LIBS skyear_evaluation nlohmann_json::nlohmann_json LABELS slow)
+add_dependencies(sweep_evaluation_test skyear)
 skyear_test(evaluation/snr_evaluation_test LIBS skyear_datasets nlohmann_json::nlohmann_json LABELS slow)
 add_dependencies(snr_evaluation_test skyear)
 skyear_test(runtime/ring_buffer_test LIBS skyear_runtime)

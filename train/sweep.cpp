@@ -21,12 +21,22 @@
 namespace skyear {
 namespace fs = std::filesystem;
 
+void SweepEvaluationOptions::Validate() const {
+  for (double h : heights)
+    if (!(h > 0)) throw ConfigError("sweep.evaluate.heights: expected heights > 0 m, got " + std::to_string(h));
+  for (double s : snr_db)
+    if (!std::isfinite(s)) throw ConfigError("sweep.evaluate.snr_db: expected finite SNRs in dB");
+  if (count < 0) throw ConfigError("sweep.evaluate.count: expected >= 0 (0: the base config's evaluate.count), got " + std::to_string(count));
+  if (snr_count < 0) throw ConfigError("sweep.evaluate.snr_count: expected >= 0 (0: as count), got " + std::to_string(snr_count));
+}
+
 void SweepOptions::Validate() const {
   if (scenarios.empty()) throw ConfigError("sweep.scenarios: expected at least one scenario");
   if (mask_ratios.empty()) throw ConfigError("sweep.mask_ratios: expected at least one masking ratio");
   for (double r : mask_ratios)
     if (!(r >= 0 && r < 1)) throw ConfigError("sweep.mask_ratios: expected values in [0, 1), got " + std::to_string(r));
   if (epochs < 0) throw ConfigError("sweep.epochs: expected >= 0");
+  evaluate.Validate();
 }
 
 LoadedSweep LoadSweep(const fs::path& file, const std::vector<std::string>& overrides) {

@@ -11,6 +11,27 @@
 
 namespace skyear {
 
+// What `skyear sweep` does after training (the `evaluate:` section of the sweep file): each
+// scenario's models evaluated at its heights (the paper's figure) and at victim-span SNRs
+// (SNR50 / SNR90 against rho), on the same test audio for every model.
+struct SweepEvaluationOptions {
+  std::vector<double> heights;  // []: each scenario's heights
+  std::vector<double> snr_db = {-15, -10, -5, 0, 5, 10, 15};  // []: no SNR evaluation
+  int count = 0;      // victim audios per height, and victim-free audios; 0: the base config's evaluate.count
+  int snr_count = 0;  // the same per SNR; 0: as count
+  bool baselines = true;
+
+  template <class V>
+  void Visit(V& v) {
+    v("heights", heights);
+    v("snr_db", snr_db);
+    v("count", count);
+    v("snr_count", snr_count);
+    v("baselines", baselines);
+  }
+  void Validate() const;
+};
+
 struct SweepOptions {
   std::string config = "default.yaml";  // base config, relative to the sweep file
   std::string model_preset = "small";
@@ -19,6 +40,7 @@ struct SweepOptions {
   int epochs = 0;        // 0: the base config's train.epochs
   int64_t seed = 0;
   std::string out = "checkpoints/sweep";  // relative to the working directory
+  SweepEvaluationOptions evaluate;
 
   template <class V>
   void Visit(V& v) {
@@ -29,6 +51,7 @@ struct SweepOptions {
     v("epochs", epochs);
     v("seed", seed);
     v("out", out);
+    v("evaluate", evaluate);
   }
   void Validate() const;
 };

@@ -56,7 +56,7 @@ TEST(SweepTest, IndexAndJobsOnATinyGrid) {
   EXPECT_NE(r.output.find("run 3 (forest, rho 0.500)"), std::string::npos) << r.output;
   EXPECT_TRUE(fs::exists(dir / "sweep" / "forest_rho0.500" / "last" / "model.pt"));
   EXPECT_FALSE(fs::exists(dir / "sweep" / "desert_rho0.000"));
-  r = test::RunCommand(base + " --jobs 2");
+  r = test::RunCommand(base + " --jobs 2 --train-only");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("3 of 4 runs to do, 2 at a time with 1 threads each"), std::string::npos) << r.output;
   for (const char* run : {"desert_rho0.000", "desert_rho0.500", "forest_rho0.000", "forest_rho0.500"})
