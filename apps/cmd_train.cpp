@@ -117,7 +117,7 @@ void RegisterSweepCommand(CLI::App& app, GlobalOptions& global) {
       "stages are skipped");
   AddConfigOptions(s, &a.config, &global);
   s->get_option("--config")->required()->description("sweep YAML (e.g. configs/sweep.yaml)");
-  s->get_option("--set")->description("override a value of the base training config: section.key=value");
+  s->get_option("--set")->description("override a value of the base config, for every stage: section.key=value");
   s->add_option("--manifest", a.manifest, "corpus manifest CSV")->check(CLI::ExistingFile);
   s->add_flag("--list", a.list, "print one line per run and exit");
   s->add_option("--index", a.index, "train only run I (for a scheduler's job array); no calibration or evaluation")

@@ -145,6 +145,7 @@ struct ModelEntry {
   double mask_ratio = NAN;
   std::string scoring;
   double threshold = NAN, fa_per_hour = NAN, victim_free_hours = NAN;
+  double fa_rate = NAN;  // share of victim-free audios with a false alarm
   std::optional<double> snr50, snr90;
   std::string snr50_note, snr90_note;
   double snr90_se = NAN;  // dB, from the detection curve's slope at the crossing (delta method)
@@ -192,6 +193,7 @@ std::map<std::string, ModelEntry> ReadEntries(const fs::path& dir, const std::st
     e.scoring = ScoringName(m);
     e.threshold = m.value("threshold", NAN);
     e.fa_per_hour = m.value("false_alarms_per_hour", NAN);
+    e.fa_rate = m.value("false_alarm_rate", NAN);
     e.victim_free_hours = m.value("victim_free_hours", NAN);
     if (m.contains("snr50_db")) {
       if (m["snr50_db"].is_number()) e.snr50 = m["snr50_db"].get<double>();
@@ -289,8 +291,12 @@ SweepEvaluationResult WriteSweepReport(const LoadedSweep& sweep, const fs::path&
     for (size_t i = 0; i < 9 + 2 * heights.size(); ++i) md << " --- |";
     md << "\n";
 
+    // Balanced accuracy over the heights: (mean detection + 1 - share of victim-free audios
+    // with a false alarm) / 2, the paper's accuracy; its standard error from the binomial
+    // errors of the rates, as if the models' audios were independent (they share the audio, so
+    // differences are measured more precisely than this).
     struct Mean {
-      double rho, detection, se;
+      double rho, accuracy, se;
     };
     std::vector<Mean> means;
     auto emit = [&](const std::string& key, const std::string& detector, double rho, const std::string& val_loss,
@@ -300,17 +306,19 @@ SweepEvaluationResult WriteSweepReport(const LoadedSweep& sweep, const fs::path&
       md << "| " << detector << " | " << (detector == "mae" ? Fixed(rho, 3) : "-") << " | " << val_loss << " | " << e.scoring << " | "
          << Fixed(e.threshold, 3) << " | " << calib_auc << " | " << Fixed(e.fa_per_hour, 1) << " |";
       double sum = 0, var = 0;
+      const double n = std::max(1, count), hn = std::max<size_t>(1, heights.size());
       for (double h : heights) {
         const auto& v = by_height[key][h];
         md << " " << Fixed(v.first, 2) << " |";
         sum += v.first;
-        var += v.first * (1 - v.first) / std::max(1, count);
+        var += v.first * (1 - v.first) / n / (hn * hn);
       }
+      var += e.fa_rate * (1 - e.fa_rate) / n;
       for (double h : heights) md << " " << Fixed(by_height[key][h].second, 3) << " |";
       md << " " << (s ? SnrCell(s->snr50, s->snr50_note) : "-") << " | " << (s ? SnrCell(s->snr90, s->snr90_note, s->snr90_se) : "-")
          << " |\n";
-      if (detector == "mae" && !heights.empty())
-        means.push_back({rho, sum / heights.size(), std::sqrt(var) / heights.size()});
+      if (detector == "mae" && !heights.empty() && std::isfinite(e.fa_rate))
+        means.push_back({rho, (sum / hn + 1 - e.fa_rate) / 2, std::sqrt(var) / 2});
       for (double h : heights)
         csv << scenario << "," << detector << "," << (detector == "mae" ? Fixed(rho, 3) : "") << "," << val_loss << ",\"" << e.scoring
             << "\"," << e.threshold << "," << calib_auc << "," << e.fa_per_hour << "," << e.victim_free_hours << "," << h << ","
@@ -332,15 +340,20 @@ SweepEvaluationResult WriteSweepReport(const LoadedSweep& sweep, const fs::path&
 
     // Which rho is best, and whether the paper's 0.10 holds within the test set's sampling error.
     if (!means.empty()) {
-      const auto best = std::max_element(means.begin(), means.end(), [](const Mean& a, const Mean& b) { return a.detection < b.detection; });
-      const auto ties = std::count_if(means.begin(), means.end(), [&](const Mean& m) { return m.detection == best->detection; });
-      md << "- Best by detection at D_th averaged over the heights: **rho " << Fixed(best->rho, 3) << "**"
-         << (ties > 1 ? " (the lowest of " + std::to_string(ties) + " tied)" : "") << ", " << Fixed(best->detection, 3) << " ± "
-         << Fixed(best->se, 3) << " (1 standard error, " << count << " audios per height).";
+      const auto best = std::max_element(means.begin(), means.end(), [](const Mean& a, const Mean& b) { return a.accuracy < b.accuracy; });
+      const auto ties = std::count_if(means.begin(), means.end(), [&](const Mean& m) { return m.accuracy == best->accuracy; });
+      md << "- Best by balanced accuracy at D_th over the heights (mean detection and the victim-free audios without a false "
+            "alarm): **rho " << Fixed(best->rho, 3) << "**"
+         << (ties > 1 ? " (the lowest of " + std::to_string(ties) + " tied)" : "") << ", " << Fixed(best->accuracy, 3) << " ± "
+         << Fixed(best->se, 3) << " (1 standard error, " << count << " audios per height and victim-free).";
+      int within = 0;
+      for (const Mean& m : means)
+        if (best->accuracy - m.accuracy <= 2 * std::hypot(best->se, m.se)) ++within;
+      md << " " << within << " of " << means.size() << " ratios are within twice the difference's standard error of it.";
       const auto paper = std::find_if(means.begin(), means.end(), [](const Mean& m) { return std::abs(m.rho - 0.1) < 1e-9; });
       if (paper != means.end() && paper != best) {
-        const double diff = best->detection - paper->detection, se = std::hypot(best->se, paper->se);
-        md << " The paper's rho 0.10: " << Fixed(paper->detection, 3) << " ± " << Fixed(paper->se, 3) << "; the difference "
+        const double diff = best->accuracy - paper->accuracy, se = std::hypot(best->se, paper->se);
+        md << " The paper's rho 0.10: " << Fixed(paper->accuracy, 3) << " ± " << Fixed(paper->se, 3) << "; the difference "
            << Fixed(diff, 3) << " is " << (diff > 2 * se ? "more" : "less") << " than twice its standard error (" << Fixed(se, 3)
            << "), so the test set " << (diff > 2 * se ? "separates them: 0.10 does not hold here" : "does not separate them: 0.10 holds within the sampling error") << ".";
       } else if (paper != means.end()) {
@@ -355,10 +368,13 @@ SweepEvaluationResult WriteSweepReport(const LoadedSweep& sweep, const fs::path&
             best_snr = {{run->mask_ratio, it->second}};
         }
         if (best_snr) {
-          md << "- Best by SNR90: **rho " << Fixed(best_snr->first, 3) << "**, " << SnrCell(best_snr->second.snr90, "", best_snr->second.snr90_se);
+          // Range bought with false alarms is not range: each SNR90 with its model's false alarms.
+          auto fa = [&](double rho) { return " at " + Fixed(hentries.at(Key("mae", rho)).fa_per_hour, 1) + " false alarms per hour"; };
+          md << "- Best by SNR90: **rho " << Fixed(best_snr->first, 3) << "**, " << SnrCell(best_snr->second.snr90, "", best_snr->second.snr90_se)
+             << fa(best_snr->first);
           const auto p = sentries.find(Key("mae", 0.1));
           if (p != sentries.end() && std::abs(best_snr->first - 0.1) > 1e-9)
-            md << "; rho 0.10: " << SnrCell(p->second.snr90, p->second.snr90_note, p->second.snr90_se);
+            md << "; rho 0.10: " << SnrCell(p->second.snr90, p->second.snr90_note, p->second.snr90_se) << fa(0.1);
           md << ".\n";
         }
       }

@@ -91,7 +91,7 @@ TEST(SweepEvaluationTest, OneCommandTrainsCalibratesEvaluatesAndReportsAndResume
   }
   EXPECT_EQ(matched, 8);
   const std::string md = ReadTextFile(report / "report.md");
-  EXPECT_NE(md.find("Best by detection at D_th averaged over the heights"), std::string::npos) << md;
+  EXPECT_NE(md.find("Best by balanced accuracy at D_th over the heights"), std::string::npos) << md;
   EXPECT_NE(md.find("4 victim audios per height"), std::string::npos) << md;
   EXPECT_EQ(Count(md, "| mae | 0."), 2u) << md;
 
