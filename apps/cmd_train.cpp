@@ -171,7 +171,7 @@ void RegisterSweepCommand(CLI::App& app, GlobalOptions& global) {
     e.jobs = a.jobs;
     e.threads = global.threads;
     e.log_level = global.log_level;
-    const SweepEvaluationResult res = EvaluateSweep(sweep, e, train_seconds > 1 ? train_seconds : 0);
+    const SweepEvaluationResult res = EvaluateSweep(sweep, e, train_seconds);
     std::cout << res.report << "sweep: report in " << res.report_dir.string() << "\n";
   });
 }

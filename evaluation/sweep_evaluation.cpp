@@ -6,9 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <csignal>
 #include <cstdio>
-#include <cstring>
 #include <iostream>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -123,17 +121,8 @@ void CalibrateRuns(const LoadedSweep& sweep, const SweepEvaluationRequest& r) {
     }
     children.push_back({"calibration of run " + std::to_string(run->index), r.program, argv, std::nullopt});
   }
-  ProcessPoolOptions pool;
-  pool.max_running = jobs;
-  pool.stop_on_failure = false;
-  const ProcessPoolResult result = RunProcessPool(children, pool);
-  if (result.interrupted_by)
-    throw Error(std::string("sweep: calibration interrupted by ") + ::strsignal(result.interrupted_by) +
-                "; rerun to calibrate the runs that have no calib.json yet");
-  std::string failed;
-  for (size_t i = 0; i < todo.size(); ++i)
-    if (!result.outcomes[i].ok)
-      failed += (failed.empty() ? "" : ", ") + std::to_string(todo[i]->index) + " (" + result.outcomes[i].how + ")";
+  const std::string failed =
+      RunSweepChildren(todo, children, jobs, "sweep: calibration", "rerun to calibrate the runs that have no calib.json yet");
   if (!failed.empty())
     throw Error("sweep: calibrations failed: " + failed + "; calibrated runs are kept, rerun to retry (the error is above)");
 }
@@ -181,10 +170,10 @@ double Snr90StandardError(const json& m, double snr90) {
   return NAN;
 }
 
-std::map<std::string, ModelEntry> ReadEntries(const fs::path& dir, const std::string& scenario) {
-  const json summary = ReadJson(dir / "summary.json");
+// The models of `scenario` in an evaluation's summary.json (`file`, for messages).
+std::map<std::string, ModelEntry> ReadEntries(const json& summary, const fs::path& file, const std::string& scenario) {
   if (!summary.contains("scenarios") || !summary["scenarios"].contains(scenario))
-    throw InputError((dir / "summary.json").string() + ": no scenario " + scenario);
+    throw InputError(file.string() + ": no scenario " + scenario);
   std::map<std::string, ModelEntry> out;
   for (const auto& m : summary["scenarios"][scenario].value("models", json::array())) {
     ModelEntry e;
@@ -254,6 +243,12 @@ SweepEvaluationResult WriteSweepReport(const LoadedSweep& sweep, const fs::path&
   }
 
   std::vector<fs::path> height_dirs, snr_dirs;
+  struct SnrPanel {  // what snr90_vs_rho.png draws of one scenario
+    std::string scenario;
+    std::map<std::string, ModelEntry> entries;
+    std::vector<double> snrs;
+  };
+  std::vector<SnrPanel> snr_panels;
   for (const auto& scenario : sweep.options.scenarios) {
     const fs::path hdir = out / "eval" / (scenario + "_heights"), sdir = out / "eval" / (scenario + "_snr");
     if (!fs::is_regular_file(hdir / "summary.json", ec))
@@ -266,12 +261,16 @@ SweepEvaluationResult WriteSweepReport(const LoadedSweep& sweep, const fs::path&
     const std::vector<double> heights = hs.value("heights_m", std::vector<double>{});
     const int count = hsum.value("count", 0);
     const auto rows = ReadResultRows(hdir);
-    auto hentries = ReadEntries(hdir, scenario);
+    auto hentries = ReadEntries(hsum, hdir / "summary.json", scenario);
     std::map<std::string, ModelEntry> sentries;
     int snr_count = 0;
+    json snr_list;
     if (with_snr) {
-      sentries = ReadEntries(sdir, scenario);
-      snr_count = ReadJson(sdir / "summary.json").value("count", 0);
+      const json ssum = ReadJson(sdir / "summary.json");
+      sentries = ReadEntries(ssum, sdir / "summary.json", scenario);
+      snr_count = ssum.value("count", 0);
+      snr_list = ssum["snr_db"];
+      snr_panels.push_back({scenario, sentries, ssum.value("snr_db", std::vector<double>{})});
     }
     // detection and AUC by (key, height)
     std::map<std::string, std::map<double, std::pair<double, double>>> by_height;
@@ -281,7 +280,7 @@ SweepEvaluationResult WriteSweepReport(const LoadedSweep& sweep, const fs::path&
     md << "Propagation " << hs.value("propagation", json::object()).dump() << "; heights";
     for (double h : heights) md << " " << Fixed(h, 0);
     md << " m, " << count << " victim audios per height and " << count << " victim-free";
-    if (with_snr) md << "; SNRs " << ReadJson(sdir / "summary.json")["snr_db"].dump() << " dB, " << snr_count << " per SNR";
+    if (with_snr) md << "; SNRs " << snr_list.dump() << " dB, " << snr_count << " per SNR";
     md << ". FA/h: false alarms per hour on the height evaluation's victim-free audio; SNR90 (±): its standard error from the "
           "binomial error of the detection rate and the curve's slope at the crossing.\n\n";
     md << "| detector | rho | val loss | scoring | D_th | calib. AUC | FA/h |";
@@ -390,13 +389,10 @@ SweepEvaluationResult WriteSweepReport(const LoadedSweep& sweep, const fs::path&
     Figure fig;
     fig.title = "SNR50 / SNR90 vs masking ratio (MAE at its D_th; dashed: baselines' SNR90)";
     fig.width = 1000;
-    fig.height = 420 * static_cast<int>(snr_dirs.size());
-    for (size_t i = 0; i < snr_dirs.size(); ++i) {
-      const std::string scenario = snr_dirs[i].filename().string().substr(0, snr_dirs[i].filename().string().rfind("_snr"));
-      const auto entries = ReadEntries(snr_dirs[i], scenario);
+    fig.height = 420 * static_cast<int>(snr_panels.size());
+    for (const auto& [scenario, entries, snrs] : snr_panels) {
       PlotPanel p{scenario, "masking ratio rho", "victim-span SNR (dB)", false, {}};
       // A crossing that is not reached within the SNRs is drawn 5 dB above the highest one.
-      const std::vector<double> snrs = ReadJson(snr_dirs[i] / "summary.json").value("snr_db", std::vector<double>{});
       const double above = snrs.empty() ? 20 : *std::max_element(snrs.begin(), snrs.end()) + 5;
       const double below = snrs.empty() ? -20 : *std::min_element(snrs.begin(), snrs.end());
       PlotSeries s50{"MAE SNR50", {}, {}}, s90{"MAE SNR90", {}, {}};
@@ -437,7 +433,8 @@ SweepEvaluationResult EvaluateSweep(const LoadedSweep& sweep, const SweepEvaluat
   const fs::path out = sweep.options.out;
   EnsureDirectory(out);
   Timing timing(out / "timing.json");
-  if (train_seconds > 0) timing.Add("train", train_seconds);
+  // Stages that only skipped what was done (about a second) are not recorded.
+  if (train_seconds > 1) timing.Add("train", train_seconds);
 
   auto t0 = std::chrono::steady_clock::now();
   CalibrateRuns(sweep, r);

@@ -34,7 +34,7 @@ struct SweepEvaluationResult {
 // SNRs when sweep.evaluate.snr_db is not empty) into <out>/eval/<scenario>_{heights,snr}
 // unless that folder already holds the evaluation of exactly these models, and writes the
 // report into <out>/report. `train_seconds`: the wall time this invocation spent training
-// (added to timing.json's train stage when > 0). Throws Error naming failed calibrations.
+// (added to timing.json's train stage when over a second, so a skip is not recorded). Throws Error naming failed calibrations.
 SweepEvaluationResult EvaluateSweep(const LoadedSweep& sweep, const SweepEvaluationRequest& request, double train_seconds);
 
 // The report alone, from finished evaluation folders (<out>/eval/...) and the runs'

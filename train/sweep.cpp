@@ -135,6 +135,20 @@ void TrainSweepRun(const LoadedSweep& sweep, const SweepRun& run, const SweepRun
               run.mask_ratio, res.best_val_loss, res.best_epoch, res.out.string().c_str());
 }
 
+std::string RunSweepChildren(const std::vector<const SweepRun*>& runs, const std::vector<ChildProcess>& children, int jobs,
+                             const std::string& what, const std::string& rerun) {
+  ProcessPoolOptions pool;
+  pool.max_running = jobs;
+  pool.stop_on_failure = false;
+  const ProcessPoolResult result = RunProcessPool(children, pool);
+  if (result.interrupted_by) throw Error(what + " interrupted by " + ::strsignal(result.interrupted_by) + "; " + rerun);
+  std::string failed;
+  for (size_t i = 0; i < runs.size(); ++i)
+    if (!result.outcomes[i].ok)
+      failed += (failed.empty() ? "" : ", ") + std::to_string(runs[i]->index) + " (" + result.outcomes[i].how + ")";
+  return failed;
+}
+
 void TrainSweepInParallel(const LoadedSweep& sweep, int target, int jobs, int threads,
                           const std::function<SweepChildCommand(const SweepRun& run, int threads)>& command_for) {
   if (jobs < 1) throw ConfigError("--jobs: expected >= 1, got " + std::to_string(jobs));
@@ -151,17 +165,8 @@ void TrainSweepInParallel(const LoadedSweep& sweep, int target, int jobs, int th
     const SweepChildCommand c = command_for(*run, per_job);
     children.push_back({"run " + std::to_string(run->index), c.program, c.argv, std::nullopt});
   }
-  ProcessPoolOptions pool;
-  pool.max_running = jobs;
-  pool.stop_on_failure = false;
-  const ProcessPoolResult result = RunProcessPool(children, pool);
-  if (result.interrupted_by)
-    throw Error(std::string("sweep: interrupted by ") + ::strsignal(result.interrupted_by) +
-                "; the signal was forwarded to the running runs; rerun to resume them");
-  std::string failed;
-  for (size_t i = 0; i < todo.size(); ++i)
-    if (!result.outcomes[i].ok)
-      failed += (failed.empty() ? "" : ", ") + std::to_string(todo[i]->index) + " (" + result.outcomes[i].how + ")";
+  const std::string failed = RunSweepChildren(todo, children, jobs, "sweep",
+                                              "the signal was forwarded to the running runs; rerun to resume them");
   if (!failed.empty()) {
     std::cout << WriteSweepSummary(sweep);
     throw Error("sweep: runs failed: " + failed + " (see <run>/train.log); completed runs are kept, rerun to retry");

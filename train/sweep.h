@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "core/process_pool.h"
+
 namespace skyear {
 
 // What `skyear sweep` does after training (the `evaluate:` section of the sweep file): each
@@ -97,6 +99,13 @@ void TrainSweepRun(const LoadedSweep& sweep, const SweepRun& run, const SweepRun
 // pool (core/process_pool.h). `command_for(run, threads)` gives the child's program and argv
 // (for `skyear`: the program itself with `sweep --index I`). Failed runs are collected; the
 // others go on. Throws Error naming the failed runs (completed ones are kept).
+// One child process per run of `runs` (children[i] for runs[i]), `jobs` at a time through the
+// process pool, failures collected while the others go on. Throws Error "<what> interrupted by
+// <signal>; <rerun>" when a signal stopped the pool; returns the failed runs as
+// "I (how), ..." (empty when every child succeeded).
+std::string RunSweepChildren(const std::vector<const SweepRun*>& runs, const std::vector<ChildProcess>& children, int jobs,
+                             const std::string& what, const std::string& rerun);
+
 struct SweepChildCommand {
   std::string program;
   std::vector<std::string> argv;
