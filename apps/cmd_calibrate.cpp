@@ -11,16 +11,16 @@ namespace skyear {
 
 namespace {
 struct CalibrateArgs {
-  std::string checkpoint, config, manifest, scenario, policy, out;
+  std::string checkpoint, config, manifest, scenario, policy, tail, out;
   double target_far = 1.0;
-  CLI::Option *policy_opt = nullptr, *far_opt = nullptr;
+  CLI::Option *policy_opt = nullptr, *far_opt = nullptr, *tail_opt = nullptr;
 };
 struct EvaluateArgs {
   std::string checkpoint, sweep, scenario, calibration, config, manifest, out;
-  int count = 100;
+  int count = 100, victim_free = 0;
   std::vector<double> heights, snr_db;
   bool no_baselines = false;
-  CLI::Option* count_opt = nullptr;
+  CLI::Option *count_opt = nullptr, *victim_free_opt = nullptr;
 };
 }  // namespace
 
@@ -40,6 +40,10 @@ void RegisterCalibrateCommands(CLI::App& app, GlobalOptions& global) {
                      ->check(CLI::IsMember({"target-far", "max-balanced-accuracy", "gamma-quantile"}));
   c.far_opt = cal->add_option("--target-far", c.target_far, "target-far: false alarms per hour of victim-free audio (default: 1)")
                   ->check(NonNegative("per hour"));
+  c.tail_opt = cal->add_option("--tail", c.tail,
+                               "target-far: empirical (the calibration audio's own false alarms), or no lower than where an "
+                               "exponential or gpd fit to the false-alarm peaks puts the target rate (default: calibrate.tail)")
+                   ->check(CLI::IsMember({"empirical", "exponential", "gpd"}));
   cal->add_option("--out", c.out, "calibration file (default: <run>/calib.json); scores go beside it as <stem>_scores.h5");
   cal->callback([&global] {
     CalibrateRequest r;
@@ -50,6 +54,7 @@ void RegisterCalibrateCommands(CLI::App& app, GlobalOptions& global) {
     r.scenario = c.scenario;
     if (c.policy_opt->count()) r.policy = c.policy;
     if (c.far_opt->count()) r.target_far_per_hour = c.target_far;
+    if (c.tail_opt->count()) r.tail = c.tail;
     r.out = c.out;
     r.threads = global.threads;
     const std::string summary = Calibrate(r).summary;  // nothing is printed before it succeeds
@@ -72,6 +77,10 @@ void RegisterCalibrateCommands(CLI::App& app, GlobalOptions& global) {
   e.count_opt = ev->add_option("--count", e.count,
                                "victim audios per height (or per SNR), and victim-free audios (default: evaluate.count)")
                     ->check(Positive("", 1e6));
+  e.victim_free_opt = ev->add_option("--victim-free", e.victim_free,
+                                     "victim-free audios, if not --count: a false-alarm rate near 1 per hour needs hours "
+                                     "of them (default: evaluate.victim_free, 0: as --count)")
+                          ->check(Positive("", 1e6));
   ev->add_option("--heights", e.heights, "heights in m (default: the scenario's); mutually exclusive with --snr-db");
   ev->add_option("--snr-db", e.snr_db,
                  "detection against SNR: victim audio at each of these victim-span SNRs in dB (e.g. -15 -10 -5 0 5 10 15), "
@@ -93,6 +102,7 @@ void RegisterCalibrateCommands(CLI::App& app, GlobalOptions& global) {
     r.overrides = global.overrides;
     r.manifest = e.manifest;
     if (e.count_opt->count()) r.count = e.count;
+    if (e.victim_free_opt->count()) r.victim_free = e.victim_free;
     r.heights_m = e.heights;
     r.snr_db = e.snr_db;
     r.baselines = !e.no_baselines;

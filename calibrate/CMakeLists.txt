@@ -4,6 +4,6 @@
 # torch-free.
 add_library(skyear_calibrate
   audio_set.cpp calibrator.cpp error_statistics.cpp gamma_fit.cpp
-  mae_detector.cpp metrics.cpp scored_audio.cpp scoring_cost.cpp set_metrics.cpp threshold_policy.cpp)
+  mae_detector.cpp metrics.cpp score_file.cpp scored_audio.cpp scoring_cost.cpp set_metrics.cpp threshold_policy.cpp)
 target_link_libraries(skyear_calibrate PUBLIC skyear_core skyear_datasets skyear_model skyear_train skyear_runtime Eigen3::Eigen)
 skyear_torch_sources(skyear_calibrate calibrator.cpp mae_detector.cpp)

@@ -11,6 +11,7 @@
 
 #include "calibrate/error_statistics.h"
 #include "calibrate/mae_detector.h"
+#include "calibrate/score_file.h"
 #include "calibrate/scoring_cost.h"
 #include "calibrate/metrics.h"
 #include "calibrate/set_metrics.h"
@@ -21,7 +22,6 @@
 #include "core/plot.h"
 #include "core/rng.h"
 #include "datasets/audio_pool.h"
-#include "datasets/hdf5_util.h"
 #include "skyear/version.h"
 #include "train/checkpoint.h"
 
@@ -141,53 +141,6 @@ std::string HeightKey(double h) {
   return buf;
 }
 
-void WriteScores(const fs::path& path, const std::vector<ScoredAudio>& audios, const WindowLayout& layout,
-                 double window_overlap, const std::string& provenance) {
-  std::vector<double> scores, starts, heights, has_victim, v_start, v_end, snr;
-  std::vector<int64_t> audio_of, label, seeds;
-  const double needed = window_overlap * layout.ClipSeconds();
-  for (size_t i = 0; i < audios.size(); ++i) {
-    const auto& a = audios[i];
-    seeds.push_back(static_cast<int64_t>(a.seed));
-    heights.push_back(a.height_m);
-    has_victim.push_back(a.has_victim ? 1 : 0);
-    v_start.push_back(a.victim_start_s);
-    v_end.push_back(a.victim_end_s);
-    snr.push_back(a.snr_db);
-    for (size_t w = 0; w < a.window_scores.size(); ++w) {
-      scores.push_back(a.window_scores[w]);
-      starts.push_back(layout.StartSeconds(static_cast<int64_t>(w)));
-      audio_of.push_back(static_cast<int64_t>(i));
-      const double overlap = VictimOverlapSeconds(a, layout, static_cast<int64_t>(w));
-      label.push_back(!a.has_victim ? 0 : overlap >= needed - 1e-9 ? 1 : -1);
-    }
-  }
-  AtomicFile out(path);
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // failures are reported as OutputError naming the file
-  try {
-    hdf5::H5Id file = hdf5::CreateInMemory(out.temp_path().string());
-    hdf5::WriteVector(file, "/window_score", scores);
-    hdf5::WriteVector(file, "/window_start_s", starts);
-    hdf5::WriteVector(file, "/window_audio", audio_of);
-    hdf5::WriteVector(file, "/window_label", label);  // 1 victim, 0 victim-free, -1 left out (partial/background)
-    hdf5::WriteVector(file, "/audio_seed", seeds);    // uint64 seeds stored bit for bit as int64
-    hdf5::WriteVector(file, "/audio_height_m", heights);
-    hdf5::WriteVector(file, "/audio_has_victim", has_victim);
-    hdf5::WriteVector(file, "/audio_victim_start_s", v_start);
-    hdf5::WriteVector(file, "/audio_victim_end_s", v_end);
-    hdf5::WriteVector(file, "/audio_snr_db", snr);
-    hdf5::WriteAttr(file, "clip_seconds", layout.ClipSeconds());
-    hdf5::WriteAttr(file, "hop_seconds", static_cast<double>(layout.hop_samples) / layout.sample_rate);
-    hdf5::WriteAttr(file, "provenance", provenance);
-    hdf5::WriteImageAndClose(file, out.temp_path().string(), path.string());
-  } catch (const OutputError& e) {
-    const std::string inner = StripErrorKind(e.what());
-    if (inner.rfind(path.string(), 0) == 0) throw;
-    throw OutputError(path.string() + ": " + inner);
-  }
-  out.Commit();
-}
-
 // Victim-free statistics of the log error maps of `detector` in both score spaces
 // (StatisticsAudio says where the audio comes from).
 std::map<std::string, ErrorStatistics> FitStatistics(const StatisticsAudio& audio, MaeDetector& detector,
@@ -276,6 +229,7 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
   HarnessConfig h = LoadHarnessConfig(request.config_file, request.overrides);
   if (request.policy) h.calibrate.threshold.policy = *request.policy;
   if (request.target_far_per_hour) h.calibrate.threshold.target_far_per_hour = *request.target_far_per_hour;
+  if (request.tail) h.calibrate.threshold.tail = *request.tail;
   h.calibrate.Validate();
   const CalibrateOptions& o = h.calibrate;
   CheckModelMatchesConfig(model, h.config);
@@ -436,7 +390,8 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
   j["threshold"] = choice.threshold;
   j["policy"] = choice.policy;
   j["policy_detail"] = choice.detail;
-  j["policy_options"] = {{"target_far_per_hour", o.threshold.target_far_per_hour}, {"gamma_quantile", o.threshold.gamma_quantile}};
+  j["policy_options"] = {{"target_far_per_hour", o.threshold.target_far_per_hour}, {"gamma_quantile", o.threshold.gamma_quantile},
+                         {"tail", o.threshold.tail}, {"tail_fraction", o.threshold.tail_fraction}};
   j["auc"] = m.auc;
   j["pauc"] = m.pauc;
   j["pauc_max_fpr"] = o.pauc_max_fpr;
@@ -504,7 +459,7 @@ CalibrationResult Calibrate(const CalibrateRequest& request) {
   if (snr_mode) prov << "victims scaled to span SNRs (no propagation law)";
   else prov << model.scenario.propagation.law << " law, alpha " << model.scenario.propagation.alpha;
   if (spec.lead_in_windows > 0) prov << "; every audio after a lead-in of " << spec.lead_in_windows << " windows of its background";
-  WriteScores(scores_file, set, layout, o.window_overlap, prov.str());
+  WriteScoreFile(scores_file, set, layout, o.window_overlap, prov.str());
   const bool plotted = WriteCalibrationPlot(png, set, layout, choice.threshold, o.window_overlap,
                        model.scenario.name + ", rho " + Fixed(model.model.mask_ratio, 3) + " (scored at " + Fixed(score_ratio, 2) +
                            "), " + mode + " masks, " + space + " space, " + norm + " norm" +
@@ -597,6 +552,8 @@ CalibrationRecord ReadCalibration(const fs::path& file) {
     key = "pauc_max_fpr", r.pauc_max_fpr = j.at(key);
     key = "policy_options", r.threshold_options.target_far_per_hour = j.at(key).at("target_far_per_hour");
     r.threshold_options.gamma_quantile = j.at(key).at("gamma_quantile");
+    r.threshold_options.tail = j.at(key).value("tail", std::string("empirical"));  // before the tail option: empirical
+    r.threshold_options.tail_fraction = j.at(key).value("tail_fraction", 0.05);
     r.threshold_options.policy = r.policy;
     key = "set";
     const json& s = j.at(key);

@@ -73,6 +73,7 @@ struct CalibrateRequest {
   std::string scenario;           // optional: must equal the checkpoint's
   std::optional<std::string> policy;
   std::optional<double> target_far_per_hour;
+  std::optional<std::string> tail;  // target-far tail rule: empirical | exponential | gpd
   std::filesystem::path out;      // calib.json; empty: <run>/calib.json
   int threads = 0;
 };

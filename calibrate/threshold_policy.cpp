@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <functional>
+#include <numeric>
 
 #include "calibrate/gamma_fit.h"
 #include "core/error.h"
@@ -16,6 +17,9 @@ void ThresholdPolicyOptions::Validate() const {
   RequireOneOf(policy, {"target-far", "max-balanced-accuracy", "gamma-quantile"}, "calibrate.policy");
   if (!(target_far_per_hour >= 0))
     throw ConfigError("calibrate.target_far_per_hour: expected >= 0, got " + std::to_string(target_far_per_hour));
+  RequireOneOf(tail, {"empirical", "exponential", "gpd"}, "calibrate.tail");
+  if (!(tail_fraction > 0 && tail_fraction < 1))
+    throw ConfigError("calibrate.tail_fraction: expected 0 < f < 1, got " + std::to_string(tail_fraction));
   if (!(gamma_quantile > 0 && gamma_quantile < 1))
     throw ConfigError("calibrate.gamma_quantile: expected 0 < q < 1, got " + std::to_string(gamma_quantile));
 }
@@ -28,7 +32,79 @@ std::string Format(const char* fmt, double a, double b = 0, double c = 0) {
   return buf;
 }
 
-ThresholdChoice TargetFar(const std::vector<ScoredAudio>& audios, const WindowLayout& layout, double target) {
+}  // namespace
+
+double TailFit::LevelAtRate(double rate) const {
+  if (!(rate < rate_per_hour)) return base;
+  if (rate <= 0) return shape < 0 ? base - scale / shape : HUGE_VAL;
+  const double ratio = rate / rate_per_hour;  // survival probability above base
+  if (std::fabs(shape) < 1e-9) return base - scale * std::log(ratio);
+  return base + scale / shape * (std::pow(ratio, -shape) - 1.0);
+}
+
+TailFit FitFalseAlarmTail(const std::vector<ScoredAudio>& audios, double tail_fraction, bool exponential) {
+  std::vector<double> all;
+  double seconds = 0;
+  for (const auto& a : audios)
+    if (!a.has_victim) {
+      all.insert(all.end(), a.window_scores.begin(), a.window_scores.end());
+      seconds += a.duration_s;
+    }
+  if (all.empty()) throw InputError("calibration: the set has no scored victim-free audio to fit a tail to");
+  std::sort(all.begin(), all.end());
+  TailFit fit;
+  const size_t above = std::max<size_t>(1, static_cast<size_t>(std::llround(tail_fraction * all.size())));
+  fit.base = all[all.size() - std::min(above, all.size())];
+  // Below the base level, so that the windows at it count as above.
+  fit.base = std::nextafter(fit.base, -HUGE_VAL);
+  std::vector<double> excess;
+  for (const auto& a : audios) {
+    if (a.has_victim) continue;
+    double peak = 0;
+    bool in_run = false;
+    for (double s : a.window_scores) {
+      if (s > fit.base) {
+        peak = in_run ? std::max(peak, s) : s;
+        in_run = true;
+      } else if (in_run) {
+        excess.push_back(peak - fit.base);
+        in_run = false;
+      }
+    }
+    if (in_run) excess.push_back(peak - fit.base);
+  }
+  fit.peaks = static_cast<int>(excess.size());
+  if (fit.peaks < TailFit::kMinPeaks) return fit;  // too few to fit: scale 0, the caller says so
+  fit.rate_per_hour = fit.peaks / (seconds / 3600.0);
+  std::sort(excess.begin(), excess.end());
+  const double n = static_cast<double>(excess.size());
+  if (exponential) {  // shape 0: the scale's maximum-likelihood estimate is the mean excess
+    fit.scale = std::accumulate(excess.begin(), excess.end(), 0.0) / n;
+    return fit;
+  }
+  double a0 = 0, a1 = 0;
+  for (size_t i = 0; i < excess.size(); ++i) {
+    const double p = (static_cast<double>(i + 1) - 0.35) / n;  // plotting position
+    a0 += excess[i];
+    a1 += (1.0 - p) * excess[i];
+  }
+  a0 /= n;
+  a1 /= n;
+  const double d = a0 - 2.0 * a1;
+  if (!(d > 0) || !(a0 > 0)) {  // no spread among the peaks: nothing lies beyond the highest
+    fit.shape = -1.0;
+    fit.scale = excess.back();
+    return fit;
+  }
+  fit.scale = 2.0 * a0 * a1 / d;
+  fit.shape = 2.0 - a0 / d;
+  return fit;
+}
+
+namespace {
+
+ThresholdChoice TargetFar(const std::vector<ScoredAudio>& audios, const WindowLayout& layout, double target,
+                          const ThresholdPolicyOptions& options) {
   std::vector<double> candidates;
   double seconds = 0;
   for (const auto& a : audios)
@@ -53,6 +129,26 @@ ThresholdChoice TargetFar(const std::vector<ScoredAudio>& audios, const WindowLa
                          seconds / 60.0, std::floor(allowed + 1e-9)) +
                   Format(", %.0f raised (%.3g per hour)", c.false_alarm_events, c.false_alarms_per_hour());
   if (allowed < 1) choice.detail += "; too little audio to allow any, so no victim-free window may fire";
+  if (options.tail != "empirical") {
+    const TailFit fit = FitFalseAlarmTail(audios, options.tail_fraction, options.tail == "exponential");
+    if (fit.peaks < TailFit::kMinPeaks) {
+      choice.detail += Format("; %.0f false-alarm peaks above the top %.3g%% of victim-free windows, too few for a tail "
+                              "fit (10 needed): the empirical threshold stands, use more victim-free audio",
+                              fit.peaks, 100.0 * options.tail_fraction);
+      return choice;
+    }
+    const double level = fit.LevelAtRate(target);
+    choice.detail += std::string(options.tail == "gpd" ? "; GPD" : "; exponential") +
+                     Format(" tail of %.0f false-alarm peaks above %.6g", fit.peaks, fit.base) +
+                     Format(" (%.3g per hour), shape %.3g, scale %.4g", fit.rate_per_hour, fit.shape, fit.scale) +
+                     Format(": %.3g per hour at %.6g", target, level);
+    if (level > threshold) {
+      choice.detail += Format(", above the empirical %.6g: the threshold", threshold);
+      choice.threshold = level;
+    } else {
+      choice.detail += Format(", not above the empirical %.6g, which stays the threshold", threshold);
+    }
+  }
   return choice;
 }
 
@@ -99,7 +195,7 @@ ThresholdChoice ChooseThreshold(const std::vector<ScoredAudio>& audios, const Wi
   bool any_free = false;
   for (const auto& a : audios) any_free = any_free || (!a.has_victim && !a.window_scores.empty());
   if (!any_free) throw InputError("calibration: the set has no scored victim-free audio");
-  if (options.policy == "target-far") return TargetFar(audios, layout, options.target_far_per_hour);
+  if (options.policy == "target-far") return TargetFar(audios, layout, options.target_far_per_hour, options);
   if (options.policy == "max-balanced-accuracy") return MaxBalancedAccuracy(audios, layout);
   return GammaQuantileThreshold(audios, options.gamma_quantile);
 }

@@ -8,6 +8,8 @@ namespace skyear {
 
 void EvaluateOptions::Validate(int n_frames) const {
   if (count < 1) throw ConfigError("evaluate.count (--count): expected >= 1, got " + std::to_string(count));
+  if (victim_free < 0)
+    throw ConfigError("evaluate.victim_free (--victim-free): expected >= 0 (0: as count), got " + std::to_string(victim_free));
   for (const auto& b : baselines) RequireOneOf(b, {"band-energy", "dense-ae"}, "evaluate.baselines");
   band_energy.Validate();
   dense_ae.Validate(n_frames);

@@ -15,6 +15,9 @@ namespace skyear {
 
 struct EvaluateOptions {
   int count = 100;  // test audios with a victim per height, and victim-free audios
+  // Victim-free audios, if not `count`: false-alarm rates near 1 per hour need hours of
+  // victim-free audio, far more than the victim audios a detection rate needs.
+  int victim_free = 0;
   int64_t seed = 0;
   std::vector<std::string> baselines = {"band-energy", "dense-ae"};
   BandEnergyOptions band_energy;
@@ -23,6 +26,7 @@ struct EvaluateOptions {
   template <class V>
   void Visit(V& v) {
     v("count", count);
+    v("victim_free", victim_free);
     v("seed", seed);
     v("baselines", baselines);
     v("band_energy", band_energy);

@@ -19,6 +19,7 @@
 #include "calibrate/error_statistics.h"
 #include "calibrate/mae_detector.h"
 #include "calibrate/metrics.h"
+#include "calibrate/score_file.h"
 #include "calibrate/set_metrics.h"
 #include "core/csv.h"
 #include "core/error.h"
@@ -267,6 +268,8 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
   const HarnessConfig h = LoadHarnessConfig(request.config_file, request.overrides);
   EvaluateOptions eval = ReadEvaluateOptions(h.config);
   if (request.count) eval.count = *request.count;
+  if (request.victim_free) eval.victim_free = *request.victim_free;
+  const int victim_free_count = eval.victim_free > 0 ? eval.victim_free : eval.count;
   eval.Validate(h.config.data.frontend.n_frames);
   for (double hm : request.heights_m)
     if (!(hm > 0)) throw ConfigError("--heights: expected heights > 0 m, got " + std::to_string(hm));
@@ -301,6 +304,7 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
   EnsureDirectory(request.out);
 
   std::vector<Row> rows;
+  std::vector<std::string> score_files;  // scores/<scenario>_<detector>.h5, one per detector and scenario
   std::ostringstream audio_csv;
   audio_csv << "scenario,seed,height_m,has_victim,victim_start_s,victim_end_s,snr_db,victim_files\n";
   json summary;
@@ -309,6 +313,7 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
   summary["overrides"] = request.overrides;
   summary["manifest"] = fs::absolute(request.manifest).lexically_normal().string();
   summary["count"] = eval.count;
+  summary["victim_free"] = victim_free_count;
   summary["seed"] = eval.seed;
   summary["mode"] = snr_mode ? "snr" : "height";
   if (snr_mode) {
@@ -462,6 +467,15 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
           const size_t slash = chosen.find('/');
           dae->ChooseScoring(slash == std::string::npos ? "raw" : chosen.substr(slash + 1));
         }
+        {  // the calibration scores its threshold was set on, as calibrate keeps the MAE's
+          const std::string file = "scores/" + scenario_name + "_" + b->name() + "_calibration.h5";
+          fs::create_directories(request.out / "scores");
+          WriteScoreFile(request.out / file, best_set, layout, cref.window_overlap,
+                         "calibration of baseline " + b->name() + " (" + chosen + best_adaptive.Suffix() + ", scenario " +
+                             scenario_name + ") on the calibration set of " + cref.file.string() + "; policy " + cref.policy);
+          baseline_scoring[b->name()]["calibration_scores_file"] = file;
+          score_files.push_back(file);
+        }
         thresholds.push_back(best_measure.threshold);
         adaptives.push_back(best_adaptive);
         next_set += outputs;
@@ -470,7 +484,7 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
 
     AudioSetSpec spec{"evaluation", static_cast<uint64_t>(eval.seed),
                       snr_mode ? std::vector<double>{} : request.heights_m.empty() ? scenario.heights_m : request.heights_m,
-                      eval.count, eval.count, snrs, cref.set.lead_in_windows};
+                      eval.count, victim_free_count, snrs, cref.set.lead_in_windows};
     if (!snr_mode) heights_used += (heights_used.empty() ? "" : ", ") + scenario_name + " " + List(spec.heights_m, "m");
     const std::vector<AudioSetItem> items = AudioSetItems(spec);
     std::vector<WindowDetector*> all;
@@ -512,6 +526,22 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
         mj["auc_by_snr"] = aucs;
       } else {
         for (const auto& [hgt, hm] : m.by_height) rows.push_back(Row{detector, scenario_name, rho, hgt, NAN, thresholds[d], hm});
+      }
+      {  // every window's score, so other thresholds can be tried on this audio without scoring it again
+        std::string tag = detector;
+        if (is_mae) {
+          const fs::path run = models[d].info.run_dir.lexically_normal();
+          tag = "mae_" + (run.filename().empty() ? run.parent_path().filename() : run.filename()).string();
+        }
+        const std::string file = "scores/" + scenario_name + "_" + tag + ".h5";
+        fs::create_directories(request.out / "scores");
+        WriteScoreFile(request.out / file, sets[d], layout, cref.window_overlap,
+                       "evaluation of " + (is_mae ? models[d].info.weights_dir.string() : detector) + " (scenario " +
+                           scenario_name + ", threshold " + Num(thresholds[d], 6) + "); corpus " + request.manifest +
+                           "; config " + request.config_file.string() + "; seed " + std::to_string(eval.seed) +
+                           (snr_mode ? "; victims scaled to span SNRs (no propagation law)" : "; victims at heights"));
+        mj["scores_file"] = file;
+        score_files.push_back(file);
       }
       if (is_mae) {
         mj["checkpoint"] = models[d].info.weights_dir.string();
@@ -565,6 +595,7 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
   EvaluateResult result;
   result.out = request.out;
   result.files = {"results.csv", "baselines.csv", "evaluation_audio.csv", "summary.json"};
+  result.files.insert(result.files.end(), score_files.begin(), score_files.end());
   {
     std::vector<ResultRow> plotted;
     for (const auto& r : rows)
@@ -614,7 +645,7 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
   const char* per = snr_mode ? "SNR" : "height";
   d << models << " model(s); mode: "
     << (snr_mode ? "victim-span SNR " + List(snrs, "dB") + " (" + kSnrModeNote + ")" : "heights (" + heights_used + ")")
-    << "; evaluation corpus " << request.manifest << "; " << eval.count << " victim audios per " << per << " and " << eval.count
+    << "; evaluation corpus " << request.manifest << "; " << eval.count << " victim audios per " << per << " and " << victim_free_count
     << " victim-free; seed " << eval.seed << "; config " << request.config_file.string()
     << "; thresholds from each model's calib.json (policy " << by_scenario.begin()->second.front().calib.policy
     << "; each detector's scoring and adaptive score in summary.json)"

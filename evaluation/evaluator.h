@@ -36,6 +36,7 @@ struct EvaluateRequest {
   std::vector<std::string> overrides;
   std::string manifest;               // evaluation corpus (may differ from training's)
   std::optional<int> count;           // --count (default: evaluate.count)
+  std::optional<int> victim_free;     // --victim-free (default: evaluate.victim_free, 0: as count)
   std::vector<double> heights_m;      // empty: each scenario's heights
   std::vector<double> snr_db;         // SNR mode: victim-span SNRs in dB (exclusive with heights_m)
   bool baselines = true;

@@ -39,7 +39,11 @@ std::vector<ScoredAudio> MakeSet(double tallest_negative, Lift lift) {
   return set;
 }
 
-ThresholdPolicyOptions TargetFar() { return ThresholdPolicyOptions{}; }  // 1 per hour of 4 min: none allowed
+ThresholdPolicyOptions TargetFar() {  // 1 per hour of 4 min: none allowed; no tail fit
+  ThresholdPolicyOptions o;
+  o.tail = "empirical";
+  return o;
+}
 
 TEST(SetMetricsTest, MeasureCandidateIsThePolicysThresholdAndItsDetections) {
   const auto set = MakeSet(1.0, [](int i) { return i < 10 ? 1.2 : 0.0; });

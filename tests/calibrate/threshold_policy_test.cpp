@@ -6,7 +6,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <nlohmann/json.hpp>
+#include <numeric>
 
 #include "core/error.h"
 #include "core/files.h"
@@ -43,9 +47,16 @@ std::vector<ScoredAudio> MakeSet(int victim_free, int victims, double lift, uint
   return set;
 }
 
+// The target-far rule on the calibration audio's own false alarms, without a tail fit.
+ThresholdPolicyOptions Empirical() {
+  ThresholdPolicyOptions o;
+  o.tail = "empirical";
+  return o;
+}
+
 TEST(ThresholdPolicyTest, TargetFarMeetsTheRateAtEveryHigherThreshold) {
   const auto set = MakeSet(600, 50, 0.4, 1);  // 2 h of victim-free audio
-  ThresholdPolicyOptions o;
+  ThresholdPolicyOptions o = Empirical();
   o.target_far_per_hour = 5.0;
   const ThresholdChoice c = ChooseThreshold(set, kLayout, o);
   const DetectionCounts at = CountDetections(set, kLayout, c.threshold);
@@ -64,7 +75,7 @@ TEST(ThresholdPolicyTest, TargetFarMeetsTheRateAtEveryHigherThreshold) {
 
 TEST(ThresholdPolicyTest, TargetFarWithTooLittleAudioAllowsNoFalseAlarm) {
   const auto set = MakeSet(10, 10, 1.0, 2);  // 2 min: 1 per hour allows none
-  const ThresholdChoice c = ChooseThreshold(set, kLayout, ThresholdPolicyOptions{});
+  const ThresholdChoice c = ChooseThreshold(set, kLayout, Empirical());
   EXPECT_EQ(CountDetections(set, kLayout, c.threshold).false_alarm_events, 0);
   EXPECT_NE(c.detail.find("no victim-free window may fire"), std::string::npos);
 }
@@ -117,7 +128,7 @@ TEST(ThresholdPolicyTest, TargetFarOnPlantedRunsGivesTheKnownThreshold) {
       {1200, 1.0, 0.1},  // 4 allowed: every victim-free score passes, the lowest is taken
   };
   for (const Case& c : cases) {
-    ThresholdPolicyOptions o;
+    ThresholdPolicyOptions o = Empirical();
     o.target_far_per_hour = c.per_hour;
     const ThresholdChoice choice = ChooseThreshold(PlantedSet(c.victim_free), kLayout, o);
     EXPECT_EQ(choice.threshold, c.expected) << c.victim_free << " audios at " << c.per_hour << " per hour";
@@ -176,6 +187,85 @@ TEST(ThresholdPolicyTest, GammaQuantileEqualsScipysOnTheFixtureScores) {
           << values.size() << " scores, q " << q;
     }
   }
+}
+
+// `audios` victim-free 12 s audios of 22 windows with independent exponential scores
+// (rate 1), whose false-alarm rate at a threshold t is known: about 6600 windows per hour
+// times exp(-t).
+std::vector<ScoredAudio> ExponentialSet(int audios, uint64_t seed) {
+  Rng rng(seed);
+  std::vector<ScoredAudio> set;
+  for (int i = 0; i < audios; ++i) {
+    ScoredAudio a = TwelveSecondAudio(false);
+    for (int w = 0; w < 22; ++w) a.window_scores.push_back(-std::log(1.0 - rng.Uniform()));
+    set.push_back(a);
+  }
+  return set;
+}
+double ExponentialRatePerHour(double t) { return 22.0 * 3600.0 / 12.0 * std::exp(-t); }
+
+TEST(ThresholdPolicyTest, TailFitRecoversAnExponentialTail) {
+  // Above any level an exponential's excess is exponential again (shape 0, scale 1). Runs
+  // of neighbouring exceedances are merged into one peak, which biases the scale up by about
+  // the 10% chance that a neighbour is above too; 4000 peaks pin the rest to a few percent.
+  const auto set = ExponentialSet(2000, 11);
+  const TailFit fit = FitFalseAlarmTail(set, 0.1);
+  EXPECT_NEAR(fit.base, std::log(10.0), 0.05);  // the top 10% of exp(1) lies above ln 10
+  EXPECT_GT(fit.peaks, 3500);
+  EXPECT_NEAR(fit.shape, 0.0, 0.08);
+  EXPECT_NEAR(fit.scale, 1.05, 0.08);
+  EXPECT_NEAR(fit.rate_per_hour, fit.peaks / (2000 * 12.0 / 3600.0), 1e-9);
+  // The level at the fit's own rate is its base; lower rates lie above it, in log steps.
+  EXPECT_DOUBLE_EQ(fit.LevelAtRate(fit.rate_per_hour), fit.base);
+  EXPECT_NEAR(fit.LevelAtRate(fit.rate_per_hour / std::exp(1.0)) - fit.base, fit.scale, 0.05);
+}
+
+TEST(ThresholdPolicyTest, TailFitsHoldTheTargetOnNewAudioWhereTheHighestScoreDoesNot) {
+  // 20 minutes of calibration audio at 1 false alarm per hour: the empirical policy can only
+  // take the highest score, which new audio of the same kind crosses about 3 times per hour
+  // (1 in n + 1 audios); the tail fits extrapolate to the target (the GPD, with its shape
+  // fitted too, more loosely: the ~110 windows above the base stand for ~330 per hour, a
+  // 330-fold extrapolation). The true rate at each threshold, averaged over 41 calibration
+  // sets (measured: 2.95, 0.94 and 1.56 per hour).
+  std::vector<double> empirical, exponential, gpd;
+  for (uint64_t seed = 100; seed < 141; ++seed) {
+    const auto set = ExponentialSet(100, seed);
+    ThresholdPolicyOptions o = Empirical();
+    empirical.push_back(ExponentialRatePerHour(ChooseThreshold(set, kLayout, o).threshold));
+    o.tail = "exponential";
+    ThresholdChoice c = ChooseThreshold(set, kLayout, o);
+    exponential.push_back(ExponentialRatePerHour(c.threshold));
+    EXPECT_NE(c.detail.find("exponential tail of"), std::string::npos) << c.detail;
+    o.tail = "gpd";
+    c = ChooseThreshold(set, kLayout, o);
+    gpd.push_back(ExponentialRatePerHour(c.threshold));
+    EXPECT_NE(c.detail.find("GPD tail of"), std::string::npos) << c.detail;
+  }
+  auto mean = [](const std::vector<double>& v) { return std::accumulate(v.begin(), v.end(), 0.0) / v.size(); };
+  std::printf("mean false alarms per hour over %zu calibrations: empirical %.3f, exponential %.3f, gpd %.3f\n", gpd.size(),
+              mean(empirical), mean(exponential), mean(gpd));
+  EXPECT_GT(mean(empirical), 2.2);
+  EXPECT_GT(mean(exponential), 0.6);
+  EXPECT_LT(mean(exponential), 1.4);
+  EXPECT_GT(mean(gpd), 0.5);
+  EXPECT_LT(mean(gpd), 2.2);
+}
+
+TEST(ThresholdPolicyTest, TailFitWithTooFewPeaksLeavesTheEmpiricalThreshold) {
+  const auto small = ExponentialSet(2, 5);  // 44 windows: 2 above the top 5%
+  ThresholdPolicyOptions o = Empirical();
+  const double empirical = ChooseThreshold(small, kLayout, o).threshold;
+  for (const char* tail : {"exponential", "gpd"}) {
+    o.tail = tail;
+    const ThresholdChoice c = ChooseThreshold(small, kLayout, o);
+    EXPECT_EQ(c.threshold, empirical) << tail;
+    EXPECT_NE(c.detail.find("too few for a tail fit"), std::string::npos) << c.detail;
+  }
+  o.tail = "pareto";
+  EXPECT_THROW(o.Validate(), ConfigError);
+  o.tail = "gpd";
+  o.tail_fraction = 1.0;
+  EXPECT_THROW(o.Validate(), ConfigError);
 }
 
 TEST(ThresholdPolicyTest, BadOptionsAndSetsThrow) {

@@ -269,6 +269,10 @@ TEST_F(EvaluatorTest, CalibrationAndEvaluationShareNoSeedAndNoRecording) {
   // adaptive candidates as the MAE.
   EXPECT_EQ(summary["scenarios"]["desert"]["lead_in_windows"], 20);
   for (const auto& m : summary["scenarios"]["desert"]["models"]) {
+    // Every detector's window scores are kept as an HDF5 file (its 8-byte signature).
+    const std::string scores = ReadTextFile(out / m["scores_file"].get<std::string>());
+    EXPECT_EQ(scores.substr(0, 8), std::string("\x89HDF\r\n\x1a\n", 8)) << m["scores_file"];
+    EXPECT_EQ(m["scores_file"].get<std::string>().rfind("scores/desert_", 0), 0u) << m["scores_file"];
     EXPECT_EQ(m["adaptive"]["cfar"]["guard_windows"], 2) << m.dump();
     if (m["detector"] == "mae") {
       EXPECT_EQ(m["adaptive"], calib["adaptive"]);
