@@ -12,7 +12,7 @@ namespace skyear {
 namespace fs = std::filesystem;
 
 void WriteScoreFile(const fs::path& path, const std::vector<ScoredAudio>& audios, const WindowLayout& layout,
-                 double window_overlap, const std::string& provenance) {
+                    double window_overlap, const std::string& provenance) {
   std::vector<double> scores, starts, heights, has_victim, v_start, v_end, snr;
   std::vector<int64_t> audio_of, label, seeds;
   const double needed = window_overlap * layout.ClipSeconds();

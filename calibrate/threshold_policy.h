@@ -2,11 +2,12 @@
 //   target-far             the lowest threshold at which victim-free audio raises at most X
 //                          false alarms per hour, and at every higher threshold too
 //                          (highest detection under the constraint); the default, X = 1.
-//                          With tail: exponential or gpd, no lower than where a tail fit
-//                          to the victim-free false-alarm peaks puts the rate X: 20 minutes
-//                          of audio cannot show a rate of 1 per hour, and the highest score
-//                          of n audios is crossed by a new audio of the same kind with
-//                          probability 1 / (n + 1), about 3 per hour at 100 x 12 s
+//                          With tail: exponential (the default) or gpd, no lower than
+//                          where a tail fit to the victim-free false-alarm peaks puts the
+//                          rate X: 20 minutes of audio cannot show a rate of 1 per hour,
+//                          and the highest score of n audios is crossed by a new audio of
+//                          the same kind with probability 1 / (n + 1), about 3 per hour at
+//                          100 x 12 s; tail: empirical, the rule alone
 //   max-balanced-accuracy  the audio-level threshold maximising (TPR + TNR) / 2
 //   gamma-quantile         DCASE style: a gamma fit to victim-free window scores, quantile q
 // Torch-free.
@@ -24,9 +25,10 @@ struct ThresholdPolicyOptions {
   double target_far_per_hour = 1.0;   // target-far: false alarms per hour of victim-free audio
   double gamma_quantile = 0.9;        // gamma-quantile: q (DCASE baselines use 0.9)
   // target-far: empirical (the calibration audio's own false alarms only), or also the rate
-  // extrapolated by a tail fit (see above): exponential (shape 0, light tails such as
-  // distances and log errors; one parameter, so steady on a few hundred peaks) or gpd
-  // (shape fitted too). tail_fraction: the share of victim-free windows above the fit's base
+  // extrapolated by a tail fit (see above): exponential, the default (shape 0, light tails
+  // such as distances and log errors; one parameter, so steady on a few dozen peaks; on
+  // held-out recordings the only rule measured that kept 1 per hour, docs/results
+  // "threshold_tail"), or gpd (shape fitted too). tail_fraction: the share of victim-free windows above the fit's base
   // level, whose runs of consecutive windows are the fitted peaks.
   std::string tail = "exponential";
   double tail_fraction = 0.05;
