@@ -32,6 +32,21 @@ std::string Format(const char* fmt, double a, double b = 0, double c = 0) {
   return buf;
 }
 
+// Every window score of the set's victim-free audio, and how long that audio is.
+struct VictimFreeWindows {
+  std::vector<double> scores;
+  double seconds = 0;
+};
+VictimFreeWindows GatherVictimFree(const std::vector<ScoredAudio>& audios) {
+  VictimFreeWindows v;
+  for (const auto& a : audios)
+    if (!a.has_victim) {
+      v.scores.insert(v.scores.end(), a.window_scores.begin(), a.window_scores.end());
+      v.seconds += a.duration_s;
+    }
+  return v;
+}
+
 }  // namespace
 
 double TailFit::LevelAtRate(double rate) const {
@@ -43,13 +58,7 @@ double TailFit::LevelAtRate(double rate) const {
 }
 
 TailFit FitFalseAlarmTail(const std::vector<ScoredAudio>& audios, double tail_fraction, bool exponential) {
-  std::vector<double> all;
-  double seconds = 0;
-  for (const auto& a : audios)
-    if (!a.has_victim) {
-      all.insert(all.end(), a.window_scores.begin(), a.window_scores.end());
-      seconds += a.duration_s;
-    }
+  auto [all, seconds] = GatherVictimFree(audios);
   if (all.empty()) throw InputError("calibration: the set has no scored victim-free audio to fit a tail to");
   std::sort(all.begin(), all.end());
   TailFit fit;
@@ -105,13 +114,7 @@ namespace {
 
 ThresholdChoice TargetFar(const std::vector<ScoredAudio>& audios, const WindowLayout& layout, double target,
                           const ThresholdPolicyOptions& options) {
-  std::vector<double> candidates;
-  double seconds = 0;
-  for (const auto& a : audios)
-    if (!a.has_victim) {
-      candidates.insert(candidates.end(), a.window_scores.begin(), a.window_scores.end());
-      seconds += a.duration_s;
-    }
+  auto [candidates, seconds] = GatherVictimFree(audios);
   std::sort(candidates.begin(), candidates.end(), std::greater<double>());
   candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
   // At the highest victim-free score nothing fires. Walk down while the constraint holds:
@@ -177,9 +180,7 @@ ThresholdChoice MaxBalancedAccuracy(const std::vector<ScoredAudio>& audios, cons
 }
 
 ThresholdChoice GammaQuantileThreshold(const std::vector<ScoredAudio>& audios, double q) {
-  std::vector<double> scores;
-  for (const auto& a : audios)
-    if (!a.has_victim) scores.insert(scores.end(), a.window_scores.begin(), a.window_scores.end());
+  const std::vector<double> scores = GatherVictimFree(audios).scores;
   const GammaFit fit = FitGamma(scores);
   return {GammaQuantile(fit, q), "gamma-quantile",
           Format("gamma fit to %.0f victim-free window scores (shape %.4g, scale %.4g)", scores.size(), fit.shape,

@@ -302,6 +302,7 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
     throw InputError("evaluate: no completed model" + (request.scenario.empty() ? "" : " of scenario " + request.scenario) +
                      " to evaluate");
   EnsureDirectory(request.out);
+  EnsureDirectory(request.out / "scores");  // every detector's window scores (WriteScoreFile)
 
   std::vector<Row> rows;
   std::vector<std::string> score_files;  // scores/<scenario>_<detector>.h5, one per detector and scenario
@@ -469,7 +470,6 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
         }
         {  // the calibration scores its threshold was set on, as calibrate keeps the MAE's
           const std::string file = "scores/" + scenario_name + "_" + b->name() + "_calibration.h5";
-          fs::create_directories(request.out / "scores");
           WriteScoreFile(request.out / file, best_set, layout, cref.window_overlap,
                          "calibration of baseline " + b->name() + " (" + chosen + best_adaptive.Suffix() + ", scenario " +
                              scenario_name + ") on the calibration set of " + cref.file.string() + "; policy " + cref.policy);
@@ -534,7 +534,6 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
           tag = "mae_" + (run.filename().empty() ? run.parent_path().filename() : run.filename()).string();
         }
         const std::string file = "scores/" + scenario_name + "_" + tag + ".h5";
-        fs::create_directories(request.out / "scores");
         WriteScoreFile(request.out / file, sets[d], layout, cref.window_overlap,
                        "evaluation of " + (is_mae ? models[d].info.weights_dir.string() : detector) + " (scenario " +
                            scenario_name + ", threshold " + Num(thresholds[d], 6) + "); corpus " + request.manifest +

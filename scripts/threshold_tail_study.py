@@ -110,13 +110,15 @@ def tail_level(audios, target, seconds, fraction, exponential):  # threshold_pol
 
 
 def snr_at(curve, level):  # evaluation/snr_curve.cpp SnrAtDetectionRate
+    """(value for the median: the lowest SNR when reached there, NaN when never; text for the table)"""
     curve = sorted(curve)
     if curve[0][1] >= level:
-        return f"<={curve[0][0]:g}"
+        return curve[0][0], f"<={curve[0][0]:g}"
     for (x0, y0), (x1, y1) in zip(curve, curve[1:]):
         if y1 >= level:
-            return f"{x0 + (level - y0) * (x1 - x0) / (y1 - y0):.2f}"
-    return "n.r."
+            text = f"{x0 + (level - y0) * (x1 - x0) / (y1 - y0):.2f}"
+            return float(text), text  # the median of the values shown
+    return float("nan"), "n.r."
 
 
 def detection_curve(audios, t, clip):
@@ -165,12 +167,12 @@ def main():
                 label = name if frac is None else f"{name} {frac:g}"
                 far = far_per_hour(ev, t, a.seconds)
                 curve = detection_curve(ev, t, clip)
-                rows.append((scen, m["detector"], m.get("mask_ratio"), label, t, far_per_hour(cal, t, a.seconds), far, snr_at(curve, 0.9)))
+                snr90, snr90_text = snr_at(curve, 0.9)
+                rows.append((scen, m["detector"], m.get("mask_ratio"), label, t, far_per_hour(cal, t, a.seconds), far, snr90_text))
                 p = pooled.setdefault((m["detector"], label), [0.0, 0, []])
                 p[0] += far
                 p[1] += 1
-                s90 = rows[-1][-1]
-                p[2].append(float(s90) if s90[0].isdigit() or s90[0] == "-" else (float("nan") if s90 == "n.r." else float(s90[2:])))
+                p[2].append(snr90)
     lines = [f"Tail rules of target-far at {a.target_far:g} false alarm(s) per hour, thresholds from each model's "
              f"calibration scores, counted on the held-out audio of {a.eval}", "",
              "| scenario | detector | rho | rule | D_th | calib FA/h | held-out FA/h | SNR90 dB |", "|---|---|---|---|---|---|---|---|"]
