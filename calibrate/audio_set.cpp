@@ -1,6 +1,7 @@
 // Test-audio sets (see audio_set.h).
 #include "calibrate/audio_set.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -136,6 +137,22 @@ std::vector<CorpusEntry> CalibrationVictims(const std::vector<CorpusEntry>& vict
   return SplitByRecording(victims, split).validation;
 }
 
+std::vector<int64_t> WindowRecordings(const std::vector<SegmentPiece>& pieces, const WindowLayout& layout, int64_t windows) {
+  std::vector<int64_t> out(static_cast<size_t>(windows), -1);
+  for (int64_t w = 0; w < windows; ++w) {
+    const int64_t begin = layout.Start(w), end = begin + layout.clip_samples;
+    int64_t best = 0;
+    for (const auto& p : pieces) {
+      const int64_t covered = std::min(end, p.begin + p.length) - std::max(begin, p.begin);
+      if (covered > best) {
+        best = covered;
+        out[static_cast<size_t>(w)] = static_cast<int64_t>(p.recording);
+      }
+    }
+  }
+  return out;
+}
+
 std::vector<std::vector<ScoredAudio>> ScoreAudioSet(const TestAudioGenerator& generator, const AudioSetSpec& spec,
                                                     const std::vector<WindowDetector*>& detectors,
                                                     const WindowLayout& layout) {
@@ -182,6 +199,8 @@ std::vector<std::vector<ScoredAudio>> ScoreAudioSet(const TestAudioGenerator& ge
           scores.erase(scores.begin(), scores.begin() + static_cast<std::ptrdiff_t>(lead_windows));
         }
         scored.window_scores = std::move(scores);
+        scored.window_recordings =
+            WindowRecordings(t.uav_pieces, layout, static_cast<int64_t>(scored.window_scores.size()));
         out[k++].push_back(std::move(scored));
       }
     progress.Update(static_cast<int64_t>(n + 1));

@@ -43,6 +43,10 @@ struct AudioSetSpec {
   }
 };
 
+// For each of `windows` windows on the layout, the recording of the piece covering most of
+// it (ties: the earlier piece; -1 where no piece does): ScoredAudio::window_recordings.
+std::vector<int64_t> WindowRecordings(const std::vector<SegmentPiece>& pieces, const WindowLayout& layout, int64_t windows);
+
 // The generator seed of audio `index` of a set (victim-free audio: height 0).
 uint64_t AudioSetSeed(const AudioSetSpec& spec, double height_m, bool victim_free, int index);
 // SNR mode: the seed of victim audio `index` at `snr_db` (a stream of its own, so it is no

@@ -14,7 +14,7 @@ namespace fs = std::filesystem;
 void WriteScoreFile(const fs::path& path, const std::vector<ScoredAudio>& audios, const WindowLayout& layout,
                     double window_overlap, const std::string& provenance) {
   std::vector<double> scores, starts, heights, has_victim, v_start, v_end, snr;
-  std::vector<int64_t> audio_of, label, seeds;
+  std::vector<int64_t> audio_of, label, seeds, recording;
   const double needed = window_overlap * layout.ClipSeconds();
   for (size_t i = 0; i < audios.size(); ++i) {
     const auto& a = audios[i];
@@ -28,6 +28,7 @@ void WriteScoreFile(const fs::path& path, const std::vector<ScoredAudio>& audios
       scores.push_back(a.window_scores[w]);
       starts.push_back(layout.StartSeconds(static_cast<int64_t>(w)));
       audio_of.push_back(static_cast<int64_t>(i));
+      recording.push_back(w < a.window_recordings.size() ? a.window_recordings[w] : -1);
       const double overlap = VictimOverlapSeconds(a, layout, static_cast<int64_t>(w));
       label.push_back(!a.has_victim ? 0 : overlap >= needed - 1e-9 ? 1 : -1);
     }
@@ -40,6 +41,7 @@ void WriteScoreFile(const fs::path& path, const std::vector<ScoredAudio>& audios
     hdf5::WriteVector(file, "/window_start_s", starts);
     hdf5::WriteVector(file, "/window_audio", audio_of);
     hdf5::WriteVector(file, "/window_label", label);  // 1 victim, 0 victim-free, -1 left out (partial/background)
+    hdf5::WriteVector(file, "/window_recording", recording);  // UAV recording heard longest, -1 unknown
     hdf5::WriteVector(file, "/audio_seed", seeds);    // uint64 seeds stored bit for bit as int64
     hdf5::WriteVector(file, "/audio_height_m", heights);
     hdf5::WriteVector(file, "/audio_has_victim", has_victim);

@@ -1,5 +1,5 @@
 // The window scores of a scored test-audio set as an HDF5 file (calibration's
-// calib_scores.h5, evaluation's scores/*.h5): every window's score, start and label, and
+// calib_scores.h5, evaluation's scores/*.h5): every window's score, start, label and UAV recording, and
 // every audio's seed, label, victim span and SNR, so thresholds can be re-derived and
 // compared offline without scoring again.
 #pragma once

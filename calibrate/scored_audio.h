@@ -37,6 +37,10 @@ struct ScoredAudio {
   // The windows of the lead-in (the background just before the audio, on the same hop
   // grid), for a background-adaptive score; empty without one. Never counted as audio.
   std::vector<double> lead_in_scores;
+  // For each window, the background UAV recording it heard longest (its index in the pool
+  // the set was drawn from), so a threshold can be checked across recordings; empty when
+  // the set was not made by the test-audio generator.
+  std::vector<int64_t> window_recordings;
 };
 
 // Seconds of window w that fall inside the audio's victim span.

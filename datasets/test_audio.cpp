@@ -103,7 +103,8 @@ TestAudio TestAudioGenerator::MakeScaled(uint64_t seed, bool with_victim, double
   const double amb_db = scenario_.levels.ambience_db_spl + (j > 0 ? rng.Uniform(-j, j) : 0.0);
   // One continuous background for the lead-in and the audio.
   const int64_t lead = lead_in_samples_;
-  t.background = uav_.DrawSegment(rng, lead + total, uav_db, full_scale_db_spl_);
+  t.background = uav_.DrawSegment(rng, lead + total, uav_db, full_scale_db_spl_, &t.uav_pieces);
+  for (auto& piece : t.uav_pieces) piece.begin -= lead;
   const auto amb = ambience_.DrawSegment(rng, lead + total, amb_db, full_scale_db_spl_);
   for (int64_t i = 0; i < lead + total; ++i) t.background[i] += amb[i];
   if (lead > 0) {

@@ -59,6 +59,10 @@ struct TestAudio {
   double snr_db = 0.0;      // victim power over background power across the victim span
   double target_snr_db = NAN;  // SNR mode: the asked victim-span SNR; NaN for distance mode
   std::vector<std::string> victim_files;
+  // The UAV recordings the background is made of, in order (pieces of AudioPool::DrawSegment,
+  // `begin` counted from the audio's first sample, so lead-in pieces start below 0): which
+  // recording each window heard, for thresholds that must hold across recordings.
+  std::vector<SegmentPiece> uav_pieces;
 
   bool snr_mode() const { return !std::isnan(target_snr_db); }
 };

@@ -70,6 +70,7 @@ skyear_test(train/distributed_test LIBS skyear_train nlohmann_json::nlohmann_jso
 add_dependencies(distributed_test skyear)
 skyear_test(calibrate/metrics_test LIBS skyear_calibrate nlohmann_json::nlohmann_json)
 skyear_test(calibrate/gamma_fit_test LIBS skyear_calibrate nlohmann_json::nlohmann_json)
+skyear_test(calibrate/audio_set_test LIBS skyear_calibrate)
 skyear_test(calibrate/scored_audio_test LIBS skyear_calibrate)
 skyear_test(calibrate/error_statistics_test LIBS skyear_calibrate)
 skyear_test(calibrate/mae_detector_test LIBS skyear_calibrate TORCH)

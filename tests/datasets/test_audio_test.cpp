@@ -213,6 +213,14 @@ TEST_F(TestAudioTest, LeadInIsVictimFreeBackgroundBeforeTheAudio) {
     // The same levels as the audio's background: within 6 dB (recordings differ; each is
     // levelled to the scenario's level, so a lead-in at another level is a bug).
     EXPECT_NEAR(rms_db(t.lead_in, 0, t.lead_in.size()), rms_db(t.background, 0, t.background.size()), 6.0) << seed;
+    // The UAV pieces tile the lead-in and the audio, counted from the audio's first sample:
+    // each starts where the last ended, less its crossfade, and names a pool recording.
+    ASSERT_FALSE(t.uav_pieces.empty());
+    EXPECT_EQ(t.uav_pieces.front().begin, -lead);
+    for (size_t i = 1; i < t.uav_pieces.size(); ++i)
+      EXPECT_EQ(t.uav_pieces[i].begin, t.uav_pieces[i - 1].begin + t.uav_pieces[i - 1].length - t.uav_pieces[i].fade);
+    EXPECT_EQ(t.uav_pieces.back().begin + t.uav_pieces.back().length, static_cast<int64_t>(t.mix.size()));
+    for (const auto& piece : t.uav_pieces) EXPECT_LT(piece.recording, uav.size());
   }
   EXPECT_THROW(TestAudioGenerator(uav, amb, victims, desert, 120.0, config_.data.test_audio, -1), ConfigError);
 }
