@@ -41,9 +41,10 @@ void RegisterCalibrateCommands(CLI::App& app, GlobalOptions& global) {
   c.far_opt = cal->add_option("--target-far", c.target_far, "target-far: false alarms per hour of victim-free audio (default: 1)")
                   ->check(NonNegative("per hour"));
   c.tail_opt = cal->add_option("--tail", c.tail,
-                               "target-far: empirical (the calibration audio's own false alarms), or no lower than where an "
-                               "exponential or gpd fit to the false-alarm peaks puts the target rate (default: calibrate.tail)")
-                   ->check(CLI::IsMember({"empirical", "exponential", "gpd"}));
+                               "target-far: empirical (the calibration audio's own false alarms), or no lower than where "
+                               "recording-shift (audio from new background recordings) or an exponential or gpd fit to the "
+                               "false-alarm peaks puts the target rate (default: calibrate.tail)")
+                   ->check(CLI::IsMember({"empirical", "exponential", "gpd", "recording-shift"}));
   cal->add_option("--out", c.out, "calibration file (default: <run>/calib.json); scores go beside it as <stem>_scores.h5");
   cal->callback([&global] {
     CalibrateRequest r;

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <functional>
+#include <map>
 #include <numeric>
 
 #include "calibrate/gamma_fit.h"
@@ -17,7 +18,7 @@ void ThresholdPolicyOptions::Validate() const {
   RequireOneOf(policy, {"target-far", "max-balanced-accuracy", "gamma-quantile"}, "calibrate.policy");
   if (!(target_far_per_hour >= 0))
     throw ConfigError("calibrate.target_far_per_hour: expected >= 0, got " + std::to_string(target_far_per_hour));
-  RequireOneOf(tail, {"empirical", "exponential", "gpd"}, "calibrate.tail");
+  RequireOneOf(tail, {"empirical", "exponential", "gpd", "recording-shift"}, "calibrate.tail");
   if (!(tail_fraction > 0 && tail_fraction < 1))
     throw ConfigError("calibrate.tail_fraction: expected 0 < f < 1, got " + std::to_string(tail_fraction));
   if (!(gamma_quantile > 0 && gamma_quantile < 1))
@@ -31,6 +32,41 @@ std::string Format(const char* fmt, double a, double b = 0, double c = 0) {
   std::snprintf(buf, sizeof buf, fmt, a, b, c);
   return buf;
 }
+
+}  // namespace
+
+double StudentTSurvival(double t, int nu) {
+  if (nu < 1) throw ConfigError("StudentTSurvival: expected >= 1 degree of freedom, got " + std::to_string(nu));
+  // A(x) = P(|T| < x), Abramowitz & Stegun 26.7.3 (nu odd) and 26.7.4 (nu even): finite sums
+  // of positive terms in cos(theta), theta = atan(x / sqrt(nu)).
+  const double x = std::fabs(t);
+  const double theta = std::atan(x / std::sqrt(static_cast<double>(nu)));
+  const double c2 = std::cos(theta) * std::cos(theta), sn = std::sin(theta);
+  double a;
+  if (nu % 2 == 0) {
+    double term = 1.0, sum = 1.0;
+    for (int k = 2; k <= nu - 2; k += 2) {
+      term *= c2 * (k - 1.0) / k;
+      sum += term;
+    }
+    a = sn * sum;
+  } else {
+    double sum = 0.0;
+    if (nu > 1) {
+      double term = std::cos(theta);
+      sum = term;
+      for (int k = 3; k <= nu - 2; k += 2) {
+        term *= c2 * (k - 1.0) / k;
+        sum += term;
+      }
+    }
+    a = 2.0 / M_PI * (theta + sn * sum);
+  }
+  const double upper = 0.5 * (1.0 - a);
+  return t >= 0 ? upper : 1.0 - upper;
+}
+
+namespace {
 
 // Every window score of the set's victim-free audio, and how long that audio is.
 struct VictimFreeWindows {
@@ -110,6 +146,105 @@ TailFit FitFalseAlarmTail(const std::vector<ScoredAudio>& audios, double tail_fr
   return fit;
 }
 
+RecordingShiftFit FitRecordingShift(const std::vector<ScoredAudio>& audios, double target_per_hour) {
+  RecordingShiftFit fit;
+  fit.level = NAN;
+  fit.labelled = true;
+  std::map<int64_t, std::vector<double>> by_recording;
+  double seconds = 0;
+  for (const auto& a : audios) {
+    if (a.has_victim) continue;
+    seconds += a.duration_s;
+    if (a.window_recordings.size() != a.window_scores.size()) {
+      fit.labelled = false;
+      continue;
+    }
+    for (size_t w = 0; w < a.window_scores.size(); ++w) {
+      if (a.window_recordings[w] < 0) fit.labelled = false;
+      by_recording[a.window_recordings[w]].push_back(a.window_scores[w]);
+    }
+  }
+  if (seconds <= 0) throw InputError("calibration: the set has no scored victim-free audio to measure recordings on");
+  fit.recordings = static_cast<int>(by_recording.size());
+  if (!fit.labelled || fit.recordings < RecordingShiftFit::kMinRecordings) return fit;
+
+  std::map<int64_t, double> offset;
+  for (auto& [recording, scores] : by_recording) {
+    const size_t mid = scores.size() / 2;
+    std::nth_element(scores.begin(), scores.begin() + static_cast<std::ptrdiff_t>(mid), scores.end());
+    double median = scores[mid];
+    if (scores.size() % 2 == 0) median = 0.5 * (median + *std::max_element(scores.begin(), scores.begin() + static_cast<std::ptrdiff_t>(mid)));
+    offset[recording] = median;
+    fit.offset_mean += median;
+  }
+  const double g = fit.recordings;
+  fit.offset_mean /= g;
+  for (const auto& [recording, o] : offset) fit.offset_sd += (o - fit.offset_mean) * (o - fit.offset_mean);
+  fit.offset_sd = std::sqrt(fit.offset_sd / (g - 1));
+
+  // f(x): false-alarm runs of the residuals above x. Windows are switched on from the highest
+  // residual down; each one opens a run, or joins (and may merge) its neighbours' runs.
+  struct Window {
+    double residual;
+    size_t audio, index;
+  };
+  std::vector<Window> windows;
+  std::vector<std::vector<char>> active;
+  for (const auto& a : audios) {
+    if (a.has_victim) continue;
+    for (size_t w = 0; w < a.window_scores.size(); ++w)
+      windows.push_back({a.window_scores[w] - offset.at(a.window_recordings[w]), active.size(), w});
+    active.emplace_back(a.window_scores.size(), 0);
+  }
+  std::sort(windows.begin(), windows.end(), [](const Window& x, const Window& y) { return x.residual > y.residual; });
+  fit.residual_max = windows.front().residual;
+  // f is a step function: at each distinct residual level (descending) it rises by `step`
+  // runs per hour (the run count made non-increasing in the level first).
+  std::vector<double> levels, step;
+  const double hours = seconds / 3600.0;
+  double events = 0, envelope = 0;
+  for (size_t i = 0; i < windows.size(); ++i) {
+    std::vector<char>& on = active[windows[i].audio];
+    const size_t k = windows[i].index;
+    const bool left = k > 0 && on[k - 1], right = k + 1 < on.size() && on[k + 1];
+    events += 1.0 - (left ? 1.0 : 0.0) - (right ? 1.0 : 0.0);
+    on[k] = 1;
+    if (i + 1 == windows.size() || windows[i + 1].residual < windows[i].residual) {
+      if (events > envelope) {
+        levels.push_back(windows[i].residual);
+        step.push_back((events - envelope) / hours);
+        envelope = events;
+      }
+    }
+  }
+  // So E[f(T - offset)] = sum_j step_j P(offset > T - level_j), with the offset
+  // mean + spread * t(G - 1): a finite sum, no integration grid to truncate the t's tails.
+  const int nu = fit.recordings - 1;
+  const double spread = fit.offset_sd * std::sqrt(1.0 + 1.0 / g);
+  auto expected_rate = [&](double t) {
+    double r = 0;
+    for (size_t j = 0; j < levels.size(); ++j) {
+      const double gap = t - fit.offset_mean - levels[j];
+      r += step[j] * (spread > 0 ? StudentTSurvival(gap / spread, nu) : (gap < 0 ? 1.0 : 0.0));
+    }
+    return r;
+  };
+  // Bisection on [the lowest residual at the mean offset, far enough that the t's survival is
+  // below the target over every run of the calibration audio]; the rate falls with the level.
+  double lo = fit.offset_mean + windows.back().residual, hi = fit.offset_mean + fit.residual_max + 1e-9;
+  for (int grow = 0; expected_rate(hi) > target_per_hour && grow < 200; ++grow) hi += std::max(spread, 1e-9) * (grow + 1);
+  if (expected_rate(lo) <= target_per_hour) {
+    fit.level = lo;
+    return fit;
+  }
+  for (int it = 0; it < 200 && hi - lo > 1e-12 * (std::fabs(hi) + 1.0); ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (expected_rate(mid) > target_per_hour ? lo : hi) = mid;
+  }
+  fit.level = hi;
+  return fit;
+}
+
 namespace {
 
 ThresholdChoice TargetFar(const std::vector<ScoredAudio>& audios, const WindowLayout& layout, double target,
@@ -132,26 +267,44 @@ ThresholdChoice TargetFar(const std::vector<ScoredAudio>& audios, const WindowLa
                          seconds / 60.0, std::floor(allowed + 1e-9)) +
                   Format(", %.0f raised (%.3g per hour)", c.false_alarm_events, c.false_alarms_per_hour());
   if (allowed < 1) choice.detail += "; too little audio to allow any, so no victim-free window may fire";
-  if (options.tail != "empirical") {
-    const TailFit fit = FitFalseAlarmTail(audios, options.tail_fraction, options.tail == "exponential");
-    if (fit.peaks < TailFit::kMinPeaks) {
-      choice.detail += Format("; %.0f false-alarm peaks above the top %.3g%% of victim-free windows, too few for a tail "
-                              "fit (10 needed): the empirical threshold stands, use more victim-free audio",
-                              fit.peaks, 100.0 * options.tail_fraction);
-      return choice;
-    }
-    const double level = fit.LevelAtRate(target);
-    choice.detail += std::string(options.tail == "gpd" ? "; GPD" : "; exponential") +
-                     Format(" tail of %.0f false-alarm peaks above %.6g", fit.peaks, fit.base) +
-                     Format(" (%.3g per hour), shape %.3g, scale %.4g", fit.rate_per_hour, fit.shape, fit.scale) +
-                     Format(": %.3g per hour at %.6g", target, level);
-    if (level > threshold) {
-      choice.detail += Format(", above the empirical %.6g: the threshold", threshold);
+  if (options.tail == "empirical") return choice;
+  auto raise_to = [&](double level) {
+    if (level > choice.threshold) {
+      choice.detail += Format(", above the empirical %.6g: the threshold", choice.threshold);
       choice.threshold = level;
     } else {
-      choice.detail += Format(", not above the empirical %.6g, which stays the threshold", threshold);
+      choice.detail += Format(", not above the empirical %.6g, which stays the threshold", choice.threshold);
     }
+  };
+  if (options.tail == "recording-shift") {
+    const RecordingShiftFit shift = FitRecordingShift(audios, target);
+    if (shift.labelled && shift.recordings >= RecordingShiftFit::kMinRecordings) {
+      choice.detail += Format("; recording shift over %.0f background recordings: offsets (medians) mean %.4g, sd %.3g",
+                              shift.recordings, shift.offset_mean, shift.offset_sd) +
+                       Format(", residual peak %.4g: %.3g per hour from new recordings at %.6g", shift.residual_max,
+                              target, shift.level);
+      raise_to(shift.level);
+      return choice;
+    }
+    choice.detail += shift.labelled
+                         ? Format("; %.0f background recording(s), too few to measure a shift (3 needed): exponential tail instead",
+                                  shift.recordings)
+                         : std::string("; the windows' background recordings are unknown: exponential tail instead");
   }
+  const bool exponential = options.tail != "gpd";
+  const TailFit fit = FitFalseAlarmTail(audios, options.tail_fraction, exponential);
+  if (fit.peaks < TailFit::kMinPeaks) {
+    choice.detail += Format("; %.0f false-alarm peaks above the top %.3g%% of victim-free windows, too few for a tail "
+                            "fit (10 needed): the empirical threshold stands, use more victim-free audio",
+                            fit.peaks, 100.0 * options.tail_fraction);
+    return choice;
+  }
+  const double level = fit.LevelAtRate(target);
+  choice.detail += std::string(exponential ? "; exponential" : "; GPD") +
+                   Format(" tail of %.0f false-alarm peaks above %.6g", fit.peaks, fit.base) +
+                   Format(" (%.3g per hour), shape %.3g, scale %.4g", fit.rate_per_hour, fit.shape, fit.scale) +
+                   Format(": %.3g per hour at %.6g", target, level);
+  raise_to(level);
   return choice;
 }
 

@@ -2,12 +2,16 @@
 //   target-far             the lowest threshold at which victim-free audio raises at most X
 //                          false alarms per hour, and at every higher threshold too
 //                          (highest detection under the constraint); the default, X = 1.
-//                          With tail: exponential (the default) or gpd, no lower than
-//                          where a tail fit to the victim-free false-alarm peaks puts the
-//                          rate X: 20 minutes of audio cannot show a rate of 1 per hour,
-//                          and the highest score of n audios is crossed by a new audio of
-//                          the same kind with probability 1 / (n + 1), about 3 per hour at
-//                          100 x 12 s; tail: empirical, the rule alone
+//                          The calibration audio's own false alarms say little about new
+//                          audio: the highest score of n audios is crossed by a new audio
+//                          of the same kind with probability 1 / (n + 1), about 3 per hour
+//                          at 100 x 12 s, and far more often by audio from recordings
+//                          calibration never heard. So D_th is also no lower than: with
+//                          tail recording-shift (the default), where the recordings' own
+//                          spread says audio from new recordings raises X (see
+//                          FitRecordingShift); with exponential or gpd, where a tail fit to
+//                          the victim-free false-alarm peaks puts the rate X; with
+//                          empirical, the rule alone
 //   max-balanced-accuracy  the audio-level threshold maximising (TPR + TNR) / 2
 //   gamma-quantile         DCASE style: a gamma fit to victim-free window scores, quantile q
 // Torch-free.
@@ -24,13 +28,16 @@ struct ThresholdPolicyOptions {
   std::string policy = "target-far";  // target-far | max-balanced-accuracy | gamma-quantile
   double target_far_per_hour = 1.0;   // target-far: false alarms per hour of victim-free audio
   double gamma_quantile = 0.9;        // gamma-quantile: q (DCASE baselines use 0.9)
-  // target-far: empirical (the calibration audio's own false alarms only), or also the rate
-  // extrapolated by a tail fit (see above): exponential, the default (shape 0, light tails
-  // such as distances and log errors; one parameter, so steady on a few dozen peaks; on
-  // held-out recordings the only rule measured that kept 1 per hour, docs/results
-  // "threshold_tail"), or gpd (shape fitted too). tail_fraction: the share of victim-free windows above the fit's base
+  // target-far: empirical (the calibration audio's own false alarms only), or also a rule for
+  // what calibration could not hear: recording-shift, the default (FitRecordingShift: audio
+  // from new background recordings; on the held-out recordings of docs/results
+  // "threshold_tail" it kept about 1 per hour where the empirical rule raised 10 to 90, at a
+  // fraction of the exponential's cost in range; falls back to exponential when the windows'
+  // recordings are unknown), exponential (a tail fit of shape 0 to the false-alarm peaks,
+  // steady on a few dozen of them, conservative on the MAE's bounded tail), or gpd (shape
+  // fitted too). tail_fraction: the share of victim-free windows above the tail fit's base
   // level, whose runs of consecutive windows are the fitted peaks.
-  std::string tail = "exponential";
+  std::string tail = "recording-shift";
   double tail_fraction = 0.05;
 
   template <class V>
@@ -67,6 +74,32 @@ struct TailFit {
 // exponential: the shape held at 0 and the scale the mean excess (its maximum-likelihood
 // estimate). Throws InputError without victim-free audio.
 TailFit FitFalseAlarmTail(const std::vector<ScoredAudio>& audios, double tail_fraction, bool exponential = false);
+
+// How high a threshold must be for audio from background recordings calibration never
+// heard. A detector's scores move with the recording (the rotor and the wind of one flight
+// are not another's), and calibration hears a handful of recordings, so the highest score
+// it saw says little about a new one. Model: a window's score is its recording's offset
+// (the median of that recording's victim-free windows) plus a residual whose distribution
+// all recordings share. The residuals give the false-alarm rate f(x) of a recording at
+// offset 0 as measured (runs of windows above x per hour, made non-increasing); a new
+// recording's offset is drawn from the offsets' predictive distribution, Student-t with
+// G - 1 degrees of freedom around their mean with scale sd * sqrt(1 + 1/G) (the spread is
+// estimated from G recordings, so a new one can lie well beyond the highest). The level is
+// the lowest T whose expected rate over new recordings, E[f(T - offset)], is at most the
+// target. Needs each victim-free window's recording (ScoredAudio::window_recordings).
+struct RecordingShiftFit {
+  static constexpr int kMinRecordings = 3;  // fewer: no fit (level NaN)
+  int recordings = 0;
+  double offset_mean = 0.0;
+  double offset_sd = 0.0;          // between the recordings' offsets (n - 1)
+  double residual_max = 0.0;       // the highest window above its own recording's offset
+  double level = 0.0;              // NaN when not fitted
+  bool labelled = false;           // every victim-free window names its recording
+};
+RecordingShiftFit FitRecordingShift(const std::vector<ScoredAudio>& audios, double target_per_hour);
+
+// P(T > t) for Student's t with nu >= 1 degrees of freedom (closed forms for integer nu).
+double StudentTSurvival(double t, int nu);
 
 // Throws InputError when the set lacks what the policy needs (victim-free audio for all;
 // victim audio for max-balanced-accuracy).

@@ -268,6 +268,126 @@ TEST(ThresholdPolicyTest, TailFitWithTooFewPeaksLeavesTheEmpiricalThreshold) {
   EXPECT_THROW(o.Validate(), ConfigError);
 }
 
+// Recordings that shift the score: each victim-free audio is one recording of `recordings`,
+// every window its offset (normal, sd kOffsetSd) plus a normal residual (sd kResidualSd),
+// as the MAE's scores behave (offsets sd 0.32, residuals 0.34 on the desert calibration set).
+constexpr double kOffsetSd = 0.35, kResidualSd = 0.3;
+std::vector<ScoredAudio> ShiftedRecordingSet(int audios, int recordings, uint64_t seed) {
+  Rng rng(seed);
+  std::vector<double> offset(recordings);
+  for (double& o : offset) o = kOffsetSd * rng.Normal();
+  std::vector<ScoredAudio> set;
+  for (int i = 0; i < audios; ++i) {
+    ScoredAudio a = TwelveSecondAudio(false);
+    const int64_t g = static_cast<int64_t>(rng.Below(static_cast<uint64_t>(recordings)));
+    for (int w = 0; w < 22; ++w) {
+      a.window_scores.push_back(offset[g] + kResidualSd * rng.Normal());
+      a.window_recordings.push_back(g);
+    }
+    set.push_back(a);
+  }
+  return set;
+}
+// The true false-alarm rate at t of audio from new recordings: an audio of offset o raises
+// p + 21 p (1 - p) runs on average (p: a window above t), averaged over the offsets' normal.
+double NewRecordingRatePerHour(double t) {
+  double rate = 0, weight = 0;
+  for (int q = -400; q <= 400; ++q) {
+    const double z = q / 50.0, w = std::exp(-0.5 * z * z);
+    const double p = 0.5 * std::erfc((t - kOffsetSd * z) / (kResidualSd * std::sqrt(2.0)));
+    rate += w * (p + 21.0 * p * (1.0 - p));
+    weight += w;
+  }
+  return rate / weight * 3600.0 / 12.0;
+}
+
+TEST(ThresholdPolicyTest, RecordingShiftHoldsTheTargetOnNewRecordings) {
+  // 100 victim-free audios from 11 recordings, as the desert calibration set has: the
+  // highest score is that of the 11 recordings heard, and audio from new ones (a new offset
+  // each) crosses it far more often than once per hour; the recording shift measures the
+  // offsets' spread and asks new recordings for the target. The true rate on new recordings
+  // at each threshold, averaged over 41 calibration sets (measured: empirical 18.5, exponential
+  // 4.49, recording shift 1.05 per hour).
+  std::vector<double> empirical, exponential, shift;
+  for (uint64_t seed = 200; seed < 241; ++seed) {
+    const auto set = ShiftedRecordingSet(100, 11, seed);
+    ThresholdPolicyOptions o = Empirical();
+    empirical.push_back(NewRecordingRatePerHour(ChooseThreshold(set, kLayout, o).threshold));
+    o.tail = "exponential";
+    exponential.push_back(NewRecordingRatePerHour(ChooseThreshold(set, kLayout, o).threshold));
+    o.tail = "recording-shift";
+    const ThresholdChoice c = ChooseThreshold(set, kLayout, o);
+    shift.push_back(NewRecordingRatePerHour(c.threshold));
+    EXPECT_NE(c.detail.find("recording shift over 11 background recordings"), std::string::npos) << c.detail;
+  }
+  auto mean = [](const std::vector<double>& v) { return std::accumulate(v.begin(), v.end(), 0.0) / v.size(); };
+  std::printf("mean false alarms per hour on new recordings over %zu calibrations: empirical %.3f, exponential %.3f, "
+              "recording shift %.3f\n", shift.size(), mean(empirical), mean(exponential), mean(shift));
+  EXPECT_GT(mean(empirical), 8.0);
+  EXPECT_GT(mean(exponential), 2.0);
+  EXPECT_GT(mean(shift), 0.5);
+  EXPECT_LT(mean(shift), 1.6);
+}
+
+TEST(ThresholdPolicyTest, RecordingShiftMeasuresTheOffsets) {
+  // Two recordings far apart and one between: offsets 0, 1, 2 exactly (every window of a
+  // recording at its offset but one, which peaks 0.5 above it).
+  std::vector<ScoredAudio> set;
+  for (int64_t g = 0; g < 3; ++g)
+    for (int i = 0; i < 10; ++i) {
+      ScoredAudio a = TwelveSecondAudio(false);
+      a.window_scores.assign(22, static_cast<double>(g));
+      a.window_recordings.assign(22, g);
+      if (i == 0) a.window_scores[3] += 0.5;
+      set.push_back(a);
+    }
+  const RecordingShiftFit fit = FitRecordingShift(set, 1.0);
+  EXPECT_TRUE(fit.labelled);
+  EXPECT_EQ(fit.recordings, 3);
+  EXPECT_DOUBLE_EQ(fit.offset_mean, 1.0);
+  EXPECT_DOUBLE_EQ(fit.offset_sd, 1.0);
+  EXPECT_DOUBLE_EQ(fit.residual_max, 0.5);
+  // 6 minutes of audio: 3 runs at residual 0.5 (30 per hour) and one run per audio at 0 (the
+  // other 270 per hour); a new recording's offset is 1 + sqrt(4/3) t(2), so the level is
+  // where 30 P(offset > T - 0.5) + 270 P(offset > T) = 1: far above the highest window (a
+  // t with 2 degrees of freedom, from 3 recordings, says a new one may lie anywhere).
+  const double s = std::sqrt(4.0 / 3.0);
+  const double rate = 30.0 * StudentTSurvival((fit.level - 1.5) / s, 2) + 270.0 * StudentTSurvival((fit.level - 1.0) / s, 2);
+  EXPECT_NEAR(rate, 1.0, 1e-6);
+  EXPECT_GT(fit.level, 14.0);
+  // A lower target asks for a higher level.
+  EXPECT_GT(FitRecordingShift(set, 0.1).level, fit.level);
+}
+
+TEST(ThresholdPolicyTest, StudentTSurvivalMatchesTheTables) {
+  // Cauchy (1): 1/4 at 1; 2: 1/2 (1 - t / sqrt(t^2 + 2)) in closed form; two-sided 5% points of
+  // the t tables (3: 3.182, 10: 2.228, 30: 2.042, 2000: 1.961, near the normal's 1.960).
+  EXPECT_NEAR(StudentTSurvival(1.0, 1), 0.25, 1e-12);
+  EXPECT_NEAR(StudentTSurvival(2.0, 2), 0.5 * (1 - 2 / std::sqrt(6.0)), 1e-12);
+  EXPECT_NEAR(StudentTSurvival(3.182446, 3), 0.025, 1e-6);
+  EXPECT_NEAR(StudentTSurvival(2.228139, 10), 0.025, 1e-6);
+  EXPECT_NEAR(StudentTSurvival(2.042272, 30), 0.025, 1e-6);
+  EXPECT_NEAR(StudentTSurvival(1.961151, 2000), 0.025, 1e-6);
+  EXPECT_DOUBLE_EQ(StudentTSurvival(0.0, 7), 0.5);
+  EXPECT_NEAR(StudentTSurvival(-2.228139, 10), 0.975, 1e-6);
+  EXPECT_THROW(StudentTSurvival(1.0, 0), ConfigError);
+}
+
+TEST(ThresholdPolicyTest, RecordingShiftWithoutRecordingsFallsBackToTheExponentialTail) {
+  ThresholdPolicyOptions o = Empirical();
+  o.tail = "exponential";
+  auto unlabelled = ExponentialSet(100, 7);
+  const double exponential = ChooseThreshold(unlabelled, kLayout, o).threshold;
+  o.tail = "recording-shift";
+  ThresholdChoice c = ChooseThreshold(unlabelled, kLayout, o);
+  EXPECT_EQ(c.threshold, exponential);
+  EXPECT_NE(c.detail.find("recordings are unknown: exponential tail instead"), std::string::npos) << c.detail;
+  for (auto& a : unlabelled) a.window_recordings.assign(a.window_scores.size(), 0);  // one recording
+  c = ChooseThreshold(unlabelled, kLayout, o);
+  EXPECT_EQ(c.threshold, exponential);
+  EXPECT_NE(c.detail.find("too few to measure a shift"), std::string::npos) << c.detail;
+}
+
 TEST(ThresholdPolicyTest, BadOptionsAndSetsThrow) {
   ThresholdPolicyOptions o;
   o.policy = "zero";
