@@ -7,10 +7,10 @@
 //                          of the same kind with probability 1 / (n + 1), about 3 per hour
 //                          at 100 x 12 s, and far more often by audio from recordings
 //                          calibration never heard. So D_th is also no lower than: with
-//                          tail recording-shift (the default), where the recordings' own
-//                          spread says audio from new recordings raises X (see
-//                          FitRecordingShift); with exponential or gpd, where a tail fit to
-//                          the victim-free false-alarm peaks puts the rate X; with
+//                          tail exponential (the default) or gpd, where a tail fit to the
+//                          victim-free false-alarm peaks puts the rate X; with
+//                          recording-shift, where the recordings' own spread says audio
+//                          from new recordings raises X (see FitRecordingShift); with
 //                          empirical, the rule alone
 //   max-balanced-accuracy  the audio-level threshold maximising (TPR + TNR) / 2
 //   gamma-quantile         DCASE style: a gamma fit to victim-free window scores, quantile q
@@ -29,15 +29,17 @@ struct ThresholdPolicyOptions {
   double target_far_per_hour = 1.0;   // target-far: false alarms per hour of victim-free audio
   double gamma_quantile = 0.9;        // gamma-quantile: q (DCASE baselines use 0.9)
   // target-far: empirical (the calibration audio's own false alarms only), or also a rule for
-  // what calibration could not hear: recording-shift, the default (FitRecordingShift: audio
-  // from new background recordings; on the held-out recordings of docs/results
-  // "threshold_tail" it kept about 1 per hour where the empirical rule raised 10 to 90, at a
-  // fraction of the exponential's cost in range; falls back to exponential when the windows'
-  // recordings are unknown), exponential (a tail fit of shape 0 to the false-alarm peaks,
-  // steady on a few dozen of them, conservative on the MAE's bounded tail), or gpd (shape
-  // fitted too). tail_fraction: the share of victim-free windows above the tail fit's base
-  // level, whose runs of consecutive windows are the fitted peaks.
-  std::string tail = "recording-shift";
+  // what calibration could not hear: exponential, the default (a tail fit of shape 0 to the
+  // false-alarm peaks, steady on a few dozen of them; on held-out recordings the only rule
+  // measured that kept 1 per hour for every model, docs/results "threshold_tail", though
+  // conservative on the MAE's bounded tail), recording-shift (FitRecordingShift: audio from
+  // new background recordings; on the same held-out hour it kept the target for 10 of 14
+  // models, the default rho 0.1 among them, 5.8 dB more sensitive there, but not for rho
+  // 0.6 and 0.75-0.9, whose held-out recordings spread wider than calibration's; falls back
+  // to exponential when the windows' recordings are unknown), or gpd (shape fitted too).
+  // tail_fraction: the share of victim-free windows above the tail fit's base level, whose
+  // runs of consecutive windows are the fitted peaks.
+  std::string tail = "exponential";
   double tail_fraction = 0.05;
 
   template <class V>

@@ -68,10 +68,10 @@ calibrate:
   policy: target-far         # target-far | max-balanced-accuracy | gamma-quantile
   target_far_per_hour: 1     # target-far: false alarms per hour of victim-free audio
   gamma_quantile: 0.9        # gamma-quantile: DCASE baselines' q
-  tail: recording-shift      # target-far: also no lower than where audio from new background recordings raises the
-                             # target (recording-shift: the recordings' own spread; falls back to exponential without
-                             # them), or a tail fit to the false-alarm peaks puts it (exponential | gpd), or empirical
-                             # (the calibration audio's own false alarms only) (docs/calibration.md)
+  tail: exponential          # target-far: also no lower than where a tail fit to the false-alarm peaks puts the target
+                             # rate (exponential | gpd), or where audio from new background recordings raises it
+                             # (recording-shift: the recordings' own spread), or empirical (the calibration audio's own
+                             # false alarms only): 20 min of audio cannot show 1 per hour (docs/calibration.md)
   tail_fraction: 0.05        # tail fit: the share of victim-free windows above its base level
   victims_per_height: 50     # calibration audios with a victim at each scenario height (or each SNR)
   snr_db: [-10, -5, 0, 5]    # victims scaled to these span SNRs (dB); []: at the scenario heights
