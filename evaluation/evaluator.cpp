@@ -647,7 +647,9 @@ EvaluateResult Evaluate(const EvaluateRequest& request) {
     << "; evaluation corpus " << request.manifest << "; " << eval.count << " victim audios per " << per << " and " << victim_free_count
     << " victim-free; seed " << eval.seed << "; config " << request.config_file.string()
     << "; thresholds from each model's calib.json (policy " << by_scenario.begin()->second.front().calib.policy
-    << "; each detector's scoring and adaptive score in summary.json)"
+    << ", tail " << by_scenario.begin()->second.front().calib.threshold_options.tail
+    << "; the baselines calibrated on its calibration set by its rule; each detector's scoring and adaptive score in "
+       "summary.json)"
     << (snr_mode ? "" : "; propagation law per scenario in summary.json");
   result.describe = d.str();
   return result;
