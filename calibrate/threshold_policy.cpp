@@ -83,6 +83,21 @@ VictimFreeWindows GatherVictimFree(const std::vector<ScoredAudio>& audios) {
   return v;
 }
 
+// The background recordings the victim-free windows heard; 0 when any window's is unknown.
+int BackgroundRecordingsHeard(const std::vector<ScoredAudio>& audios) {
+  std::vector<int64_t> seen;
+  for (const auto& a : audios) {
+    if (a.has_victim) continue;
+    if (a.window_recordings.size() != a.window_scores.size()) return 0;
+    for (int64_t r : a.window_recordings) {
+      if (r < 0) return 0;
+      seen.push_back(r);
+    }
+  }
+  std::sort(seen.begin(), seen.end());
+  return static_cast<int>(std::unique(seen.begin(), seen.end()) - seen.begin());
+}
+
 }  // namespace
 
 double TailFit::LevelAtRate(double rate) const {
@@ -267,6 +282,11 @@ ThresholdChoice TargetFar(const std::vector<ScoredAudio>& audios, const WindowLa
                          seconds / 60.0, std::floor(allowed + 1e-9)) +
                   Format(", %.0f raised (%.3g per hour)", c.false_alarm_events, c.false_alarms_per_hour());
   if (allowed < 1) choice.detail += "; too little audio to allow any, so no victim-free window may fire";
+  const int heard = BackgroundRecordingsHeard(audios);
+  if (heard > 0 && heard < RecordingShiftFit::kMinRecordings)
+    choice.detail += Format("; the victim-free audio heard only %.0f background recording(s): nothing in it shows how far "
+                            "other recordings move the scores, so the rate may not hold on them (calibrate on more recordings)",
+                            heard);
   if (options.tail == "empirical") return choice;
   auto raise_to = [&](double level) {
     if (level > choice.threshold) {

@@ -382,10 +382,18 @@ TEST(ThresholdPolicyTest, RecordingShiftWithoutRecordingsFallsBackToTheExponenti
   ThresholdChoice c = ChooseThreshold(unlabelled, kLayout, o);
   EXPECT_EQ(c.threshold, exponential);
   EXPECT_NE(c.detail.find("recordings are unknown: exponential tail instead"), std::string::npos) << c.detail;
+  EXPECT_EQ(c.detail.find("heard only"), std::string::npos) << c.detail;  // unknown: no count to warn about
   for (auto& a : unlabelled) a.window_recordings.assign(a.window_scores.size(), 0);  // one recording
   c = ChooseThreshold(unlabelled, kLayout, o);
   EXPECT_EQ(c.threshold, exponential);
   EXPECT_NE(c.detail.find("too few to measure a shift"), std::string::npos) << c.detail;
+  // Every tail rule warns that one recording cannot show how others move the scores.
+  for (const char* tail : {"empirical", "exponential", "recording-shift"}) {
+    o.tail = tail;
+    EXPECT_NE(ChooseThreshold(unlabelled, kLayout, o).detail.find("heard only 1 background recording(s)"), std::string::npos)
+        << tail;
+  }
+  EXPECT_EQ(ChooseThreshold(ShiftedRecordingSet(100, 11, 3), kLayout, o).detail.find("heard only"), std::string::npos);
 }
 
 TEST(ThresholdPolicyTest, BadOptionsAndSetsThrow) {
