@@ -1,7 +1,9 @@
 // Tests for calibrate/threshold_policy: each policy meets its definition on synthetic
 // scored sets, and gives the threshold known by construction on hand-made ones (target-far
 // on planted false-alarm runs, max-balanced-accuracy between two classes, gamma-quantile
-// against SciPy's values for the committed fixture).
+// against SciPy's values for the committed fixture); the tail rules hold the false-alarm
+// target on new synthetic audio (the recording shift on new recordings) where the highest
+// calibration score does not.
 #include "calibrate/threshold_policy.h"
 
 #include <gtest/gtest.h>
