@@ -11,6 +11,7 @@
 #include "calibrate/gamma_fit.h"
 #include "core/error.h"
 #include "core/options.h"
+#include "runtime/adaptive_score.h"
 
 namespace skyear {
 
@@ -83,19 +84,28 @@ VictimFreeWindows GatherVictimFree(const std::vector<ScoredAudio>& audios) {
   return v;
 }
 
-// The background recordings the victim-free windows heard; 0 when any window's is unknown.
-int BackgroundRecordingsHeard(const std::vector<ScoredAudio>& audios) {
-  std::vector<int64_t> seen;
+// The victim-free window scores of each background recording, and how long that audio is;
+// labelled is false when any victim-free window's recording is unknown.
+struct VictimFreeByRecording {
+  std::map<int64_t, std::vector<double>> scores;
+  double seconds = 0;
+  bool labelled = true;
+};
+VictimFreeByRecording GatherVictimFreeByRecording(const std::vector<ScoredAudio>& audios) {
+  VictimFreeByRecording v;
   for (const auto& a : audios) {
     if (a.has_victim) continue;
-    if (a.window_recordings.size() != a.window_scores.size()) return 0;
-    for (int64_t r : a.window_recordings) {
-      if (r < 0) return 0;
-      seen.push_back(r);
+    v.seconds += a.duration_s;
+    if (a.window_recordings.size() != a.window_scores.size()) {
+      v.labelled = false;
+      continue;
+    }
+    for (size_t w = 0; w < a.window_scores.size(); ++w) {
+      if (a.window_recordings[w] < 0) v.labelled = false;
+      v.scores[a.window_recordings[w]].push_back(a.window_scores[w]);
     }
   }
-  std::sort(seen.begin(), seen.end());
-  return static_cast<int>(std::unique(seen.begin(), seen.end()) - seen.begin());
+  return v;
 }
 
 }  // namespace
@@ -164,33 +174,17 @@ TailFit FitFalseAlarmTail(const std::vector<ScoredAudio>& audios, double tail_fr
 RecordingShiftFit FitRecordingShift(const std::vector<ScoredAudio>& audios, double target_per_hour) {
   RecordingShiftFit fit;
   fit.level = NAN;
-  fit.labelled = true;
-  std::map<int64_t, std::vector<double>> by_recording;
-  double seconds = 0;
-  for (const auto& a : audios) {
-    if (a.has_victim) continue;
-    seconds += a.duration_s;
-    if (a.window_recordings.size() != a.window_scores.size()) {
-      fit.labelled = false;
-      continue;
-    }
-    for (size_t w = 0; w < a.window_scores.size(); ++w) {
-      if (a.window_recordings[w] < 0) fit.labelled = false;
-      by_recording[a.window_recordings[w]].push_back(a.window_scores[w]);
-    }
-  }
-  if (seconds <= 0) throw InputError("calibration: the set has no scored victim-free audio to measure recordings on");
-  fit.recordings = static_cast<int>(by_recording.size());
+  VictimFreeByRecording by_recording = GatherVictimFreeByRecording(audios);
+  if (by_recording.seconds <= 0)
+    throw InputError("calibration: the set has no scored victim-free audio to measure recordings on");
+  fit.labelled = by_recording.labelled;
+  fit.recordings = static_cast<int>(by_recording.scores.size());
   if (!fit.labelled || fit.recordings < RecordingShiftFit::kMinRecordings) return fit;
 
   std::map<int64_t, double> offset;
-  for (auto& [recording, scores] : by_recording) {
-    const size_t mid = scores.size() / 2;
-    std::nth_element(scores.begin(), scores.begin() + static_cast<std::ptrdiff_t>(mid), scores.end());
-    double median = scores[mid];
-    if (scores.size() % 2 == 0) median = 0.5 * (median + *std::max_element(scores.begin(), scores.begin() + static_cast<std::ptrdiff_t>(mid)));
-    offset[recording] = median;
-    fit.offset_mean += median;
+  for (auto& [recording, scores] : by_recording.scores) {
+    offset[recording] = MedianOf(scores);
+    fit.offset_mean += offset[recording];
   }
   const double g = fit.recordings;
   fit.offset_mean /= g;
@@ -216,7 +210,7 @@ RecordingShiftFit FitRecordingShift(const std::vector<ScoredAudio>& audios, doub
   // f is a step function: at each distinct residual level (descending) it rises by `step`
   // runs per hour (the run count made non-increasing in the level first).
   std::vector<double> levels, step;
-  const double hours = seconds / 3600.0;
+  const double hours = by_recording.seconds / 3600.0;
   double events = 0, envelope = 0;
   for (size_t i = 0; i < windows.size(); ++i) {
     std::vector<char>& on = active[windows[i].audio];
@@ -282,7 +276,8 @@ ThresholdChoice TargetFar(const std::vector<ScoredAudio>& audios, const WindowLa
                          seconds / 60.0, std::floor(allowed + 1e-9)) +
                   Format(", %.0f raised (%.3g per hour)", c.false_alarm_events, c.false_alarms_per_hour());
   if (allowed < 1) choice.detail += "; too little audio to allow any, so no victim-free window may fire";
-  const int heard = BackgroundRecordingsHeard(audios);
+  const VictimFreeByRecording by_recording = GatherVictimFreeByRecording(audios);
+  const int heard = by_recording.labelled ? static_cast<int>(by_recording.scores.size()) : 0;
   if (heard > 0 && heard < RecordingShiftFit::kMinRecordings)
     choice.detail += Format("; the victim-free audio heard only %.0f background recording(s): nothing in it shows how far "
                             "other recordings move the scores, so the rate may not hold on them (calibrate on more recordings)",

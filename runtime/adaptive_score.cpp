@@ -90,8 +90,7 @@ AdaptiveScoreOptions AdaptiveFromJson(const nlohmann::json& j, const std::string
 
 AdaptiveScore::AdaptiveScore(const AdaptiveScoreOptions& options) : options_(options) { options_.Validate(); }
 
-namespace {
-double MedianOf(std::vector<double>& v) {  // reorders v
+double MedianOf(std::vector<double>& v) {
   const size_t n = v.size(), mid = n / 2;
   std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(mid), v.end());
   const double upper = v[mid];
@@ -99,7 +98,6 @@ double MedianOf(std::vector<double>& v) {  // reorders v
   const double lower = *std::max_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(mid));
   return 0.5 * (lower + upper);
 }
-}  // namespace
 
 double AdaptiveScore::Adapt(double raw) {
   if (!options_.enabled()) return raw;

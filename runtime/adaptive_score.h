@@ -110,4 +110,8 @@ class AdaptiveScore {
 std::vector<double> AdaptScores(const std::vector<double>& lead_in, const std::vector<double>& scores,
                                 const AdaptiveScoreOptions& options);
 
+// The median of a non-empty `v` (the mean of the two middle values for an even count), in
+// linear time; reorders v.
+double MedianOf(std::vector<double>& v);
+
 }  // namespace skyear
