@@ -111,13 +111,8 @@ int SweepTargetEpochs(const LoadedSweep& sweep, const std::vector<std::string>& 
   return t.epochs;
 }
 
-void TrainSweepRun(const LoadedSweep& sweep, const SweepRun& run, const SweepRunRequest& request, int target) {
-  const int done = CompletedEpochs(run);
-  if (done >= target) {
-    std::printf("sweep: run %d (%s, rho %.3f) complete (%d epochs), skipped\n", run.index, run.scenario.c_str(),
-                run.mask_ratio, done);
-    return;
-  }
+namespace {
+TrainRequest SweepTrainRequest(const LoadedSweep& sweep, const SweepRun& run, const SweepRunRequest& request, int target) {
   TrainRequest r;
   r.config_file = sweep.base_config;
   r.overrides = request.overrides;
@@ -130,7 +125,39 @@ void TrainSweepRun(const LoadedSweep& sweep, const SweepRun& run, const SweepRun
   r.out = run.out;
   r.resume = true;
   r.threads = request.threads;
-  const TrainResult res = Train(r);
+  return r;
+}
+}  // namespace
+
+namespace {
+// A complete run is skipped; first make sure it is the run this sweep would train.
+void CheckCompletedRun(const LoadedSweep& sweep, const SweepRun& run, const SweepRunRequest& request, int target) {
+  const CheckpointState state = ReadState(run);
+  if (state.epoch < target) return;  // resumed by Train, which checks the identity itself
+  const std::string differs = TrainingDifference(run.out, SweepTrainRequest(sweep, run, request, target));
+  if (!differs.empty())
+    throw InputError("sweep run " + std::to_string(run.index) + " (" + run.scenario + ", rho " +
+                     std::to_string(run.mask_ratio) + ", " + run.out.string() +
+                     "): complete, but trained with another configuration (" + differs +
+                     " differs from this sweep's: a default, --set, --manifest or the preset changed), so it would "
+                     "be calibrated and evaluated as a run it is not. Move the folder away to retrain it, or give "
+                     "the options it was trained with (its config.yaml)");
+}
+}  // namespace
+
+void CheckCompletedSweepRuns(const LoadedSweep& sweep, const SweepRunRequest& request, int target) {
+  for (const auto& run : sweep.runs) CheckCompletedRun(sweep, run, request, target);
+}
+
+void TrainSweepRun(const LoadedSweep& sweep, const SweepRun& run, const SweepRunRequest& request, int target) {
+  const int done = CompletedEpochs(run);
+  if (done >= target) {
+    CheckCompletedRun(sweep, run, request, target);
+    std::printf("sweep: run %d (%s, rho %.3f) complete (%d epochs), skipped\n", run.index, run.scenario.c_str(),
+                run.mask_ratio, done);
+    return;
+  }
+  const TrainResult res = Train(SweepTrainRequest(sweep, run, request, target));
   std::printf("sweep: run %d (%s, rho %.3f): best val_loss %.4f at epoch %d -> %s\n", run.index, run.scenario.c_str(),
               run.mask_ratio, res.best_val_loss, res.best_epoch, res.out.string().c_str());
 }

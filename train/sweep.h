@@ -95,6 +95,12 @@ struct SweepRunRequest {
 // is complete already. Prints one line of outcome.
 void TrainSweepRun(const LoadedSweep& sweep, const SweepRun& run, const SweepRunRequest& request, int target_epochs);
 
+// Throws InputError naming the first complete run that was trained with another configuration
+// than this sweep's and the first option that differs (TrainingDifference): skipped as
+// "complete", it would be calibrated and evaluated as a run it is not (a changed default, --set
+// or corpus).
+void CheckCompletedSweepRuns(const LoadedSweep& sweep, const SweepRunRequest& request, int target_epochs);
+
 // Trains every incomplete run as a child process, `jobs` at a time, through the process
 // pool (core/process_pool.h). `command_for(run, threads)` gives the child's program and argv
 // (for `skyear`: the program itself with `sweep --index I`). Failed runs are collected; the

@@ -501,6 +501,63 @@ bool WriteEpochOutputs(const fs::path& out, Mae& mae, torch::optim::AdamW& optim
 
 }  // namespace
 
+namespace {
+// The parts of a resolved run configuration that make the trained model (TrainingDifference).
+YAML::Node TrainingView(const YAML::Node& resolved) {
+  YAML::Node view;
+  for (const char* key : {"frontend", "patch", "corpus", "mixer"})
+    if (resolved["config"] && resolved["config"][key]) view["config"][key] = YAML::Clone(resolved["config"][key]);
+  for (const char* key : {"array_resolved", "scenario_resolved", "model_resolved", "train_resolved", "init_from"})
+    if (resolved[key]) view[key] = YAML::Clone(resolved[key]);
+  if (view["train_resolved"]) {
+    view["train_resolved"]["epochs"] = 0;
+    view["train_resolved"]["precision"] = "";
+  }
+  return view;
+}
+
+std::string FirstDifference(const YAML::Node& a, const YAML::Node& b, const std::string& path) {
+  if (!a.IsDefined() || !b.IsDefined()) return a.IsDefined() == b.IsDefined() ? "" : path;
+  if (a.IsMap() && b.IsMap()) {
+    for (const auto& item : a) {
+      const std::string key = item.first.as<std::string>();
+      const std::string d = FirstDifference(item.second, b[key], path.empty() ? key : path + "." + key);
+      if (!d.empty()) return d;
+    }
+    for (const auto& item : b) {
+      const std::string key = item.first.as<std::string>();
+      if (!a[key].IsDefined()) return path.empty() ? key : path + "." + key;
+    }
+    return "";
+  }
+  return YamlToString(a) == YamlToString(b) ? "" : path;
+}
+
+// The same corpus, however its path was spelled.
+bool SameFile(const std::string& a, const std::string& b) {
+  if (a == b) return true;
+  std::error_code ea, eb;
+  const fs::path ca = fs::weakly_canonical(a, ea), cb = fs::weakly_canonical(b, eb);
+  return !ea && !eb && ca == cb;
+}
+}  // namespace
+
+std::string TrainingDifference(const fs::path& run_dir, const TrainRequest& request) {
+  const fs::path file = run_dir / "config.yaml";
+  YAML::Node trained;
+  try {
+    trained = YAML::Load(ReadTextFile(file));
+  } catch (const std::exception& e) {
+    throw InputError(file.string() + ": cannot read the run's configuration (" + e.what() + ")");
+  }
+  const YAML::Node wanted = YAML::Load(Resolve(request).resolved_yaml);
+  const std::string d = FirstDifference(TrainingView(trained), TrainingView(wanted), "");
+  if (!d.empty()) return d;
+  const std::string m1 = trained["manifest"] ? trained["manifest"].as<std::string>() : "";
+  const std::string m2 = wanted["manifest"] ? wanted["manifest"].as<std::string>() : "";
+  return SameFile(m1, m2) ? "" : "manifest";
+}
+
 TrainResult Train(const TrainRequest& request) {
   // Training runs the TorchScript methods in the plain interpreter: the optimising graph
   // executor (profiling, differentiable subgraphs) made a ref-preset step ~15% slower here

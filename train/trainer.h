@@ -53,4 +53,14 @@ struct TrainResult {
 // returns the same history; only rank 0 writes the run folder.
 TrainResult Train(const TrainRequest& request);
 
+// Whether the run in `run_dir` was trained as `request` would train it: compares what makes the
+// model (the resolved model and trainer options, epochs and numerics left out; the data sections
+// that make its training audio: frontend, patch, corpus, mixer, array, scenario; the corpus and
+// any parent run) between its config.yaml and the request's resolved configuration. Later
+// stages' sections (calibrate, evaluate, search) are not compared: a changed calibration default
+// does not make a trained model another one. Returns the first key path that differs (e.g.
+// "train_resolved.foreground.probability"), "" when none does. Throws InputError when the run
+// has no readable config.yaml, ConfigError as Train would for a bad request.
+std::string TrainingDifference(const std::filesystem::path& run_dir, const TrainRequest& request);
+
 }  // namespace skyear

@@ -1,5 +1,5 @@
 // Tests for train/sweep through `skyear sweep`: the paper's 34-run grid, --index and --jobs
-// on a 2 x 2 tiny grid, skipping completed runs, the summary.
+// on a 2 x 2 tiny grid, skipping completed runs (only when trained with the same configuration), the summary.
 #include "train/sweep.h"
 
 #include <gtest/gtest.h>
@@ -72,6 +72,20 @@ TEST(SweepTest, IndexAndJobsOnATinyGrid) {
   }
   EXPECT_EQ(rows, 4);
   r = test::RunCommand(base + " --index 3");
+  EXPECT_NE(r.output.find("complete (1 epochs), skipped"), std::string::npos) << r.output;
+  // A changed default (here a --set) must not reuse the complete runs as if they were its own.
+  for (const char* how : {" --index 3", " --jobs 2 --train-only"}) {
+    r = test::RunCommand(base + " --set train.foreground.probability=0.5" + how);
+    EXPECT_NE(r.exit_code, 0) << how << r.output;
+    EXPECT_NE(r.output.find("trained with another configuration"), std::string::npos) << how << r.output;
+    EXPECT_NE(r.output.find(std::string(how) == " --index 3" ? "forest_rho0.500" : "desert_rho0.000"), std::string::npos)
+        << how << r.output;
+    EXPECT_NE(r.output.find("train_resolved.foreground.probability differs"), std::string::npos) << how << r.output;
+    EXPECT_EQ(r.output.find("skipped"), std::string::npos) << how << r.output;
+  }
+  // A later stage's option does not make a trained model another run.
+  r = test::RunCommand(base + " --set calibrate.tail=empirical --index 3");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("complete (1 epochs), skipped"), std::string::npos) << r.output;
 }
 
