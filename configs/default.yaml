@@ -60,7 +60,9 @@ train:
   seed: 0
   precision: auto        # auto | fp32 | bf16: bf16 autocast of the steps where the CPU has bf16 matrix products
   foreground:            # denoising target (docs/training.md): synthetic sounds added to the input only
-    probability: 0       # share of clips given one; 0: background alone (the paper)
+    probability: 1       # share of clips given one; 0: background alone (the paper). 1 with the small
+                         # preset's rho 0: the calibration split's best balanced accuracy under the default
+                         # tail rule at a ninth of the cost (docs/results: "A denoising Sentinel")
     snr_min_db: -10      # its RMS over its span against the clip's RMS
     snr_max_db: 10
 # Read by `skyear calibrate` and `skyear evaluate` (docs/calibration.md):
@@ -120,8 +122,8 @@ evaluate:
     batch_size: 512
     learning_rate: 1.0e-3
     seed: 0
-    foreground:              # the MAE's denoising target (train.foreground), for a fair comparison
-      probability: 0
+    foreground:              # the MAE's denoising target (train.foreground), for a fair comparison: on by
+      probability: 1         # default as the MAE's is (it raised the dense AE's calibration balanced accuracy too)
 # Read by `skyear run` (docs/localization.md): the onboard chain on a multi-channel recording.
 search:
   sentinel:
