@@ -56,20 +56,23 @@ void ExportedModel::CheckFrontend(const FrontendOptions& runtime, const std::str
                       "):\nmodel:\n" + mine + "runtime:\n" + theirs);
 }
 
+// InferenceMode rather than NoGradGuard: no autograd bookkeeping at all (version counters, view
+// tracking), which is per operation and so a visible share of a one-pass score on one thread;
+// the numbers are the same.
 torch::Tensor ExportedModel::Score(const torch::Tensor& logmel) {
-  torch::NoGradGuard no_grad;
+  c10::InferenceMode inference;
   PrecisionScope scope(precision_.precision);
   return module_.forward({logmel}).toTensor();
 }
 
 torch::Tensor ExportedModel::ErrorMap(const torch::Tensor& logmel) {
-  torch::NoGradGuard no_grad;
+  c10::InferenceMode inference;
   PrecisionScope scope(precision_.precision);
   return module_.get_method("error_map")({logmel}).toTensor();
 }
 
 torch::Tensor ExportedModel::Reconstruct(const torch::Tensor& logmel) {
-  torch::NoGradGuard no_grad;
+  c10::InferenceMode inference;
   PrecisionScope scope(precision_.precision);
   return module_.get_method("reconstruct")({logmel}).toTensor();
 }
