@@ -150,9 +150,8 @@ void RegisterSweepCommand(CLI::App& app, GlobalOptions& global) {
       TrainSweepRun(sweep, sweep.runs[a.index], {a.manifest, global.overrides, global.threads}, target);
       return;
     }
-    CheckCompletedSweepRuns(sweep, {a.manifest, global.overrides, global.threads}, target);
     const auto train_start = std::chrono::steady_clock::now();
-    TrainSweepInParallel(sweep, target, a.jobs, global.threads, [&](const SweepRun& run, int threads) {
+    TrainSweepInParallel(sweep, {a.manifest, global.overrides, global.threads}, target, a.jobs, [&](const SweepRun& run, int threads) {
       std::vector<std::string> argv = {"/proc/self/exe", "--threads", std::to_string(threads), "--log-level",
                                        global.log_level, "sweep", "--config", a.config, "--manifest", a.manifest,
                                        "--index", std::to_string(run.index)};

@@ -127,13 +127,10 @@ TrainRequest SweepTrainRequest(const LoadedSweep& sweep, const SweepRun& run, co
   r.threads = request.threads;
   return r;
 }
-}  // namespace
 
-namespace {
-// A complete run is skipped; first make sure it is the run this sweep would train.
+// A complete run is about to be skipped: make sure it is the run this sweep would train (an
+// unfinished one is resumed by Train, which checks the identity itself).
 void CheckCompletedRun(const LoadedSweep& sweep, const SweepRun& run, const SweepRunRequest& request, int target) {
-  const CheckpointState state = ReadState(run);
-  if (state.epoch < target) return;  // resumed by Train, which checks the identity itself
   const std::string differs = TrainingDifference(run.out, SweepTrainRequest(sweep, run, request, target));
   if (!differs.empty())
     throw InputError("sweep run " + std::to_string(run.index) + " (" + run.scenario + ", rho " +
@@ -144,10 +141,6 @@ void CheckCompletedRun(const LoadedSweep& sweep, const SweepRun& run, const Swee
                      "the options it was trained with (its config.yaml)");
 }
 }  // namespace
-
-void CheckCompletedSweepRuns(const LoadedSweep& sweep, const SweepRunRequest& request, int target) {
-  for (const auto& run : sweep.runs) CheckCompletedRun(sweep, run, request, target);
-}
 
 void TrainSweepRun(const LoadedSweep& sweep, const SweepRun& run, const SweepRunRequest& request, int target) {
   const int done = CompletedEpochs(run);
@@ -176,13 +169,17 @@ std::string RunSweepChildren(const std::vector<const SweepRun*>& runs, const std
   return failed;
 }
 
-void TrainSweepInParallel(const LoadedSweep& sweep, int target, int jobs, int threads,
+void TrainSweepInParallel(const LoadedSweep& sweep, const SweepRunRequest& request, int target, int jobs,
                           const std::function<SweepChildCommand(const SweepRun& run, int threads)>& command_for) {
   if (jobs < 1) throw ConfigError("--jobs: expected >= 1, got " + std::to_string(jobs));
   std::vector<const SweepRun*> todo;
-  for (const auto& run : sweep.runs)
-    if (CompletedEpochs(run) < target) todo.push_back(&run);
-  const int per_job = std::max(1, threads / jobs);
+  for (const auto& run : sweep.runs) {
+    if (CompletedEpochs(run) < target)
+      todo.push_back(&run);
+    else
+      CheckCompletedRun(sweep, run, request, target);
+  }
+  const int per_job = std::max(1, request.threads / jobs);
   std::printf("sweep: %zu of %zu runs to do, %d at a time with %d threads each\n", todo.size(), sweep.runs.size(), jobs,
               per_job);
   std::fflush(stdout);

@@ -92,19 +92,11 @@ struct SweepRunRequest {
 };
 
 // Trains run `run` of the grid to `target_epochs` in this process, resuming it, unless it
-// is complete already. Prints one line of outcome.
+// is complete already; a complete run trained with another configuration than this sweep's
+// (TrainingDifference: a changed default, --set or corpus) is an InputError naming it and the
+// first option that differs, not a skip. Prints one line of outcome.
 void TrainSweepRun(const LoadedSweep& sweep, const SweepRun& run, const SweepRunRequest& request, int target_epochs);
 
-// Throws InputError naming the first complete run that was trained with another configuration
-// than this sweep's and the first option that differs (TrainingDifference): skipped as
-// "complete", it would be calibrated and evaluated as a run it is not (a changed default, --set
-// or corpus).
-void CheckCompletedSweepRuns(const LoadedSweep& sweep, const SweepRunRequest& request, int target_epochs);
-
-// Trains every incomplete run as a child process, `jobs` at a time, through the process
-// pool (core/process_pool.h). `command_for(run, threads)` gives the child's program and argv
-// (for `skyear`: the program itself with `sweep --index I`). Failed runs are collected; the
-// others go on. Throws Error naming the failed runs (completed ones are kept).
 // One child process per run of `runs` (children[i] for runs[i]), `jobs` at a time through the
 // process pool, failures collected while the others go on. Throws Error "<what> interrupted by
 // <signal>; <rerun>" when a signal stopped the pool; returns the failed runs as
@@ -116,7 +108,13 @@ struct SweepChildCommand {
   std::string program;
   std::vector<std::string> argv;
 };
-void TrainSweepInParallel(const LoadedSweep& sweep, int target_epochs, int jobs, int threads,
+// Trains every incomplete run as a child process, `jobs` at a time (request.threads split
+// between them), through the process pool (core/process_pool.h). `command_for(run, threads)`
+// gives the child's program and argv (for `skyear`: the program itself with `sweep --index I`).
+// Failed runs are collected; the others go on. Throws Error naming the failed runs (completed
+// ones are kept), and, before starting any, InputError as TrainSweepRun for a complete run
+// trained with another configuration.
+void TrainSweepInParallel(const LoadedSweep& sweep, const SweepRunRequest& request, int target_epochs, int jobs,
                           const std::function<SweepChildCommand(const SweepRun& run, int threads)>& command_for);
 
 }  // namespace skyear
