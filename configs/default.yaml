@@ -47,7 +47,8 @@ scenarios_dir: scenarios
 # Sections of later stages (read by `skyear train`):
 train:
   model_preset: small    # configs/model/<preset>.yaml; --model wins
-  epochs: 20
+  epochs: 40            # the denoising small model is still learning at 20: calibration balanced accuracy
+                        # 0.745 / 0.778 at 20, 0.818 / 0.825 at 40 (seeds 0 / 1; docs/results: "Longer training, and the model's size")
   batch_size: 64
   samples_per_epoch: 2048
   validation_samples: 256

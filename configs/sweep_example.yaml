@@ -1,5 +1,5 @@
 # The example sweep behind docs/results/ (issue 4): both scenarios x 5 masking ratios of the
-# `small` preset, 12 epochs each (instead of the base config's 20) so the grid fits in about
+# `small` preset, 12 epochs each (instead of the base config's 40) so the grid fits in about
 # half an hour on a 2-core machine. Use configs/sweep.yaml for the paper's full 34-run grid.
 config: default.yaml
 model_preset: small

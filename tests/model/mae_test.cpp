@@ -1,6 +1,6 @@
 // Tests for model/mae: shapes in pipeline order, masking, the loss on a constructed image,
-// deterministic scoring, gradients, the generated script (devices, attention scale), and a
-// TorchScript save/load round trip. Numerical parity with an independent PyTorch MAE is in
+// deterministic scoring, gradients, the generated script (devices, attention scale), the
+// shipped presets, and a TorchScript save/load round trip. Numerical parity with an independent PyTorch MAE is in
 // mae_reference_test.cpp.
 #include "model/mae.h"
 
@@ -18,6 +18,7 @@
 #include <utility>
 
 #include "core/error.h"
+#include "core/options.h"
 #include "frontend/patchify.h"
 #include "tests/model/tiny_mae_options.h"
 #include "tests/test_util.h"
@@ -431,6 +432,31 @@ TEST(MaeTest, AttentionScaleIsExactInAnyLocale) {
     }
     EXPECT_EQ(scales, 1) << name;
   }
+}
+
+// The presets users pick with --model: each loads, validates and scores finite numbers, the
+// sizes grow tiny < small < ref, and small (the default Sentinel) trains without a mask.
+TEST(MaeTest, ShippedPresetsLoadAndScore) {
+  std::map<std::string, MaeOptions> presets;
+  std::map<std::string, int64_t> parameters;
+  for (const std::string name : {"tiny", "small", "ref"}) {
+    const MaeOptions o = LoadOptionsFile<MaeOptions>(std::string(SKYEAR_SOURCE_DIR) + "/configs/model/" + name + ".yaml");
+    EXPECT_NO_THROW(o.Validate()) << name;
+    Mae mae(o, kGrid, -30.0, 6.0, 1);
+    int64_t count = 0;
+    for (const auto& p : mae.module().parameters(true)) count += p.numel();
+    parameters[name] = count;
+    const torch::Tensor scores = mae.Score(Images(2));
+    ASSERT_EQ(scores.sizes(), (std::vector<int64_t>{2})) << name;
+    EXPECT_TRUE(torch::isfinite(scores).all().item<bool>()) << name;
+    presets[name] = o;
+  }
+  EXPECT_EQ(presets["small"].mask_ratio, 0.0);
+  EXPECT_EQ(presets["tiny"].mask_ratio, 0.1);
+  EXPECT_EQ(presets["ref"].mask_ratio, 0.1);
+  EXPECT_FALSE(presets["small"].norm_pix_loss);
+  EXPECT_LT(parameters["tiny"], parameters["small"]);
+  EXPECT_LT(parameters["small"], parameters["ref"]);
 }
 
 TEST(MaeTest, BadOptionsAreConfigErrors) {
