@@ -1,7 +1,7 @@
 // Tests for model/mae: shapes in pipeline order, masking, the loss on a constructed image,
 // deterministic scoring, gradients, the generated script (devices, attention scale), the
-// shipped presets, and a TorchScript save/load round trip. Numerical parity with an independent PyTorch MAE is in
-// mae_reference_test.cpp.
+// shipped presets, and a TorchScript save/load round trip. Numerical parity with an
+// independent PyTorch MAE is in mae_reference_test.cpp.
 #include "model/mae.h"
 
 #include <gtest/gtest.h>
