@@ -36,6 +36,7 @@ corpus:
 mixer:
   seed: 0
   level_jitter_db: 3
+  switch_probability: 0  # share of training clips whose UAV background switches segment inside the clip
 test_audio:
   duration_seconds: 12
   victim_clip_seconds: 1

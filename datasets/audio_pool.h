@@ -54,6 +54,7 @@ class AudioPool {
   const PooledRecording& recording(size_t i) const { return recordings_[i]; }
   int64_t total_samples() const { return total_samples_; }
   double total_seconds() const { return static_cast<double>(total_samples_) / sample_rate_; }
+  int64_t crossfade_samples() const { return crossfade_samples_; }  // corpus.crossfade_seconds at the pool's rate
   size_t files() const { return files_; }  // corpus files in the pool, members of joined recordings included
 
   // A segment of `length` samples whose start is uniform over all samples of the pool

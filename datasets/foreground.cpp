@@ -89,6 +89,39 @@ void Chirp(Rng& rng, const ForegroundOptions& o, int sr, std::vector<double>& ou
   }
 }
 
+// Three formant resonances (two-pole, unit gain at 0 Hz, as in a cascade formant synthesiser)
+// whose centres glide from one random vowel to another over the sound. The ranges span adult
+// and child voices; each formant stays above the one below it.
+void Formants(Rng& rng, int sr, std::vector<double>& x) {
+  struct Range { double lo, hi; };
+  constexpr Range kRanges[3] = {{250.0, 1000.0}, {700.0, 3000.0}, {1800.0, 3800.0}};
+  double from[3], to[3], bandwidth[3];
+  for (double* vowel : {from, to}) {
+    double below = 0.0;
+    for (int k = 0; k < 3; ++k) {
+      vowel[k] = LogUniform(rng, std::max(kRanges[k].lo, below + 200.0), std::max(kRanges[k].hi, below + 400.0));
+      below = vowel[k];
+    }
+  }
+  for (double& b : bandwidth) b = rng.Uniform(60.0, 200.0);
+  const auto n = static_cast<int64_t>(x.size());
+  const double nyquist_guard = 0.45 * sr;
+  for (int k = 0; k < 3; ++k) {
+    const double c = -std::exp(-kTwoPi * bandwidth[k] / sr), r = std::exp(-M_PI * bandwidth[k] / sr);
+    double y1 = 0.0, y2 = 0.0;
+    for (int64_t i = 0; i < n; ++i) {
+      const double t = static_cast<double>(i) / std::max<int64_t>(1, n - 1);
+      const double f = std::min(nyquist_guard, from[k] * std::pow(to[k] / from[k], t));
+      const double b = 2.0 * r * std::cos(kTwoPi * f / sr), a = 1.0 - b - c;
+      const double y = a * x[static_cast<size_t>(i)] + b * y1 + c * y2;
+      y2 = y1;
+      y1 = y;
+      x[static_cast<size_t>(i)] = y;
+    }
+  }
+}
+
+
 }  // namespace
 
 void ForegroundOptions::Validate(int sample_rate, const std::string& where) const {
@@ -102,11 +135,12 @@ void ForegroundOptions::Validate(int sample_rate, const std::string& where) cons
   Require(where, f0_max_hz >= f0_min_hz && f0_max_hz < nyquist, "f0_max_hz", ">= f0_min_hz and below Nyquist (" + std::to_string(nyquist) + " Hz)", f0_max_hz);
   Require(where, band_min_hz > 0, "band_min_hz", "> 0", band_min_hz);
   Require(where, band_max_hz >= band_min_hz && band_max_hz < nyquist, "band_max_hz", ">= band_min_hz and below Nyquist (" + std::to_string(nyquist) + " Hz)", band_max_hz);
+  Require(where, max_events >= 1 && max_events <= 16, "max_events", "an integer in [1, 16]", max_events);
+  Require(where, formant_probability >= 0 && formant_probability <= 1, "formant_probability", "a share in [0, 1]", formant_probability);
 }
 
 std::string ForegroundKindName(ForegroundEvent::Kind kind) {
   switch (kind) {
-    case ForegroundEvent::Kind::kNone: return "none";
     case ForegroundEvent::Kind::kHarmonic: return "harmonic";
     case ForegroundEvent::Kind::kNoiseBurst: return "noise-burst";
     case ForegroundEvent::Kind::kChirp: return "chirp";
@@ -121,47 +155,62 @@ SyntheticForeground::SyntheticForeground(const ForegroundOptions& options, int s
   options_.Validate(sample_rate);
 }
 
-ForegroundEvent SyntheticForeground::Draw(uint64_t index, int64_t clip_samples, std::vector<float>& wave) const {
-  ForegroundEvent e;
+std::vector<ForegroundEvent> SyntheticForeground::Draw(uint64_t index, int64_t clip_samples, std::vector<float>& wave) const {
+  std::vector<ForegroundEvent> events;
   wave.assign(static_cast<size_t>(std::max<int64_t>(0, clip_samples)), 0.0f);
   Rng rng(DeriveSeed(seed_, {index}));
-  if (clip_samples <= 0 || !(rng.Uniform() < options_.probability)) return e;
-  e.kind = static_cast<ForegroundEvent::Kind>(1 + rng.Below(3));
-  e.snr_db = rng.Uniform(options_.snr_min_db, options_.snr_max_db);
-  const auto length = std::max<int64_t>(2, static_cast<int64_t>(rng.Uniform(options_.min_seconds, options_.max_seconds) * sample_rate_));
-  // At least half the event (or the whole clip) lies inside the clip.
-  const auto start = static_cast<int64_t>(std::floor(rng.Uniform(-0.5 * length, clip_samples - 0.5 * length)));
-  std::vector<double> event(static_cast<size_t>(length));
-  switch (e.kind) {
-    case ForegroundEvent::Kind::kHarmonic: Harmonic(rng, options_, sample_rate_, event); break;
-    case ForegroundEvent::Kind::kNoiseBurst: NoiseBurst(rng, options_, sample_rate_, event); break;
-    default: Chirp(rng, options_, sample_rate_, event); break;
+  if (clip_samples <= 0 || !(rng.Uniform() < options_.probability)) return events;
+  // The count is drawn only when there is a choice, so that one event per clip draws as before.
+  const int count = options_.max_events > 1 ? 1 + static_cast<int>(rng.Below(static_cast<uint64_t>(options_.max_events))) : 1;
+  std::vector<double> sum(wave.size(), 0.0);
+  for (int n = 0; n < count; ++n) {
+    ForegroundEvent e;
+    e.kind = static_cast<ForegroundEvent::Kind>(rng.Below(3));
+    e.snr_db = rng.Uniform(options_.snr_min_db, options_.snr_max_db);
+    const auto length = std::max<int64_t>(2, static_cast<int64_t>(rng.Uniform(options_.min_seconds, options_.max_seconds) * sample_rate_));
+    // At least half the event (or the whole clip) lies inside the clip.
+    const auto start = static_cast<int64_t>(std::floor(rng.Uniform(-0.5 * length, clip_samples - 0.5 * length)));
+    std::vector<double> event(static_cast<size_t>(length));
+    switch (e.kind) {
+      case ForegroundEvent::Kind::kHarmonic:
+        Harmonic(rng, options_, sample_rate_, event);
+        if (options_.formant_probability > 0 && rng.Uniform() < options_.formant_probability) {
+          e.formants = true;
+          Formants(rng, sample_rate_, event);
+        }
+        break;
+      case ForegroundEvent::Kind::kNoiseBurst: NoiseBurst(rng, options_, sample_rate_, event); break;
+      default: Chirp(rng, options_, sample_rate_, event); break;
+    }
+    const std::vector<double> env = Envelope(rng, length, sample_rate_);
+    e.begin = std::max<int64_t>(0, start);
+    e.end = std::min<int64_t>(clip_samples, start + length);
+    double power = 0.0;
+    for (int64_t i = e.begin; i < e.end; ++i) {
+      double& v = event[static_cast<size_t>(i - start)];
+      v *= env[static_cast<size_t>(i - start)];
+      power += v * v;
+    }
+    power /= static_cast<double>(e.end - e.begin);
+    if (!(power > 0)) continue;  // a silent sound has nothing to add
+    const double gain = std::pow(10.0, e.snr_db / 20.0) / std::sqrt(power);
+    for (int64_t i = e.begin; i < e.end; ++i) sum[static_cast<size_t>(i)] += gain * event[static_cast<size_t>(i - start)];
+    events.push_back(e);
   }
-  const std::vector<double> env = Envelope(rng, length, sample_rate_);
-  e.begin = std::max<int64_t>(0, start);
-  e.end = std::min<int64_t>(clip_samples, start + length);
-  for (int64_t i = e.begin; i < e.end; ++i)
-    wave[static_cast<size_t>(i)] = static_cast<float>(event[static_cast<size_t>(i - start)] * env[static_cast<size_t>(i - start)]);
-  return e;
+  for (size_t i = 0; i < sum.size(); ++i) wave[i] = static_cast<float>(sum[i]);
+  return events;
 }
 
-ForegroundEvent SyntheticForeground::AddTo(uint64_t index, std::vector<float>& clip) const {
+std::vector<ForegroundEvent> SyntheticForeground::AddTo(uint64_t index, std::vector<float>& clip) const {
+  double power = 0;
+  for (float v : clip) power += static_cast<double>(v) * v;
+  // A silent clip has no level to set an SNR against.
+  if (clip.empty() || !(power > 0)) return {};
   std::vector<float> wave;
-  ForegroundEvent e = Draw(index, static_cast<int64_t>(clip.size()), wave);
-  if (e.kind == ForegroundEvent::Kind::kNone) return e;
-  double bg = 0, fg = 0;
-  for (float v : clip) bg += static_cast<double>(v) * v;
-  for (int64_t i = e.begin; i < e.end; ++i) fg += static_cast<double>(wave[static_cast<size_t>(i)]) * wave[static_cast<size_t>(i)];
-  bg /= static_cast<double>(clip.size());
-  fg /= static_cast<double>(e.end - e.begin);
-  // A silent clip has no level to set an SNR against, and a silent event nothing to add.
-  if (!(bg > 0) || !(fg > 0)) {
-    e.kind = ForegroundEvent::Kind::kNone;
-    return e;
-  }
-  const double gain = std::sqrt(bg / fg) * std::pow(10.0, e.snr_db / 20.0);
-  for (int64_t i = e.begin; i < e.end; ++i) clip[static_cast<size_t>(i)] += static_cast<float>(gain * wave[static_cast<size_t>(i)]);
-  return e;
+  std::vector<ForegroundEvent> events = Draw(index, static_cast<int64_t>(clip.size()), wave);
+  const double rms = std::sqrt(power / static_cast<double>(clip.size()));
+  for (size_t i = 0; i < clip.size(); ++i) clip[i] += static_cast<float>(rms * wave[i]);
+  return events;
 }
 
 }  // namespace skyear

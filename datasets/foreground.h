@@ -4,8 +4,9 @@
 // reconstruct well). Adding a generic non-drone sound to the encoder's input while the loss
 // keeps the clean background as target teaches it to predict the background *beneath*
 // anything else, so a victim stays in the error map. The sounds are synthesised from a few
-// generic shapes (harmonic tones with glides and vibrato, band-limited noise bursts, sine
-// chirps); no recording of the victim corpus is used. Deterministic per (seed, index).
+// generic shapes (harmonic tones with glides and vibrato, optionally through vowel-like formant
+// resonances; band-limited noise bursts; sine chirps); no recording of the victim corpus is
+// used. A clip may get several, each at its own SNR. Deterministic per (seed, index).
 #pragma once
 
 #include <cstdint>
@@ -24,6 +25,10 @@ struct ForegroundOptions {
   double f0_max_hz = 1000.0;
   double band_min_hz = 150.0;    // noise bursts and chirps: centre / end frequencies, log-uniform
   double band_max_hz = 6000.0;
+  int max_events = 1;            // a clip given a foreground gets 1..max_events sounds (uniform), each
+                                 // with its own kind, span and SNR
+  double formant_probability = 0.0;  // share of harmonic tones shaped by three formant resonances that
+                                     // glide between two random vowels, as a voice's spectrum is
   int64_t seed = 0;              // mixed with the training seed
 
   template <class V>
@@ -37,6 +42,8 @@ struct ForegroundOptions {
     v("f0_max_hz", f0_max_hz);
     v("band_min_hz", band_min_hz);
     v("band_max_hz", band_max_hz);
+    v("max_events", max_events);
+    v("formant_probability", formant_probability);
     v("seed", seed);
   }
   // sample_rate: the frequencies must stay below its Nyquist frequency. where: the options'
@@ -45,10 +52,11 @@ struct ForegroundOptions {
   bool enabled() const { return probability > 0; }
 };
 
-// What AddTo put into a clip (for tests and logs).
+// One sound AddTo put into a clip (for tests and logs).
 struct ForegroundEvent {
-  enum class Kind { kNone, kHarmonic, kNoiseBurst, kChirp };
-  Kind kind = Kind::kNone;
+  enum class Kind { kHarmonic, kNoiseBurst, kChirp };
+  Kind kind = Kind::kHarmonic;
+  bool formants = false;       // a harmonic tone through formant resonances
   int64_t begin = 0, end = 0;  // the event's samples inside the clip, [begin, end)
   double snr_db = 0;           // the asked SNR
 };
@@ -58,11 +66,12 @@ class SyntheticForeground {
  public:
   SyntheticForeground(const ForegroundOptions& options, int sample_rate, uint64_t training_seed);
 
-  // Adds clip `index`'s foreground (if its draw gives one) to `clip` in place, scaled so
-  // that its RMS over [begin, end) is snr_db above the RMS of the clip as given.
-  ForegroundEvent AddTo(uint64_t index, std::vector<float>& clip) const;
-  // The unscaled event waveform of clip `index` and what it is (kNone: no event), for tests.
-  ForegroundEvent Draw(uint64_t index, int64_t clip_samples, std::vector<float>& wave) const;
+  // Adds clip `index`'s foreground (if its draw gives one) to `clip` in place, each sound
+  // scaled so that its RMS over [begin, end) is snr_db above the RMS of the clip as given.
+  // Returns the sounds added: none for a clip without a foreground, or a silent clip.
+  std::vector<ForegroundEvent> AddTo(uint64_t index, std::vector<float>& clip) const;
+  // Clip `index`'s sounds and their sum, each at its SNR against a clip of unit RMS, for tests.
+  std::vector<ForegroundEvent> Draw(uint64_t index, int64_t clip_samples, std::vector<float>& wave) const;
 
   const ForegroundOptions& options() const { return options_; }
 

@@ -1,6 +1,8 @@
 // The online training mixer: each sample is a random UAV segment plus a random ambience
 // segment of the scenario, each calibrated to its scenario level with a uniform jitter,
-// summed. Deterministic per (seed, sample index), whatever the thread or call order.
+// summed. Optionally the UAV background switches to another segment inside the clip, as test
+// audio does where a recording ends. Deterministic per (seed, sample index), whatever the
+// thread or call order.
 #pragma once
 
 #include <cstdint>
@@ -14,11 +16,14 @@ namespace skyear {
 struct MixerOptions {
   int64_t seed = 0;
   double level_jitter_db = 3.0;  // each source's level is drawn in nominal +- jitter
+  double switch_probability = 0.0;  // share of clips whose UAV background goes on, from a uniform
+                                    // point, in another random segment at its own level (corpus crossfade)
 
   template <class V>
   void Visit(V& v) {
     v("seed", seed);
     v("level_jitter_db", level_jitter_db);
+    v("switch_probability", switch_probability);
   }
   void Validate() const;
 };

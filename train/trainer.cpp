@@ -161,7 +161,7 @@ class MixerIndexDataset : public torch::data::datasets::Dataset<MixerIndexDatase
     auto wave = mixer_->Sample(index);
     const torch::Tensor clean = Features(wave);
     if (!foreground_) return {clean, clean};
-    if (foreground_->AddTo(index, wave).kind == ForegroundEvent::Kind::kNone) return {clean, clean};
+    if (foreground_->AddTo(index, wave).empty()) return {clean, clean};
     return {Features(wave), clean};
   }
   torch::optional<size_t> size() const override { return indices_.size(); }

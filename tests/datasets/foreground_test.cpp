@@ -1,5 +1,6 @@
-// Tests for datasets/foreground: the asked SNR over the event's span, the asked share of
-// clips, determinism per (seed, index), and clear errors for impossible options.
+// Tests for datasets/foreground: the asked SNR over each sound's span, the asked share of
+// clips, several sounds per clip, formant-shaped tones, determinism per (seed, index), and
+// clear errors for impossible options.
 #include "datasets/foreground.h"
 
 #include <gtest/gtest.h>
@@ -30,31 +31,117 @@ double MeanSquare(const std::vector<float>& x, int64_t begin, int64_t end) {
 }
 
 TEST(ForegroundTest, TheAddedSoundHasTheAskedSnrOverItsSpan) {
+  for (double formant_probability : {0.0, 1.0}) {
+    ForegroundOptions o;
+    o.probability = 1.0;
+    o.formant_probability = formant_probability;
+    const SyntheticForeground fg(o, kRate, 3);
+    std::set<ForegroundEvent::Kind> kinds;
+    for (uint64_t i = 0; i < 60; ++i) {
+      const auto clean = Noise(100 + i, 0.01 * (1 + i % 5));
+      auto mixed = clean;
+      const std::vector<ForegroundEvent> events = fg.AddTo(i, mixed);
+      ASSERT_EQ(events.size(), 1u) << "clip " << i;
+      const ForegroundEvent& e = events[0];
+      EXPECT_EQ(e.formants, formant_probability > 0 && e.kind == ForegroundEvent::Kind::kHarmonic);
+      kinds.insert(e.kind);
+      ASSERT_GE(e.begin, 0);
+      ASSERT_LE(e.end, kClip);
+      // At least half of an event of >= min_seconds lies in the clip.
+      ASSERT_GE(e.end - e.begin, static_cast<int64_t>(0.5 * o.min_seconds * kRate) - 1) << "clip " << i;
+      ASSERT_GE(e.snr_db, o.snr_min_db);
+      ASSERT_LE(e.snr_db, o.snr_max_db);
+      std::vector<float> added(kClip);
+      for (int64_t k = 0; k < kClip; ++k) added[k] = mixed[k] - clean[k];
+      // Nothing outside the span; inside it, the asked SNR (float rounding only).
+      for (int64_t k = 0; k < e.begin; ++k) ASSERT_EQ(added[k], 0.0f);
+      for (int64_t k = e.end; k < kClip; ++k) ASSERT_EQ(added[k], 0.0f);
+      const double snr = 10 * std::log10(MeanSquare(added, e.begin, e.end) / MeanSquare(clean, 0, kClip));
+      EXPECT_NEAR(snr, e.snr_db, 0.05) << "clip " << i << " (" << ForegroundKindName(e.kind) << ")";
+    }
+    EXPECT_EQ(kinds.size(), 3u) << "harmonic tones, noise bursts and chirps all drawn in 60 clips";
+  }
+}
+
+TEST(ForegroundTest, SeveralSoundsPerClipEachAtItsSnr) {
   ForegroundOptions o;
   o.probability = 1.0;
-  const SyntheticForeground fg(o, kRate, 3);
-  std::set<ForegroundEvent::Kind> kinds;
-  for (uint64_t i = 0; i < 60; ++i) {
-    const auto clean = Noise(100 + i, 0.01 * (1 + i % 5));
+  o.max_events = 3;
+  o.max_seconds = 0.3;  // short sounds: many clips with disjoint spans to measure each one
+  const SyntheticForeground fg(o, kRate, 11);
+  int counts[4] = {0, 0, 0, 0}, measured = 0;
+  const int n = 300;
+  for (uint64_t i = 0; i < n; ++i) {
+    const auto clean = Noise(500 + i, 0.02);
     auto mixed = clean;
-    const ForegroundEvent e = fg.AddTo(i, mixed);
-    ASSERT_NE(e.kind, ForegroundEvent::Kind::kNone) << "clip " << i;
-    kinds.insert(e.kind);
-    ASSERT_GE(e.begin, 0);
-    ASSERT_LE(e.end, kClip);
-    // At least half of an event of >= min_seconds lies in the clip.
-    ASSERT_GE(e.end - e.begin, static_cast<int64_t>(0.5 * o.min_seconds * kRate) - 1) << "clip " << i;
-    ASSERT_GE(e.snr_db, o.snr_min_db);
-    ASSERT_LE(e.snr_db, o.snr_max_db);
-    std::vector<float> added(kClip);
-    for (int64_t k = 0; k < kClip; ++k) added[k] = mixed[k] - clean[k];
-    // Nothing outside the span; inside it, the asked SNR (float rounding only).
-    for (int64_t k = 0; k < e.begin; ++k) ASSERT_EQ(added[k], 0.0f);
-    for (int64_t k = e.end; k < kClip; ++k) ASSERT_EQ(added[k], 0.0f);
-    const double snr = 10 * std::log10(MeanSquare(added, e.begin, e.end) / MeanSquare(clean, 0, kClip));
-    EXPECT_NEAR(snr, e.snr_db, 0.05) << "clip " << i << " (" << ForegroundKindName(e.kind) << ")";
+    const std::vector<ForegroundEvent> events = fg.AddTo(i, mixed);
+    ASSERT_GE(events.size(), 1u);
+    ASSERT_LE(events.size(), 3u);
+    ++counts[events.size()];
+    std::vector<char> covered(kClip, 0);
+    for (const auto& e : events)
+      for (int64_t k = e.begin; k < e.end; ++k) ++covered[k];
+    for (int64_t k = 0; k < kClip; ++k)
+      if (!covered[k]) ASSERT_EQ(mixed[k], clean[k]) << "clip " << i << ": sound outside every span at " << k;
+    for (const auto& e : events) {
+      bool alone = true;
+      for (int64_t k = e.begin; k < e.end && alone; ++k) alone = covered[k] == 1;
+      if (!alone) continue;
+      std::vector<float> added(kClip);
+      for (int64_t k = 0; k < kClip; ++k) added[k] = mixed[k] - clean[k];
+      const double snr = 10 * std::log10(MeanSquare(added, e.begin, e.end) / MeanSquare(clean, 0, kClip));
+      EXPECT_NEAR(snr, e.snr_db, 0.05) << "clip " << i;
+      ++measured;
+    }
   }
-  EXPECT_EQ(kinds.size(), 3u) << "harmonic tones, noise bursts and chirps all drawn in 60 clips";
+  // Uniform on 1..3 in 300 clips: 100 each, sd 8.2; 4 sd.
+  for (int c = 1; c <= 3; ++c) EXPECT_NEAR(counts[c], n / 3.0, 33) << c << " sounds";
+  EXPECT_GT(measured, 200) << "sounds measured on a span of their own";
+}
+
+// Mean squared first difference over mean square: the spectrum's mean of 2 - 2 cos(w), a
+// measure of how much of a sound lies at high frequencies.
+double HighFrequencyShare(const std::vector<float>& x, int64_t begin, int64_t end) {
+  double d = 0, p = 0;
+  for (int64_t i = begin + 1; i < end; ++i) {
+    d += (static_cast<double>(x[i]) - x[i - 1]) * (static_cast<double>(x[i]) - x[i - 1]);
+    p += static_cast<double>(x[i]) * x[i];
+  }
+  return d / p;
+}
+
+TEST(ForegroundTest, FormantShapedTonesAreTheAskedShareAndDarker) {
+  ForegroundOptions o;
+  o.probability = 1.0;
+  o.formant_probability = 0.5;
+  const SyntheticForeground fg(o, kRate, 21);
+  ForegroundOptions plain_options = o;
+  plain_options.formant_probability = 0.0;
+  const SyntheticForeground plain(plain_options, kRate, 21);
+  int harmonic = 0, shaped = 0;
+  double shaped_share = 0, plain_share = 0;
+  int plain_count = 0;
+  std::vector<float> wave;
+  for (uint64_t i = 0; i < 1200; ++i) {
+    const auto events = fg.Draw(i, kClip, wave);
+    ASSERT_EQ(events.size(), 1u);
+    if (events[0].kind != ForegroundEvent::Kind::kHarmonic) continue;
+    ++harmonic;
+    if (events[0].formants) {
+      ++shaped;
+      shaped_share += HighFrequencyShare(wave, events[0].begin, events[0].end);
+    }
+    const auto same = plain.Draw(i, kClip, wave);
+    ASSERT_EQ(same[0].kind, ForegroundEvent::Kind::kHarmonic) << "the kind is drawn before the shaping";
+    EXPECT_FALSE(same[0].formants);
+    plain_share += HighFrequencyShare(wave, same[0].begin, same[0].end);
+    ++plain_count;
+  }
+  // About 400 harmonic tones, half of them shaped: sd 10; 4 sd.
+  EXPECT_GT(harmonic, 300);
+  EXPECT_NEAR(shaped, 0.5 * harmonic, 40);
+  // Three resonances below 3.8 kHz roll the spectrum off above them.
+  EXPECT_LT(shaped_share / shaped, 0.7 * plain_share / plain_count);
 }
 
 TEST(ForegroundTest, TheAskedShareOfClipsGetsOneAndNoneWhenOff) {
@@ -64,7 +151,7 @@ TEST(ForegroundTest, TheAskedShareOfClipsGetsOneAndNoneWhenOff) {
   int with = 0;
   const int n = 2000;
   std::vector<float> wave;
-  for (uint64_t i = 0; i < n; ++i) with += fg.Draw(i, kClip, wave).kind != ForegroundEvent::Kind::kNone;
+  for (uint64_t i = 0; i < n; ++i) with += !fg.Draw(i, kClip, wave).empty();
   // Binomial(2000, 0.3): sd 0.010; 4 sd.
   EXPECT_NEAR(with / static_cast<double>(n), 0.3, 0.04);
   o.probability = 0.0;
@@ -72,7 +159,7 @@ TEST(ForegroundTest, TheAskedShareOfClipsGetsOneAndNoneWhenOff) {
   const auto clean = Noise(5, 0.02);
   for (uint64_t i = 0; i < 50; ++i) {
     auto x = clean;
-    EXPECT_EQ(off.AddTo(i, x).kind, ForegroundEvent::Kind::kNone);
+    EXPECT_TRUE(off.AddTo(i, x).empty());
     ASSERT_EQ(x, clean);
   }
 }
@@ -100,7 +187,7 @@ TEST(ForegroundTest, ASilentClipGetsNothing) {
   o.probability = 1.0;
   const SyntheticForeground fg(o, kRate, 0);
   std::vector<float> silence(kClip, 0.0f);
-  EXPECT_EQ(fg.AddTo(0, silence).kind, ForegroundEvent::Kind::kNone);
+  EXPECT_TRUE(fg.AddTo(0, silence).empty());
   for (float v : silence) ASSERT_EQ(v, 0.0f);
 }
 
@@ -126,6 +213,12 @@ TEST(ForegroundTest, ImpossibleOptionsNameTheField) {
   o = {};
   o.min_seconds = 0;
   EXPECT_NE(message(o).find("train.foreground.min_seconds"), std::string::npos) << message(o);
+  o = {};
+  o.max_events = 0;
+  EXPECT_NE(message(o).find("train.foreground.max_events"), std::string::npos) << message(o);
+  o = {};
+  o.formant_probability = -0.1;
+  EXPECT_NE(message(o).find("train.foreground.formant_probability"), std::string::npos) << message(o);
   EXPECT_NO_THROW(ForegroundOptions{}.Validate(kRate));
 }
 

@@ -1,6 +1,7 @@
 // Tests for datasets/mixer (and the audio pool under it) on the dev corpus, or the
 // synthetic one where the dev recordings are absent (test::AnyCorpus): deterministic per
-// sample index, sources at their calibrated levels.
+// sample index, sources at their calibrated levels, background switches in the asked share of
+// clips at uniform points.
 #include "datasets/mixer.h"
 
 #include <gtest/gtest.h>
@@ -8,6 +9,7 @@
 #include <cmath>
 
 #include "audio/level.h"
+#include "core/error.h"
 #include "datasets/data_config.h"
 #include "tests/test_util.h"
 
@@ -75,6 +77,34 @@ TEST_F(MixerTest, JitterSpreadsMixLevelsWithinBounds) {
   EXPECT_GT(lo, 60.0);
   EXPECT_LT(hi, 85.0);
   EXPECT_GT(hi - lo, 3.0) << "jitter and segment choice vary the level";
+}
+
+TEST_F(MixerTest, SwitchesInTheAskedShareOfClipsAtUniformPoints) {
+  constexpr int64_t kClip = 15360;
+  MixerOptions plain_options;
+  plain_options.seed = 3;
+  MixerOptions switching_options = plain_options;
+  switching_options.switch_probability = 0.5;
+  const TrainingMixer plain(*uav_, *amb_, scenario_, 120.0, plain_options, kClip);
+  const TrainingMixer switching(*uav_, *amb_, scenario_, 120.0, switching_options, kClip);
+  const int n = 400;
+  int switched = 0;
+  double first_change = 0;
+  for (uint64_t i = 0; i < n; ++i) {
+    const auto a = plain.Sample(i), b = switching.Sample(i);
+    ASSERT_EQ(a.size(), b.size());
+    int64_t k = 0;
+    while (k < kClip && a[k] == b[k]) ++k;
+    if (k == kClip) continue;  // not switched: the clip is the plain one, sample for sample
+    ++switched;
+    first_change += static_cast<double>(k) / kClip;
+  }
+  // Binomial(400, 0.5): sd 10; 4 sd.
+  EXPECT_NEAR(switched, n / 2.0, 40);
+  // The switch starts (crossfade included) at a uniform point: mean 1/2, sd of the mean 0.02.
+  EXPECT_NEAR(first_change / switched, 0.5, 0.08);
+  switching_options.switch_probability = 1.5;
+  EXPECT_THROW(TrainingMixer(*uav_, *amb_, scenario_, 120.0, switching_options, kClip), ConfigError);
 }
 
 }  // namespace
