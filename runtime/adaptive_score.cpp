@@ -123,6 +123,7 @@ double AdaptiveScore::Adapt(double raw) {
 double AdaptiveScore::Accept(double raw) {
   ++seen_;
   const double adapted = Adapt(raw);
+  last_window_score_ = adapted;
   if (!options_.confirms()) return adapted;
   confirm_.push_back(adapted);
   if (static_cast<int>(confirm_.size()) > options_.confirm_n) confirm_.pop_front();

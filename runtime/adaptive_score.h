@@ -9,6 +9,7 @@
 
 #include <cstdint>
 #include <deque>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -87,11 +88,15 @@ class AdaptiveScore {
   // history does not divide by zero; then the k-th largest of the last n of these.
   // -infinity (never above a threshold) until warmup_windows() raw scores have been seen.
   double Accept(double raw);
+  // The last accepted window's own score, before the k of n (the mode's score; -infinity
+  // before the first window). With 1 of 1, what Accept returned.
+  double last_window_score() const { return last_window_score_; }
   bool armed() const { return seen_ >= options_.warmup_windows(); }
   void Reset() {
     recent_.clear();
     confirm_.clear();
     seen_ = 0;
+    last_window_score_ = -std::numeric_limits<double>::infinity();
   }
   const AdaptiveScoreOptions& options() const { return options_; }
 
@@ -102,6 +107,7 @@ class AdaptiveScore {
   std::deque<double> recent_;   // the last history + guard raw scores, oldest first
   std::deque<double> confirm_;  // the last n adapted scores
   int64_t seen_ = 0;
+  double last_window_score_ = -std::numeric_limits<double>::infinity();
   std::vector<double> work_;
 };
 

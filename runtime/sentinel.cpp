@@ -70,7 +70,13 @@ std::vector<SentinelTrigger> Sentinel::Decode(std::vector<SentinelWindow>* score
     recent_.push_back(w.score > threshold_);
     if (static_cast<int>(recent_.size()) > options_.confirm_n) recent_.erase(recent_.begin());
     const int above = static_cast<int>(std::count(recent_.begin(), recent_.end(), true));
-    if (recent_.back() && above >= options_.confirm_k && w.end_s - last_trigger_s_ >= options_.refractory_seconds) {
+    // A calibrated k of n (the model's adaptive confirm) stays above D_th for up to n - k
+    // windows after a call ends; a trigger there, once the refractory time has passed, would
+    // point the Responder at the silence after the call. So the newest window's own score must
+    // be above D_th too, which every first crossing of the k of n satisfies.
+    const bool newest_above = adaptive_.last_window_score() > threshold_;
+    if (recent_.back() && newest_above && above >= options_.confirm_k &&
+        w.end_s - last_trigger_s_ >= options_.refractory_seconds) {
       triggers.push_back({w.end_s, w.d_re, threshold_, w.score, w.start_s, w.end_s, w.index,
                           std::vector<float>(clip.data_ptr<float>(), clip.data_ptr<float>() + clip.numel())});
       last_trigger_s_ = w.end_s;

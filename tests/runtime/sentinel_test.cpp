@@ -1,7 +1,8 @@
 // Tests for runtime/sentinel with a tiny exported model: streaming equals offline for
 // random-size chunks (at the model rate and through the resampler), window scores equal the
 // model's score of each clip, triggers obey the threshold, refractory period and k-of-n
-// confirmation, memory stays flat, Reset starts over; a model calibrated on the adaptive
+// confirmation, memory stays flat, Reset starts over; a model calibrated on 2 of 3 triggers only
+// where the newest window is above D_th; a model calibrated on the adaptive
 // score triggers on it.
 #include "runtime/sentinel.h"
 
@@ -41,7 +42,14 @@ class SentinelTest : public ::testing::Test {
                    " --set calibrate.confirm=[1/1]"
                    " --out " + (dir_->path() / "cfar" / "calib.json").string(),
           skyear + "export --checkpoint " + run + " --calibration " + (dir_->path() / "cfar" / "calib.json").string() +
-                   " --out " + (dir_->path() / "m_cfar.pt").string()}) {
+                   " --out " + (dir_->path() / "m_cfar.pt").string(),
+          // And with a threshold on 2 of 3 (the second largest of the last three D_re).
+          skyear + "calibrate --checkpoint " + run + " --config " + cfg + " --manifest " + corpus +
+                   " --set calibrate.victims_per_height=2 --set calibrate.victim_free=4 --set calibrate.adaptive_modes=[none]"
+                   " --set calibrate.confirm=[2/3]"
+                   " --out " + (dir_->path() / "two_of_three" / "calib.json").string(),
+          skyear + "export --checkpoint " + run + " --calibration " + (dir_->path() / "two_of_three" / "calib.json").string() +
+                   " --out " + (dir_->path() / "m_2of3.pt").string()}) {
       const auto r = test::RunCommand(cmd);
       ASSERT_EQ(r.exit_code, 0) << cmd << "\n" << r.output;
     }
@@ -180,6 +188,42 @@ TEST_F(SentinelTest, AnAdaptiveModelComparesItsThresholdWithTheCfarScore) {
     EXPECT_GE(tr.window, warmup);
     EXPECT_DOUBLE_EQ(tr.score, score[tr.window]);
   }
+}
+
+// A model calibrated on 2 of 3: the window score is the second largest of the last three D_re,
+// which stays above D_th for a window after a call ends. A trigger also needs the newest
+// window's own D_re above D_th, so none fires on the window after a call (with no refractory
+// time, every other crossing of the score still triggers).
+TEST_F(SentinelTest, ATwoOfThreeModelTriggersOnlyWhereTheNewestWindowIsAbove) {
+  ExportedModel model = ExportedModel::Load(dir_->path() / "m_2of3.pt");
+  ASSERT_EQ(model.metadata().adaptive.confirm_k, 2);
+  ASSERT_EQ(model.metadata().adaptive.confirm_n, 3);
+  const auto x = Audio(16000, 30.0, 9);
+  Sentinel probe(model, SentinelOptions{});
+  const auto windows = Windows(probe, 16000, x, 0);
+  std::vector<double> d_re, score;
+  for (const auto& w : windows) d_re.push_back(w.d_re), score.push_back(w.score);
+  EXPECT_EQ(score, AdaptScores({}, d_re, model.metadata().adaptive));
+  std::vector<double> sorted(d_re.begin() + 2, d_re.end());
+  std::sort(sorted.begin(), sorted.end());
+  SentinelOptions o;
+  o.threshold = sorted[sorted.size() / 2];
+  o.refractory_seconds = 0;
+  Sentinel s(model, o);
+  s.AcceptWaveform(16000, x.data(), static_cast<int64_t>(x.size()));
+  const auto triggers = s.Decode();
+  std::vector<int64_t> fired;
+  for (const auto& t : triggers) fired.push_back(t.window);
+  std::vector<int64_t> expected;
+  int score_only = 0;  // windows whose 2-of-3 score is above D_th but whose own D_re is not
+  for (size_t w = 0; w < score.size(); ++w) {
+    if (!(score[w] > o.threshold)) continue;
+    if (d_re[w] > o.threshold) expected.push_back(static_cast<int64_t>(w));
+    else ++score_only;
+  }
+  EXPECT_EQ(fired, expected);
+  EXPECT_GE(score_only, 1) << "the audio must hold a window where the two rules differ";
+  for (const auto& t : triggers) EXPECT_GT(t.score, o.threshold);
 }
 
 // `skyear detect` on a 1-sample WAV said exit 0 with zero windows.
