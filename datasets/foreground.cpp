@@ -121,7 +121,6 @@ void Formants(Rng& rng, int sr, std::vector<double>& x) {
   }
 }
 
-
 }  // namespace
 
 void ForegroundOptions::Validate(int sample_rate, const std::string& where) const {
