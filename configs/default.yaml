@@ -99,8 +99,8 @@ calibrate:
     history_windows: 16      # windows (8 s) before the guard whose median and MAD the score is measured against
     guard_windows: 2         # most recent windows left out: they overlap the current clip
   confirm: [1/1, 2/3]        # k-of-n candidates ("k/n"), each x adaptive mode: the k-th largest of the last n window scores.
-                             # 2/3 lets one window at a change of background recording pass; the MAE's calibration chose
-                             # it (balanced accuracy 0.81 -> 0.865, seeds 0 / 1; docs/results: "What sets the MAE's threshold")
+                             # 2/3 ignores a single window lifted by a change of background recording; the MAE's calibration
+                             # chose it (balanced accuracy 0.81 -> 0.865, seeds 0 / 1; docs/results: "What sets the MAE's threshold")
   seed: 0
   batch_size: 8              # windows per MAE call: 8 keeps the passes' activations under glibc's mmap threshold
   precision: auto            # score passes: auto (bf16 where the CPU has bf16 matrix products, else fp32) | fp32 | bf16;
