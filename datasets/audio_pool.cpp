@@ -9,6 +9,7 @@
 #include <filesystem>
 
 #include "audio/audio_file.h"
+#include "audio/crossfade.h"
 #include "audio/level.h"
 #include "audio/resample.h"
 #include "core/error.h"
@@ -169,16 +170,11 @@ std::vector<float> AudioPool::DrawSegment(Rng& rng, int64_t length, double targe
     const int64_t begin = pos - fade;
     const int64_t take = std::min<int64_t>(avail, length - begin);
     if (pieces) pieces->push_back({rec, offset, begin, take, fade, gain});
-    for (int64_t i = 0; i < take; ++i) {
-      const float v = gain * r.samples[offset + i];
-      if (i < fade) {
-        // Equal-power crossfade: the two pieces are uncorrelated noise.
-        const double a = (i + 0.5) / fade;
-        out[begin + i] = static_cast<float>(out[begin + i] * std::cos(a * M_PI / 2) + v * std::sin(a * M_PI / 2));
-      } else {
-        out[begin + i] = v;
-      }
-    }
+    // The first `fade` samples (fewer than `take`: avail > 2 fade) fade over the previous piece's tail.
+    std::vector<float> incoming(static_cast<size_t>(fade));
+    for (int64_t i = 0; i < fade; ++i) incoming[i] = gain * r.samples[offset + i];
+    EqualPowerCrossfade(out.data() + begin, incoming.data(), fade);
+    for (int64_t i = fade; i < take; ++i) out[begin + i] = gain * r.samples[offset + i];
     pos = begin + take;
     if (pos < length) {
       rec = DrawRecording(rng, recordings_.size() > 1 ? static_cast<int64_t>(rec) : -1);

@@ -2,8 +2,8 @@
 #include "datasets/mixer.h"
 
 #include <algorithm>
-#include <cmath>
 
+#include "audio/crossfade.h"
 #include "core/error.h"
 #include "core/options.h"
 #include "core/rng.h"
@@ -44,12 +44,8 @@ std::vector<float> TrainingMixer::Sample(uint64_t index) const {
     const int64_t cut = fade + static_cast<int64_t>(rng.Below(static_cast<uint64_t>(n - 2 * fade)));
     const double next_db = scenario_.levels.uav_db_spl + rng.Uniform(-j, j);
     const std::vector<float> next = uav_.DrawSegment(rng, n - cut + fade, next_db, full_scale_db_spl_);
-    // Equal-power crossfade over the `fade` samples before the cut: uncorrelated noises.
-    for (int64_t i = 0; i < fade; ++i) {
-      const double a = (i + 0.5) / fade;
-      const auto k = static_cast<size_t>(cut - fade + i);
-      mix[k] = static_cast<float>(mix[k] * std::cos(a * M_PI / 2) + next[static_cast<size_t>(i)] * std::sin(a * M_PI / 2));
-    }
+    // Over the `fade` samples before the cut.
+    EqualPowerCrossfade(mix.data() + (cut - fade), next.data(), fade);
     for (int64_t i = cut; i < n; ++i) mix[static_cast<size_t>(i)] = next[static_cast<size_t>(i - cut + fade)];
   }
   for (size_t i = 0; i < mix.size(); ++i) mix[i] += amb[i];
