@@ -202,7 +202,10 @@ TEST_F(ExporterTest, Bf16ScoresAgreeWithFp32OnRealClipsAndACpuWithoutBf16ScoresI
                                   " --input " + wav);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("scores in fp32: the model was calibrated in bf16"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("hidden by SKYEAR_CPU_BF16=0"), std::string::npos) << r.output;
+  // On a CPU that has none to hide the summary says so instead.
+  EXPECT_NE(r.output.find(DetectCpuFeatures().HasBf16Matmul() ? "hidden by SKYEAR_CPU_BF16=0" : "CPU bf16: none"),
+            std::string::npos)
+      << r.output;
   std::istringstream lines(r.output);
   std::string line;
   double printed = NAN;
