@@ -123,6 +123,7 @@ void RunSearch(const RunArgs& a, const GlobalOptions& g) {
                       {"model", a.model},
                       {"scenario", model.metadata().scenario},
                       {"d_th", pipeline.threshold()},
+                      {"sentinel_hop_s", pipeline.sentinel_hop_seconds()},
                       {"config", a.config.empty() ? "built-in defaults" : a.config},
                       {"options", OptionsToString(options)},
                       {"audio_seconds", duration},
@@ -153,7 +154,7 @@ void RunSearch(const RunArgs& a, const GlobalOptions& g) {
   std::printf("run: CPU seconds per flight second (1 thread): Sentinel only %.4f; with the Responder (observations and "
               "background noise estimate) and the localiser "
               "%.4f; an always-on full-array Responder (every %.2f s hop, %d observations) %.4f\n",
-              sentinel_per_s, gated_per_s, options.sentinel.hop_seconds, c.always_on_observations, always_on_per_s);
+              sentinel_per_s, gated_per_s, pipeline.sentinel_hop_seconds(), c.always_on_observations, always_on_per_s);
 }
 
 struct LocalizeArgs {

@@ -31,7 +31,7 @@ std::vector<float> Channel(const AudioBuffer& audio, int channel, const std::str
 struct DetectArgs {
   std::string model, input, plot;
   int channel = 0;
-  double hop = 0.5, refractory = 2.0, chunk = 0.1;
+  double hop = 0, refractory = 2.0, chunk = 0.1;
   int confirm_k = 1, confirm_n = 1;
 };
 
@@ -43,7 +43,9 @@ void RegisterRuntimeCommands(CLI::App& app, GlobalOptions& global) {
   det->add_option("--model", d.model, "exported model (skyear export)")->required();
   det->add_option("--input", d.input, "audio file (any rate; resampled to the model's)")->required();
   det->add_option("--channel", d.channel, "channel to listen to (the array's mic 0 by default)")->capture_default_str();
-  det->add_option("--hop", d.hop, "seconds between clips")->capture_default_str()->check(NumberIn(0.001, 3600, false, "s"));
+  det->add_option("--hop", d.hop, "seconds between clips (0: the hop the model was calibrated at)")
+      ->capture_default_str()
+      ->check(NumberIn(0, 3600, false, "s"));
   det->add_option("--refractory", d.refractory, "seconds without a new trigger after one")->capture_default_str();
   det->add_option("--confirm-k", d.confirm_k, "trigger when k of the last n windows exceed D_th")->capture_default_str();
   det->add_option("--confirm-n", d.confirm_n, "n of k-of-n confirmation")->capture_default_str();
@@ -110,7 +112,7 @@ void RegisterRuntimeCommands(CLI::App& app, GlobalOptions& global) {
                         {"scenario", model.metadata().scenario},
                         {"d_th", sentinel.threshold()},
                         {"adaptive", sentinel.adaptive().Describe()},
-                        {"hop_s", d.hop},
+                        {"hop_s", sentinel.hop_seconds()},
                         {"refractory_s", d.refractory},
                         {"confirm", std::to_string(d.confirm_k) + "-of-" + std::to_string(d.confirm_n)},
                         {"audio_seconds", seconds},

@@ -14,7 +14,7 @@ Every row scores one clip on one thread, frontend included, in its own process:
   eager         Python: the eager PyTorch MAE of bench/train_peer.py with the archive's sizes over
                 the same number of score passes (complementary: ceil(N / masked); fixed: 1), fp32.
 Runs alternate; medians are reported with each row's ratio to Sky-Ear's default, and CPU
-seconds per audio second at the model's hop (0.5 s unless --hop). --eval NAME=DIR adds the
+seconds per audio second at the model's calibration hop (0.5 s by default; --hop). --eval NAME=DIR adds the
 window AUC per SNR of `skyear evaluate --snr-db` runs (DIR/summary.json) so the speed-up is
 read beside the accuracy of the same numerics.
 
@@ -165,7 +165,9 @@ def main():
     a.add_argument("--bench", default=os.path.join(here, "..", "build", "bin", "sentinel_bench"))
     a.add_argument("--preset", default=os.path.join(here, "..", "configs", "model", "small.yaml"))
     a.add_argument("--repeats", type=int, default=3)
-    a.add_argument("--hop", type=float, default=0.5, help="seconds between clips, for CPU s per audio s")
+    a.add_argument("--hop", type=float, default=0.0,
+                   help="seconds between clips, for CPU s per audio s (0: the model's calibration_hop_seconds, "
+                        "0.5 for older exports), as the Sentinel does")
     a.add_argument("--eval", action="append", default=[], help="NAME=DIR of a `skyear evaluate --snr-db` run")
     a.add_argument("--peer-only", choices=["eager", "archive-fp32", "archive-bf16"], help=argparse.SUPPRESS)
     args = a.parse_args()
@@ -173,6 +175,8 @@ def main():
     files = {"skyear_meta.json": ""}
     torch.jit.load(args.model, _extra_files=files)
     meta = json.loads(files["skyear_meta.json"])
+    if args.hop <= 0:
+        args.hop = meta.get("calibration_hop_seconds", 0.5)
     preset = read_preset(args.preset)
     if args.peer_only:
         if args.peer_only == "eager":

@@ -131,7 +131,7 @@ evaluate:
 # Read by `skyear run` (docs/localization.md): the onboard chain on a multi-channel recording.
 search:
   sentinel:
-    hop_seconds: 0.5           # as calibration's hop
+    hop_seconds: 0             # 0: the hop the model was calibrated at (its metadata), so D_th's rate holds
     refractory_seconds: 2
     confirm_k: 1
     confirm_n: 1

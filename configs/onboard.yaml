@@ -2,7 +2,7 @@
 # The same keys as the search: section of configs/default.yaml (a test keeps the two equal);
 # every key is optional. Override with --set responder.weighting=phat.
 sentinel:
-  hop_seconds: 0.5           # as calibration's hop
+  hop_seconds: 0             # 0: the hop the model was calibrated at (its metadata), so D_th's rate holds
   refractory_seconds: 2
   confirm_k: 1
   confirm_n: 1

@@ -112,6 +112,7 @@ ExportResult ExportModel(const ExportRequest& request) {
   meta["score_numerics"] = ToString(calib.precision);  // D_th was set on scores of this precision
   // The Sentinel compares D_th with this adaptive score of D_re, as calibration did.
   meta["adaptive"] = AdaptiveToJson(calib.adaptive);
+  meta["calibration_hop_seconds"] = calib.hop_seconds;  // the Sentinel's default hop: D_th's rate holds at it
   meta["config_hash"] = info.state.config_hash;
   meta["norm_mean"] = info.state.norm_mean;
   meta["norm_std"] = info.state.norm_std;

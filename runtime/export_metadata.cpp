@@ -60,6 +60,12 @@ ExportMetadata ParseExportMetadata(const std::string& text, const std::string& s
     // Exports before the key scored in fp32.
     key = "score_numerics", m.score_numerics = j.value(key, std::string("fp32"));
     if (m.score_numerics != "fp32" && m.score_numerics != "bf16") fail("fp32 or bf16", "'" + m.score_numerics + "'");
+    key = "calibration_hop_seconds";
+    if (j.contains(key)) {
+      m.calibration_hop_seconds = finite(j.at(key));
+      if (!(m.calibration_hop_seconds > 0 && m.calibration_hop_seconds <= 3600))
+        fail("seconds in (0, 3600]", std::to_string(m.calibration_hop_seconds));
+    }
     key = "norm_mean", m.norm_mean = finite(j.at(key));
     key = "norm_std", m.norm_std = finite(j.at(key));
     if (!(m.norm_std > 0)) fail("a standard deviation > 0", std::to_string(m.norm_std));

@@ -24,6 +24,9 @@ struct ExportMetadata {
   int64_t clip_samples = 0;  // n_frames x hop_length
   AdaptiveScoreOptions adaptive;  // what D_th applies to (mode none when the key is absent: older exports)
   std::string score_numerics = "fp32";  // the precision calibration scored in: fp32 | bf16 (fp32 when absent: older exports)
+  // The hop calibration slid its clips by: D_th's false-alarm rate and a calibrated k of n hold
+  // at this hop (0 when absent: older exports, whose calibration default was 0.5 s).
+  double calibration_hop_seconds = 0;
   FrontendOptions frontend;
   std::string json;  // the whole metadata text
 };

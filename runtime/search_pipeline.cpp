@@ -398,7 +398,7 @@ Observation RayLocalization::Add(Observation o, double t, const std::string& fro
 void SearchPipeline::AlwaysOnResponder() {
   // One observation per Sentinel hop, ending at the newest sample, as a system without the
   // Sentinel would have to run; the rays are thrown away.
-  const int64_t hop = std::llround(options_.sentinel.hop_seconds * array_.sample_rate);
+  const int64_t hop = std::llround(sentinel_.hop_seconds() * array_.sample_rate);
   if (next_always_on_end_ == 0) next_always_on_end_ = always_on_->history_samples();
   while (ring_.end_sample() >= next_always_on_end_) {
     const int64_t trigger_sample = next_always_on_end_ - always_on_->WindowEnd(0);

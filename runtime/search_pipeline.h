@@ -163,6 +163,7 @@ class SearchPipeline {
   int no_pose_windows() const { return no_pose_windows_; }
   double seconds_accepted() const { return static_cast<double>(ring_.end_sample()) / array_.sample_rate; }
   double threshold() const { return sentinel_.threshold(); }
+  double sentinel_hop_seconds() const { return sentinel_.hop_seconds(); }  // resolved (0 in the options: calibration's)
   // How far before a trigger its retroactive observations reach (seconds of window end).
   double retro_seconds() const { return retro_s_; }
   const std::vector<Observation>& observations() const { return observations_; }

@@ -6,11 +6,15 @@
 
 #include "core/error.h"
 #include "core/options.h"
+#include <spdlog/spdlog.h>
 
 namespace skyear {
 
 void SentinelOptions::Validate() const {
-  RequirePositive(hop_seconds, "sentinel.hop_seconds (--hop)");
+  // Below a millisecond a stream would be scored at nearly every sample: a hang, not a choice.
+  if (!(hop_seconds == 0 || (hop_seconds >= 0.001 && hop_seconds <= 3600)))
+    throw ConfigError("sentinel.hop_seconds (--hop): expected 0 (the model's calibration hop) or seconds in [0.001, 3600], "
+                      "got " + std::to_string(hop_seconds));
   if (!(refractory_seconds >= 0)) throw ConfigError("sentinel.refractory_seconds: expected >= 0");
   if (confirm_n < 1 || confirm_k < 1 || confirm_k > confirm_n)
     throw ConfigError("sentinel.confirm_k/confirm_n: expected 1 <= k <= n, got k " + std::to_string(confirm_k) + ", n " +
@@ -24,7 +28,14 @@ Sentinel::Sentinel(ExportedModel& model, const SentinelOptions& options)
   threshold_ = options_.threshold > 0 ? options_.threshold : model.metadata().threshold;
   model_rate_ = model.metadata().frontend.stft.sample_rate;
   clip_ = model.metadata().frontend.ClipSamples();
-  hop_ = std::max<int64_t>(1, std::llround(options_.hop_seconds * model_rate_));
+  const double calibrated = model.metadata().calibration_hop_seconds > 0 ? model.metadata().calibration_hop_seconds : 0.5;
+  hop_seconds_ = options_.hop_seconds > 0 ? options_.hop_seconds : calibrated;
+  hop_ = std::max<int64_t>(1, std::llround(hop_seconds_ * model_rate_));
+  if (hop_ != std::max<int64_t>(1, std::llround(calibrated * model_rate_)))
+    spdlog::warn("Sentinel: clips every {} s, but the model was calibrated at a hop of {} s{}: its false-alarm rate at D_th "
+                 "{} (and a calibrated k of n) is not the calibrated one at this hop",
+                 hop_seconds_, calibrated, model.metadata().calibration_hop_seconds > 0 ? "" : " (assumed: older export)",
+                 threshold_);
 }
 
 void Sentinel::AcceptWaveform(int sample_rate, const float* samples, int64_t n) {

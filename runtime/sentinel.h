@@ -1,5 +1,5 @@
 // The Sentinel: the always-on single-channel detector. Mono audio at any rate is resampled
-// to the model rate, cut into 0.96 s clips every `hop_seconds`, turned into log-Mel exactly
+// to the model rate, cut into 0.96 s clips every `hop_seconds` (calibration's unless set), turned into log-Mel exactly
 // as calibration did, and scored by the exported MAE; the window's score is D_re or, when
 // calibration chose a background-adaptive score (the model's metadata says), D_re against
 // the median and spread of the windows before it (the Sentinel is then not armed for the
@@ -23,7 +23,10 @@
 namespace skyear {
 
 struct SentinelOptions {
-  double hop_seconds = 0.5;          // as calibration's hop, so scores are what it saw
+  // 0: the hop the model was calibrated at (its metadata; 0.5 s for exports that predate the
+  // key), so that D_th's false-alarm rate and a calibrated k of n hold. Another hop is allowed
+  // and logged as a warning: more windows per second give more chances to cross D_th.
+  double hop_seconds = 0;
   double refractory_seconds = 2.0;   // no new trigger within this time of the last one
   int confirm_k = 1;                 // trigger when k of the last n windows exceed D_th
   int confirm_n = 1;
@@ -79,6 +82,7 @@ class Sentinel {
   double threshold() const { return threshold_; }
   const AdaptiveScoreOptions& adaptive() const { return adaptive_.options(); }
   int64_t hop_samples() const { return hop_; }
+  double hop_seconds() const { return hop_seconds_; }  // as resolved (options or the model's calibration hop)
   int64_t clip_samples() const { return clip_; }
   // Seconds of model-rate audio accepted so far.
   double seconds_accepted() const;
@@ -93,6 +97,7 @@ class Sentinel {
   AdaptiveScore adaptive_;
   int model_rate_;
   int64_t clip_, hop_;
+  double hop_seconds_ = 0;
   std::unique_ptr<StreamResampler> resampler_;
   std::vector<float> buffer_;  // model-rate samples from absolute index buffer_start_
   int64_t buffer_start_ = 0;

@@ -1,7 +1,7 @@
 // Tests for runtime/export_metadata: metadata as `skyear export` writes it parses; each field
 // a hostile or broken archive could carry (sizes of 0 or 2^40, a sample rate that disagrees with
 // the frontend, the frontend summary removed, wrong types, non-finite numbers) is refused with
-// the key named.
+// the key named; the calibration hop, absent in older exports, is read when present.
 #include "runtime/export_metadata.h"
 
 #include <gtest/gtest.h>
@@ -55,6 +55,10 @@ TEST(ExportMetadataTest, WhatTheExporterWritesParses) {
   json bf16 = ValidMetadata();
   bf16["score_numerics"] = "bf16";
   EXPECT_EQ(ParseExportMetadata(bf16.dump(), "model.pt").score_numerics, "bf16");
+  EXPECT_EQ(m.calibration_hop_seconds, 0.0);  // absent in older exports: unknown
+  json hop = ValidMetadata();
+  hop["calibration_hop_seconds"] = 0.25;
+  EXPECT_EQ(ParseExportMetadata(hop.dump(), "model.pt").calibration_hop_seconds, 0.25);
 }
 
 struct Broken {
@@ -87,6 +91,10 @@ TEST(ExportMetadataTest, EveryHostileFieldIsRefusedByName) {
       {"score_mode unknown", [](json& m) { m["score_mode"] = "all"; }, {"key 'score_mode'"}},
       {"score_numerics unknown", [](json& m) { m["score_numerics"] = "fp16"; }, {"key 'score_numerics'", "fp32 or bf16"}},
       {"score_numerics a number", [](json& m) { m["score_numerics"] = 16; }, {"key 'score_numerics'"}},
+      {"calibration_hop_seconds 0", [](json& m) { m["calibration_hop_seconds"] = 0.0; },
+       {"key 'calibration_hop_seconds'", "(0, 3600]"}},
+      {"calibration_hop_seconds a string", [](json& m) { m["calibration_hop_seconds"] = "half"; },
+       {"key 'calibration_hop_seconds'"}},
       {"scenario empty", [](json& m) { m["scenario"] = ""; }, {"key 'scenario'"}},
       {"format_version a float", [](json& m) { m["format_version"] = 1.5; }, {"key 'format_version'"}},
       {"format_version newer", [](json& m) { m["format_version"] = kExportFormatVersion + 1; }, {"newer than this runtime"}},

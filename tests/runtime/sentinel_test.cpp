@@ -49,7 +49,14 @@ class SentinelTest : public ::testing::Test {
                    " --set calibrate.confirm=[2/3]"
                    " --out " + (dir_->path() / "two_of_three" / "calib.json").string(),
           skyear + "export --checkpoint " + run + " --calibration " + (dir_->path() / "two_of_three" / "calib.json").string() +
-                   " --out " + (dir_->path() / "m_2of3.pt").string()}) {
+                   " --out " + (dir_->path() / "m_2of3.pt").string(),
+          // And calibrated on clips every 0.25 s instead of 0.5 s.
+          skyear + "calibrate --checkpoint " + run + " --config " + cfg + " --manifest " + corpus +
+                   " --set calibrate.victims_per_height=2 --set calibrate.victim_free=4 --set calibrate.adaptive_modes=[none]"
+                   " --set calibrate.confirm=[1/1] --set calibrate.hop_seconds=0.25"
+                   " --out " + (dir_->path() / "hop_quarter" / "calib.json").string(),
+          skyear + "export --checkpoint " + run + " --calibration " + (dir_->path() / "hop_quarter" / "calib.json").string() +
+                   " --out " + (dir_->path() / "m_hop_quarter.pt").string()}) {
       const auto r = test::RunCommand(cmd);
       ASSERT_EQ(r.exit_code, 0) << cmd << "\n" << r.output;
     }
@@ -121,6 +128,26 @@ TEST_F(SentinelTest, WindowScoresAreTheModelsScoresOfEachClip) {
     torch::Tensor clip = torch::empty({1, 64, 96});
     frontend.ComputeClip(x.data() + w * s.hop_samples(), clip.data_ptr<float>());
     EXPECT_NEAR(scores[w], model_->Score(clip)[0].item<double>(), 1e-6) << w;
+  }
+}
+
+TEST_F(SentinelTest, ClipsFollowTheHopTheModelWasCalibratedAtUnlessTheOptionsSayOtherwise) {
+  EXPECT_EQ(model_->metadata().calibration_hop_seconds, 0.5);  // configs/default.yaml's calibrate.hop_seconds
+  EXPECT_EQ(Sentinel(*model_, SentinelOptions{}).hop_samples(), 8000);
+  ExportedModel quarter = ExportedModel::Load(dir_->path() / "m_hop_quarter.pt");
+  EXPECT_EQ(quarter.metadata().calibration_hop_seconds, 0.25);
+  Sentinel s(quarter, SentinelOptions{});
+  EXPECT_EQ(s.hop_seconds(), 0.25);
+  EXPECT_EQ(s.hop_samples(), 4000);
+  const auto x = Audio(16000, 6.0, 5);
+  const auto scores = Scores(s, 16000, x, 7);
+  EXPECT_EQ(static_cast<int64_t>(scores.size()), 1 + (static_cast<int64_t>(x.size()) - s.clip_samples()) / 4000);
+  SentinelOptions half;
+  half.hop_seconds = 0.5;  // allowed, with a warning: D_th's rate was measured at 0.25 s
+  EXPECT_EQ(Sentinel(quarter, half).hop_samples(), 8000);
+  for (double bad : {-1.0, 1e-6}) {
+    half.hop_seconds = bad;
+    EXPECT_THROW(Sentinel(quarter, half), ConfigError) << bad;
   }
 }
 
