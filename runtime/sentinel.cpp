@@ -1,12 +1,13 @@
 // The streaming Sentinel (see sentinel.h).
 #include "runtime/sentinel.h"
 
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
 #include <cmath>
 
 #include "core/error.h"
 #include "core/options.h"
-#include <spdlog/spdlog.h>
 
 namespace skyear {
 
