@@ -1,7 +1,7 @@
 // The Sentinel: the always-on single-channel detector. Mono audio at any rate is resampled
 // to the model rate, cut into 0.96 s clips every `hop_seconds` (calibration's unless set),
-// turned into log-Mel exactly as calibration did, and scored by the exported MAE; the window's score is D_re or, when
-// calibration chose a background-adaptive score (the model's metadata says), D_re against
+// turned into log-Mel exactly as calibration did, and scored by the exported MAE; the
+// window's score is D_re or, when calibration chose a background-adaptive score (the model's metadata says), D_re against
 // the median and spread of the windows before it (the Sentinel is then not armed for the
 // first warm-up windows of a stream), and, when calibration chose k of n, the k-th largest of
 // the last n of these. A trigger fires when the score > D_th and the newest window's own score
