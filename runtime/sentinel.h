@@ -1,14 +1,15 @@
-// The Sentinel: the always-on single-channel detector. Mono audio at any rate is resampled
-// to the model rate, cut into 0.96 s clips every `hop_seconds` (calibration's unless set),
-// turned into log-Mel exactly as calibration did, and scored by the exported MAE; the
-// window's score is D_re or, when calibration chose a background-adaptive score (the model's metadata says), D_re against
-// the median and spread of the windows before it (the Sentinel is then not armed for the
-// first warm-up windows of a stream), and, when calibration chose k of n, the k-th largest of
-// the last n of these. A trigger fires when the score > D_th and the newest window's own score
-// is too, optionally only when k of the last n windows' scores exceed it (the options' k of n),
-// and then not again within the refractory period. Streaming API in the style of sherpa-onnx: AcceptWaveform() any chunk,
-// Decode() while IsReady(), InputFinished() at the end, Reset() for a new stream. The
-// scores do not depend on how the stream was chunked; memory stays flat with its length.
+// The Sentinel: the always-on single-channel detector. Mono audio at any rate is resampled to the
+// model rate, cut into 0.96 s clips every `hop_seconds` (calibration's unless set), turned into
+// log-Mel exactly as calibration did, and scored by the exported MAE; the window's score is D_re
+// or, when calibration chose a background-adaptive score (the model's metadata says), D_re against
+// the median and spread of the windows before it (the Sentinel is then not armed for the first
+// warm-up windows of a stream), and, when calibration chose k of n, the k-th largest of the last n
+// of these. A trigger fires when the score > D_th and the newest window's own score is too,
+// optionally only when k of the last n windows' scores exceed it (the options' k of n), and then
+// not again within the refractory period. Streaming API in the style of sherpa-onnx:
+// AcceptWaveform() any chunk, Decode() while IsReady(), InputFinished() at the end, Reset() for a
+// new stream. The scores do not depend on how the stream was chunked; memory stays flat with its
+// length.
 #pragma once
 
 #include <cstdint>
