@@ -38,18 +38,20 @@ std::string ScriptFloat(double v) {
   return text;
 }
 
-// One pre-norm Transformer block: x + attn(norm1(x)); x + mlp(norm2(x)).
-std::string BlockSource(int dim, int heads) {
+// One pre-norm Transformer block: x + attn(norm1(x)); x + mlp(norm2(x)). With `masked`, the
+// attention logits get an additive bias [B or 1, 1, L, L] (0 where a token may attend, -1e9
+// where not: MaeOptions::attention_time_window).
+std::string BlockSource(int dim, int heads, bool masked) {
   std::ostringstream s = SourceStream();
   const int head_dim = dim / heads;
-  s << "def forward(self, x: Tensor) -> Tensor:\n"
+  s << (masked ? "def forward(self, x: Tensor, bias: Tensor) -> Tensor:\n" : "def forward(self, x: Tensor) -> Tensor:\n")
     << "    B = x.size(0)\n"
     << "    L = x.size(1)\n"
     << "    h = torch.layer_norm(x, [" << dim << "], self.norm1_weight, self.norm1_bias, 1e-06, False)\n"
     << "    qkv = torch.linear(h, self.qkv_weight, self.qkv_bias).reshape(B, L, 3, " << heads << ", " << head_dim
     << ").permute(2, 0, 3, 1, 4)\n"
     << "    attn = torch.softmax(torch.matmul(qkv[0], qkv[1].transpose(-2, -1)) * " << ScriptFloat(1.0 / std::sqrt(head_dim))
-    << ", -1)\n"
+    << (masked ? " + bias" : "") << ", -1)\n"
     << "    h = torch.matmul(attn, qkv[2]).transpose(1, 2).reshape(B, L, " << dim << ")\n"
     << "    x = x + torch.linear(h, self.proj_weight, self.proj_bias)\n"
     << "    h = torch.layer_norm(x, [" << dim << "], self.norm2_weight, self.norm2_bias, 1e-06, False)\n"
@@ -73,7 +75,7 @@ void AddParam(torch::jit::Module& m, const std::string& name, torch::Tensor t) {
   m.register_parameter(name, t.contiguous().set_requires_grad(true), /*is_buffer=*/false);
 }
 
-torch::jit::Module MakeBlock(const std::string& class_name, int dim, int heads, int hidden, Init& init) {
+torch::jit::Module MakeBlock(const std::string& class_name, int dim, int heads, int hidden, bool masked, Init& init) {
   torch::jit::Module b(class_name);
   AddParam(b, "norm1_weight", torch::ones({dim}));
   AddParam(b, "norm1_bias", torch::zeros({dim}));
@@ -87,7 +89,7 @@ torch::jit::Module MakeBlock(const std::string& class_name, int dim, int heads, 
   AddParam(b, "fc1_bias", torch::zeros({hidden}));
   AddParam(b, "fc2_weight", init.Xavier(dim, hidden));
   AddParam(b, "fc2_bias", torch::zeros({dim}));
-  b.define(BlockSource(dim, heads));
+  b.define(BlockSource(dim, heads, masked));
   return b;
 }
 
@@ -108,13 +110,26 @@ std::string MaeSource(const MaeOptions& o, const PatchGrid& g, const MaeSizes& s
   src << "def embed(self, imgs: Tensor) -> Tensor:\n"
       << "    x = self.patchify((imgs - self.norm_mean) / self.norm_std)\n"
       << "    return torch.linear(x, self.patch_embed_weight, self.patch_embed_bias) + self.pos_embed[:, 1:, :]\n\n";
+  // Attention bias of tokens at patch indices `positions` [B, n] plus the cls token in front:
+  // [B, 1, 1 + n, 1 + n], 0 where two patches lie at most attention_time_window time columns
+  // apart (patch n sits in column n % time_patches), else -1e9. The cls token attends only to
+  // itself and no patch to it: through it every patch would see the whole clip after two blocks.
+  if (o.attention_time_window > 0)
+    src << "def time_bias(self, positions: Tensor) -> Tensor:\n"
+        << "    t = torch.remainder(positions, " << g.time_patches << ").float()\n"
+        << "    near = ((t.unsqueeze(2) - t.unsqueeze(1)).abs() <= " << o.attention_time_window << ".0).float()\n"
+        << "    near = torch.constant_pad_nd(near, [1, 0, 1, 0], 0.0)\n"
+        << "    near[:, 0, 0] = 1.0\n"
+        << "    return ((near - 1.0) * 1.0e9).unsqueeze(1)\n\n";
   // Encoder on the visible patches plus the cls token: [B, N, D] -> [B, 1 + L, D].
   src << "def encode(self, x: Tensor, ids_keep: Tensor) -> Tensor:\n"
       << "    B = x.size(0)\n"
       << "    x = torch.gather(x, 1, ids_keep.unsqueeze(-1).expand(B, " << L << ", " << D << "))\n"
       << "    cls = (self.cls_token + self.pos_embed[:, :1, :]).expand(B, 1, " << D << ")\n"
       << "    x = torch.cat([cls, x], 1)\n";
-  for (int i = 0; i < o.depth; ++i) src << "    x = self.enc" << i << ".forward(x)\n";
+  const bool local = o.attention_time_window > 0;
+  if (local) src << "    bias = self.time_bias(ids_keep)\n";
+  for (int i = 0; i < o.depth; ++i) src << "    x = self.enc" << i << (local ? ".forward(x, bias)\n" : ".forward(x)\n");
   src << "    return torch.layer_norm(x, [" << D << "], self.norm_weight, self.norm_bias, 1e-06, False)\n\n";
   // Decoder: [bottleneck,] embed, append mask tokens, unshuffle, add position: [B, 1 + L, D] -> [B, N, P*P].
   src << "def decode(self, latent: Tensor, ids_restore: Tensor) -> Tensor:\n"
@@ -124,7 +139,8 @@ std::string MaeSource(const MaeOptions& o, const PatchGrid& g, const MaeSizes& s
       << "    tokens = torch.cat([x[:, 1:, :], self.mask_token.expand(B, " << N - L << ", " << Dd << ")], 1)\n"
       << "    tokens = torch.gather(tokens, 1, ids_restore.unsqueeze(-1).expand(B, " << N << ", " << Dd << "))\n"
       << "    x = torch.cat([x[:, :1, :], tokens], 1) + self.decoder_pos_embed\n";
-  for (int i = 0; i < o.decoder_depth; ++i) src << "    x = self.dec" << i << ".forward(x)\n";
+  if (local) src << "    bias = self.time_bias(torch.arange(" << N << ").unsqueeze(0))\n";
+  for (int i = 0; i < o.decoder_depth; ++i) src << "    x = self.dec" << i << (local ? ".forward(x, bias)\n" : ".forward(x)\n");
   src << "    x = torch.layer_norm(x, [" << Dd << "], self.decoder_norm_weight, self.decoder_norm_bias, 1e-06, False)\n"
       << "    return torch.linear(x, self.decoder_pred_weight, self.decoder_pred_bias)[:, 1:, :]\n\n";
   // Per-patch MSE against the per-patch-normalised target (x - mean) / sqrt(var + 1e-6)
@@ -354,7 +370,8 @@ Mae::Mae(const MaeOptions& options, const PatchGrid& grid, double norm_mean, dou
   module_.register_buffer("pos_embed", SinCosPositionalEmbedding(D, grid.freq_patches, grid.time_patches));
   for (int i = 0; i < options_.depth; ++i)
     module_.register_module("enc" + std::to_string(i),
-                            MakeBlock("skyear.EncoderBlock" + std::to_string(i), D, options_.num_heads, sizes_.mlp_hidden, init));
+                            MakeBlock("skyear.EncoderBlock" + std::to_string(i), D, options_.num_heads, sizes_.mlp_hidden,
+                                      options_.attention_time_window > 0, init));
   AddParam(module_, "norm_weight", torch::ones({D}));
   AddParam(module_, "norm_bias", torch::zeros({D}));
   // The bottleneck (latent_dim > 0) is a linear map: with decoder_embed it is a rank-latent_dim map.
@@ -370,7 +387,7 @@ Mae::Mae(const MaeOptions& options, const PatchGrid& grid, double norm_mean, dou
   for (int i = 0; i < options_.decoder_depth; ++i)
     module_.register_module("dec" + std::to_string(i),
                             MakeBlock("skyear.DecoderBlock" + std::to_string(i), Dd, options_.decoder_num_heads,
-                                      sizes_.decoder_mlp_hidden, init));
+                                      sizes_.decoder_mlp_hidden, options_.attention_time_window > 0, init));
   AddParam(module_, "decoder_norm_weight", torch::ones({Dd}));
   AddParam(module_, "decoder_norm_bias", torch::zeros({Dd}));
   AddParam(module_, "decoder_pred_weight", init.Xavier(PP, Dd));

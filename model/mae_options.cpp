@@ -16,6 +16,9 @@ void MaeOptions::Validate() const {
   if (latent_dim < 0 || latent_dim > embed_dim)
     throw ConfigError("model.latent_dim: expected 0 (no bottleneck) .. embed_dim " + std::to_string(embed_dim) + ", got " +
                       std::to_string(latent_dim));
+  if (attention_time_window < 0)
+    throw ConfigError("model.attention_time_window: expected 0 (the whole clip) or a number of time columns >= 1, got " +
+                      std::to_string(attention_time_window));
   if (num_heads < 1 || embed_dim % num_heads != 0)
     throw ConfigError("model.num_heads: " + std::to_string(num_heads) + " must divide embed_dim " + std::to_string(embed_dim));
   if (decoder_num_heads < 1 || decoder_embed_dim % decoder_num_heads != 0)

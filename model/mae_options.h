@@ -18,6 +18,12 @@ struct MaeOptions {
   // noise never had (a cry in the visible patches) cannot be passed on to the masked ones, as
   // the dense-AE baseline's 8-number bottleneck cannot pass it.
   int latent_dim = 0;
+  // Temporal reach of attention (0: every patch attends to every patch, the paper's MAE): k > 0
+  // lets a patch attend only to patches at most k time columns away (and to the cls token), in
+  // the encoder and the decoder. A model with the whole clip as context predicts the louder half
+  // of a clip whose background steps up at the quieter half's level (docs/results: "Why a
+  // change lifts the MAE's score"); a shorter reach bounds how far such a step is felt.
+  int attention_time_window = 0;
   int decoder_depth = 2;
   int decoder_num_heads = 4;
   double mlp_ratio = 4.0;
@@ -71,6 +77,7 @@ struct MaeOptions {
     v("num_heads", num_heads);
     v("decoder_embed_dim", decoder_embed_dim);
     v("latent_dim", latent_dim);
+    v("attention_time_window", attention_time_window);
     v("decoder_depth", decoder_depth);
     v("decoder_num_heads", decoder_num_heads);
     v("mlp_ratio", mlp_ratio);

@@ -363,6 +363,35 @@ TEST(MaeTest, ALatentBottleneckProjectsEveryTokenToLatentDimNumbers) {
   test::ExpectThrowNaming<ConfigError>([&] { o.Validate(); }, {"model.latent_dim", "embed_dim 32"});
 }
 
+// model.attention_time_window: with a reach of k columns per block, a patch's reconstruction
+// depends only on the input within k x (blocks) time columns; without it, on the whole clip.
+TEST(MaeTest, AttentionTimeWindowBoundsHowFarAChangeOfTheInputIsFelt) {
+  const torch::Tensor x = Images(2, 3);
+  torch::Tensor changed = x.clone();
+  changed.slice(2, 0, 8) += 12.0;  // time column 0 (frames 0-7) 12 dB louder
+  auto column_change = [&](const MaeOptions& o) {
+    Mae mae(o, kGrid, -30.0, 6.0, 9);
+    torch::NoGradGuard no_grad;
+    const torch::Tensor d = (mae.ErrorMap(changed) - mae.ErrorMap(x)).abs();  // [B, N], n = fi * 12 + ti
+    return std::get<0>(d.reshape({2, kGrid.freq_patches, kGrid.time_patches}).amax(0).max(0));  // [time columns]
+  };
+  MaeOptions local = Tiny(0.0);
+  local.attention_time_window = 1;  // one encoder and one decoder block: a reach of 2 columns
+  const torch::Tensor near = column_change(local);
+  for (int t = 0; t < 3; ++t) EXPECT_GT(near[t].item<double>(), 1e-3) << "column " << t;
+  for (int t = 3; t < kGrid.time_patches; ++t) EXPECT_LE(near[t].item<double>(), 1e-5) << "column " << t;
+  const torch::Tensor whole = column_change(Tiny(0.0));
+  EXPECT_GT(whole[kGrid.time_patches - 1].item<double>(), 1e-3);  // the paper's MAE: the last column too
+  // Masked training and scoring keep the bound (the kept tokens' own columns set the bias).
+  MaeOptions masked = local;
+  masked.mask_ratio = 0.25;
+  Mae mae(masked, kGrid, -30.0, 6.0, 9);
+  mae.Loss(Images(2), torch::rand({2, 96})).backward();
+  for (const auto& p : mae.module().parameters(true)) ASSERT_TRUE(p.grad().defined());
+  local.attention_time_window = -1;
+  test::ExpectThrowNaming<ConfigError>([&] { local.Validate(); }, "model.attention_time_window");
+}
+
 TEST(MaeTest, InitialisationIsSeededAndSaveLoadRoundTrips) {
   Mae a(Tiny(0.25), kGrid, -30.0, 6.0, 7), b(Tiny(0.25), kGrid, -30.0, 6.0, 7), c(Tiny(0.25), kGrid, -30.0, 6.0, 8);
   const auto x = Images(2);
