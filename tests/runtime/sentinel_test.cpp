@@ -27,6 +27,16 @@ class SentinelTest : public ::testing::Test {
     const std::string skyear = test::SkyearBinary().string() + " --threads 1 --log-level warn ";
     const std::string cfg = (test::SourceDir() / "configs" / "default.yaml").string();
     const std::string corpus = (dir_->path() / "c" / "manifest.csv").string(), run = (dir_->path() / "run").string();
+    // A second calibration of the same weights into dir/<name>/calib.json, and its export.
+    auto calibrate_as = [&](const std::string& name, const std::string& sets) {
+      return skyear + "calibrate --checkpoint " + run + " --config " + cfg + " --manifest " + corpus +
+             " --set calibrate.victims_per_height=2 --set calibrate.victim_free=4 " + sets + " --out " +
+             (dir_->path() / name / "calib.json").string();
+    };
+    auto export_as = [&](const std::string& name, const std::string& model) {
+      return skyear + "export --checkpoint " + run + " --calibration " + (dir_->path() / name / "calib.json").string() +
+             " --out " + (dir_->path() / model).string();
+    };
     for (const std::string& cmd :
          {skyear + "synth-corpus --seconds 24 --out " + (dir_->path() / "c").string(),
           skyear + "train --config " + cfg + " --manifest " + corpus + " --scenario desert --model tiny --epochs 1 --seed 4"
@@ -36,27 +46,16 @@ class SentinelTest : public ::testing::Test {
                    " --set calibrate.victims_per_height=2 --set calibrate.victim_free=4 --set calibrate.adaptive_modes=[none]"
                    " --set calibrate.confirm=[1/1]",
           skyear + "export --checkpoint " + run + " --out " + (dir_->path() / "m.pt").string(),
-          // The same weights with a threshold on the background-adaptive score.
-          skyear + "calibrate --checkpoint " + run + " --config " + cfg + " --manifest " + corpus +
-                   " --set calibrate.victims_per_height=2 --set calibrate.victim_free=4 --set calibrate.adaptive_modes=[cfar]"
-                   " --set calibrate.confirm=[1/1]"
-                   " --out " + (dir_->path() / "cfar" / "calib.json").string(),
-          skyear + "export --checkpoint " + run + " --calibration " + (dir_->path() / "cfar" / "calib.json").string() +
-                   " --out " + (dir_->path() / "m_cfar.pt").string(),
-          // And with a threshold on 2 of 3 (the second largest of the last three D_re).
-          skyear + "calibrate --checkpoint " + run + " --config " + cfg + " --manifest " + corpus +
-                   " --set calibrate.victims_per_height=2 --set calibrate.victim_free=4 --set calibrate.adaptive_modes=[none]"
-                   " --set calibrate.confirm=[2/3]"
-                   " --out " + (dir_->path() / "two_of_three" / "calib.json").string(),
-          skyear + "export --checkpoint " + run + " --calibration " + (dir_->path() / "two_of_three" / "calib.json").string() +
-                   " --out " + (dir_->path() / "m_2of3.pt").string(),
-          // And calibrated on clips every 0.25 s instead of 0.5 s.
-          skyear + "calibrate --checkpoint " + run + " --config " + cfg + " --manifest " + corpus +
-                   " --set calibrate.victims_per_height=2 --set calibrate.victim_free=4 --set calibrate.adaptive_modes=[none]"
-                   " --set calibrate.confirm=[1/1] --set calibrate.hop_seconds=0.25"
-                   " --out " + (dir_->path() / "hop_quarter" / "calib.json").string(),
-          skyear + "export --checkpoint " + run + " --calibration " + (dir_->path() / "hop_quarter" / "calib.json").string() +
-                   " --out " + (dir_->path() / "m_hop_quarter.pt").string()}) {
+          // The same weights with a threshold on the background-adaptive score,
+          calibrate_as("cfar", "--set calibrate.adaptive_modes=[cfar] --set calibrate.confirm=[1/1]"),
+          export_as("cfar", "m_cfar.pt"),
+          // on 2 of 3 (the second largest of the last three D_re),
+          calibrate_as("two_of_three", "--set calibrate.adaptive_modes=[none] --set calibrate.confirm=[2/3]"),
+          export_as("two_of_three", "m_2of3.pt"),
+          // and calibrated on clips every 0.25 s instead of 0.5 s.
+          calibrate_as("hop_quarter",
+                       "--set calibrate.adaptive_modes=[none] --set calibrate.confirm=[1/1] --set calibrate.hop_seconds=0.25"),
+          export_as("hop_quarter", "m_hop_quarter.pt")}) {
       const auto r = test::RunCommand(cmd);
       ASSERT_EQ(r.exit_code, 0) << cmd << "\n" << r.output;
     }
