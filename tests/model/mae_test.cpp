@@ -429,7 +429,9 @@ TEST(MaeTest, TensorsCreatedInTheScriptFollowTheInputDevice) {
     };
     for (const auto& m : mae.module().modules())
       for (const auto& method : m.get_methods()) visit(method.graph()->block(), method.name());
-    if (rho > 0) EXPECT_GE(found, 2) << "the mask is built from zeros and ones";
+    if (rho > 0) {
+      EXPECT_GE(found, 2) << "the mask is built from zeros and ones";
+    }
   }
 }
 
@@ -464,7 +466,8 @@ TEST(MaeTest, AttentionScaleIsExactInAnyLocale) {
 }
 
 // The presets users pick with --model: each loads, validates and scores finite numbers, the
-// sizes grow tiny < small < ref, and small (the default Sentinel) trains without a mask.
+// sizes grow tiny < small < ref, and small (the default Sentinel) trains without a mask and
+// attends within one time column.
 TEST(MaeTest, ShippedPresetsLoadAndScore) {
   std::map<std::string, MaeOptions> presets;
   std::map<std::string, int64_t> parameters;
@@ -484,6 +487,9 @@ TEST(MaeTest, ShippedPresetsLoadAndScore) {
   EXPECT_EQ(presets["tiny"].mask_ratio, 0.1);
   EXPECT_EQ(presets["ref"].mask_ratio, 0.1);
   EXPECT_FALSE(presets["small"].norm_pix_loss);
+  EXPECT_EQ(presets["small"].attention_time_window, 1);
+  EXPECT_EQ(presets["tiny"].attention_time_window, 0);
+  EXPECT_EQ(presets["ref"].attention_time_window, 0);
   EXPECT_LT(parameters["tiny"], parameters["small"]);
   EXPECT_LT(parameters["small"], parameters["ref"]);
 }
