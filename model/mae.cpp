@@ -96,6 +96,7 @@ torch::jit::Module MakeBlock(const std::string& class_name, int dim, int heads, 
 std::string MaeSource(const MaeOptions& o, const PatchGrid& g, const MaeSizes& s) {
   const int F = g.freq_patches * g.patch, T = g.time_patches * g.patch, P = g.patch;
   const int N = s.num_patches, PP = s.patch_dim, L = s.len_keep, D = o.embed_dim, Dd = o.decoder_embed_dim;
+  const bool local = o.attention_time_window > 0;
   std::ostringstream src = SourceStream();
   // [B, F, T] -> [B, N, P*P], patch n = fi * time_patches + ti, pixels row-major.
   src << "def patchify(self, imgs: Tensor) -> Tensor:\n"
@@ -114,7 +115,7 @@ std::string MaeSource(const MaeOptions& o, const PatchGrid& g, const MaeSizes& s
   // [B, 1, 1 + n, 1 + n], 0 where two patches lie at most attention_time_window time columns
   // apart (patch n sits in column n % time_patches), else -1e9. The cls token attends only to
   // itself and no patch to it: through it every patch would see the whole clip after two blocks.
-  if (o.attention_time_window > 0)
+  if (local)
     src << "def time_bias(self, positions: Tensor) -> Tensor:\n"
         << "    t = torch.remainder(positions, " << g.time_patches << ").float()\n"
         << "    near = ((t.unsqueeze(2) - t.unsqueeze(1)).abs() <= " << o.attention_time_window << ".0).float()\n"
@@ -127,7 +128,6 @@ std::string MaeSource(const MaeOptions& o, const PatchGrid& g, const MaeSizes& s
       << "    x = torch.gather(x, 1, ids_keep.unsqueeze(-1).expand(B, " << L << ", " << D << "))\n"
       << "    cls = (self.cls_token + self.pos_embed[:, :1, :]).expand(B, 1, " << D << ")\n"
       << "    x = torch.cat([cls, x], 1)\n";
-  const bool local = o.attention_time_window > 0;
   if (local) src << "    bias = self.time_bias(ids_keep)\n";
   for (int i = 0; i < o.depth; ++i) src << "    x = self.enc" << i << (local ? ".forward(x, bias)\n" : ".forward(x)\n");
   src << "    return torch.layer_norm(x, [" << D << "], self.norm_weight, self.norm_bias, 1e-06, False)\n\n";
@@ -363,6 +363,7 @@ Mae::Mae(const MaeOptions& options, const PatchGrid& grid, double norm_mean, dou
   if (!(norm_std > 0)) throw ConfigError("model: input normalisation std must be > 0, got " + std::to_string(norm_std));
   Init init(init_seed);
   const int D = options_.embed_dim, Dd = options_.decoder_embed_dim, PP = sizes_.patch_dim;
+  const bool local = options_.attention_time_window > 0;  // blocks take the time_bias of MaeSource
   // patch_embed is a linear map of P*P pixels (MAE: xavier on the conv weight viewed as 2-D).
   AddParam(module_, "patch_embed_weight", init.Xavier(D, PP));
   AddParam(module_, "patch_embed_bias", torch::zeros({D}));
@@ -371,7 +372,7 @@ Mae::Mae(const MaeOptions& options, const PatchGrid& grid, double norm_mean, dou
   for (int i = 0; i < options_.depth; ++i)
     module_.register_module("enc" + std::to_string(i),
                             MakeBlock("skyear.EncoderBlock" + std::to_string(i), D, options_.num_heads, sizes_.mlp_hidden,
-                                      options_.attention_time_window > 0, init));
+                                      local, init));
   AddParam(module_, "norm_weight", torch::ones({D}));
   AddParam(module_, "norm_bias", torch::zeros({D}));
   // The bottleneck (latent_dim > 0) is a linear map: with decoder_embed it is a rank-latent_dim map.
@@ -387,7 +388,7 @@ Mae::Mae(const MaeOptions& options, const PatchGrid& grid, double norm_mean, dou
   for (int i = 0; i < options_.decoder_depth; ++i)
     module_.register_module("dec" + std::to_string(i),
                             MakeBlock("skyear.DecoderBlock" + std::to_string(i), Dd, options_.decoder_num_heads,
-                                      sizes_.decoder_mlp_hidden, options_.attention_time_window > 0, init));
+                                      sizes_.decoder_mlp_hidden, local, init));
   AddParam(module_, "decoder_norm_weight", torch::ones({Dd}));
   AddParam(module_, "decoder_norm_bias", torch::zeros({Dd}));
   AddParam(module_, "decoder_pred_weight", init.Xavier(PP, Dd));

@@ -19,10 +19,11 @@ struct MaeOptions {
   // the dense-AE baseline's 8-number bottleneck cannot pass it.
   int latent_dim = 0;
   // Temporal reach of attention (0: every patch attends to every patch, the paper's MAE): k > 0
-  // lets a patch attend only to patches at most k time columns away (and to the cls token), in
-  // the encoder and the decoder. A model with the whole clip as context predicts the louder half
-  // of a clip whose background steps up at the quieter half's level (docs/results: "Why a
-  // change lifts the MAE's score"); a shorter reach bounds how far such a step is felt.
+  // lets a patch attend only to patches at most k time columns away and not to the cls token
+  // (which attends only to itself), in the encoder and the decoder. A model with the whole clip
+  // as context predicts the louder half of a clip whose background steps up at the quieter
+  // half's level (docs/results: "Why a change lifts the MAE's score"); a shorter reach bounds
+  // how far such a step is felt.
   int attention_time_window = 0;
   int decoder_depth = 2;
   int decoder_num_heads = 4;
