@@ -96,7 +96,7 @@ torch::jit::Module MakeBlock(const std::string& class_name, int dim, int heads, 
 std::string MaeSource(const MaeOptions& o, const PatchGrid& g, const MaeSizes& s) {
   const int F = g.freq_patches * g.patch, T = g.time_patches * g.patch, P = g.patch;
   const int N = s.num_patches, PP = s.patch_dim, L = s.len_keep, D = o.embed_dim, Dd = o.decoder_embed_dim;
-  const bool local = o.attention_time_window > 0;
+  const bool local = o.LocalAttention();
   std::ostringstream src = SourceStream();
   // [B, F, T] -> [B, N, P*P], patch n = fi * time_patches + ti, pixels row-major.
   src << "def patchify(self, imgs: Tensor) -> Tensor:\n"
@@ -112,13 +112,13 @@ std::string MaeSource(const MaeOptions& o, const PatchGrid& g, const MaeSizes& s
       << "    x = self.patchify((imgs - self.norm_mean) / self.norm_std)\n"
       << "    return torch.linear(x, self.patch_embed_weight, self.patch_embed_bias) + self.pos_embed[:, 1:, :]\n\n";
   // Attention bias of tokens at patch indices `positions` [B, n] plus the cls token in front:
-  // [B, 1, 1 + n, 1 + n], 0 where two patches lie at most attention_time_window time columns
+  // [B, 1, 1 + n, 1 + n], 0 where two patches lie at most AttentionReachColumns() time columns
   // apart (patch n sits in column n % time_patches), else -1e9. The cls token attends only to
   // itself and no patch to it: through it every patch would see the whole clip after two blocks.
   if (local)
     src << "def time_bias(self, positions: Tensor) -> Tensor:\n"
         << "    t = torch.remainder(positions, " << g.time_patches << ").float()\n"
-        << "    near = ((t.unsqueeze(2) - t.unsqueeze(1)).abs() <= " << o.attention_time_window << ".0).float()\n"
+        << "    near = ((t.unsqueeze(2) - t.unsqueeze(1)).abs() <= " << o.AttentionReachColumns() << ".0).float()\n"
         << "    near = torch.constant_pad_nd(near, [1, 0, 1, 0], 0.0)\n"
         << "    near[:, 0, 0] = 1.0\n"
         << "    return ((near - 1.0) * 1.0e9).unsqueeze(1)\n\n";
@@ -363,7 +363,7 @@ Mae::Mae(const MaeOptions& options, const PatchGrid& grid, double norm_mean, dou
   if (!(norm_std > 0)) throw ConfigError("model: input normalisation std must be > 0, got " + std::to_string(norm_std));
   Init init(init_seed);
   const int D = options_.embed_dim, Dd = options_.decoder_embed_dim, PP = sizes_.patch_dim;
-  const bool local = options_.attention_time_window > 0;  // blocks take the time_bias of MaeSource
+  const bool local = options_.LocalAttention();  // blocks take the time_bias of MaeSource
   // patch_embed is a linear map of P*P pixels (MAE: xavier on the conv weight viewed as 2-D).
   AddParam(module_, "patch_embed_weight", init.Xavier(D, PP));
   AddParam(module_, "patch_embed_bias", torch::zeros({D}));

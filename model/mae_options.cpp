@@ -16,8 +16,9 @@ void MaeOptions::Validate() const {
   if (latent_dim < 0 || latent_dim > embed_dim)
     throw ConfigError("model.latent_dim: expected 0 (no bottleneck) .. embed_dim " + std::to_string(embed_dim) + ", got " +
                       std::to_string(latent_dim));
-  if (attention_time_window < 0)
-    throw ConfigError("model.attention_time_window: expected 0 (the whole clip) or a number of time columns >= 1, got " +
+  if (attention_time_window < -1)
+    throw ConfigError("model.attention_time_window: expected 0 (the whole clip), a number of time columns >= 1, or -1 "
+                      "(its own column only), got " +
                       std::to_string(attention_time_window));
   if (num_heads < 1 || embed_dim % num_heads != 0)
     throw ConfigError("model.num_heads: " + std::to_string(num_heads) + " must divide embed_dim " + std::to_string(embed_dim));

@@ -23,8 +23,12 @@ struct MaeOptions {
   // (which attends only to itself), in the encoder and the decoder. A model with the whole clip
   // as context predicts the louder half of a clip whose background steps up at the quieter
   // half's level (docs/results: "Why a change lifts the MAE's score"); a shorter reach bounds
-  // how far such a step is felt.
+  // how far such a step is felt. -1: a patch attends only within its own time column (a reach of
+  // 0 columns each side, the 80 ms of the dense-AE baseline's 5-frame context).
   int attention_time_window = 0;
+  bool LocalAttention() const { return attention_time_window != 0; }
+  // Columns each side a patch attends to per block when LocalAttention().
+  int AttentionReachColumns() const { return attention_time_window > 0 ? attention_time_window : 0; }
   int decoder_depth = 2;
   int decoder_num_heads = 4;
   double mlp_ratio = 4.0;

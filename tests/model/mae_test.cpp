@@ -364,7 +364,8 @@ TEST(MaeTest, ALatentBottleneckProjectsEveryTokenToLatentDimNumbers) {
 }
 
 // model.attention_time_window: with a reach of k columns per block, a patch's reconstruction
-// depends only on the input within k x (blocks) time columns; without it, on the whole clip.
+// depends only on the input within k x (blocks) time columns (-1: its own column); without it,
+// on the whole clip.
 TEST(MaeTest, AttentionTimeWindowBoundsHowFarAChangeOfTheInputIsFelt) {
   const torch::Tensor x = Images(2, 3);
   torch::Tensor changed = x.clone();
@@ -388,7 +389,14 @@ TEST(MaeTest, AttentionTimeWindowBoundsHowFarAChangeOfTheInputIsFelt) {
   Mae mae(masked, kGrid, -30.0, 6.0, 9);
   mae.Loss(Images(2), torch::rand({2, 96})).backward();
   for (const auto& p : mae.module().parameters(true)) ASSERT_TRUE(p.grad().defined());
-  local.attention_time_window = -1;
+  // -1: the own column only, through every block: the change stays in column 0.
+  MaeOptions own = Tiny(0.0);
+  own.attention_time_window = -1;
+  own.Validate();
+  const torch::Tensor inside = column_change(own);
+  EXPECT_GT(inside[0].item<double>(), 1e-3);
+  for (int t = 1; t < kGrid.time_patches; ++t) EXPECT_LE(inside[t].item<double>(), 1e-5) << "column " << t;
+  local.attention_time_window = -2;
   test::ExpectThrowNaming<ConfigError>([&] { local.Validate(); }, "model.attention_time_window");
 }
 
