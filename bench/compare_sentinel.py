@@ -12,7 +12,10 @@ Every row scores one clip on one thread, frontend included, in its own process:
   archive       Python: torchaudio MelSpectrogram + AmplitudeToDB, then the same archive through
                 torch.jit.load, in fp32 and under torch.cpu.amp.autocast(bfloat16);
   eager         Python: the eager PyTorch MAE of bench/train_peer.py with the archive's sizes over
-                the same number of score passes (complementary: ceil(N / masked); fixed: 1), fp32.
+                the same number of score passes (complementary: ceil(N / masked); fixed: 1), fp32;
+                with --int8 also after torch.ao.quantization.quantize_dynamic (int8 weights of every
+                Linear, activations quantised per call) under each quantised engine this PyTorch has,
+                to show what int8 would buy on this CPU (the archive has no int8 path).
 Runs alternate; medians are reported with each row's ratio to Sky-Ear's default, and CPU
 seconds per audio second at the model's calibration hop (0.5 s by default; --hop). --eval NAME=DIR adds the
 window AUC per SNR of `skyear evaluate --snr-db` runs (DIR/summary.json) so the speed-up is
@@ -58,12 +61,15 @@ class ScoringMae(train_peer.Mae):
         return ((pred - norm) ** 2).mean(-1), mask, var.squeeze(-1)
 
 
-def python_ms_per_clip(meta, preset, seconds=3.0):
+def python_ms_per_clip(meta, preset, seconds=3.0, int8_engine=None):
     p = lambda k: float(preset[k])
     rho = meta["mask_ratio"]
     mae = ScoringMae(int(p("embed_dim")), int(p("depth")), int(p("num_heads")), int(p("decoder_embed_dim")),
                      int(p("decoder_depth")), int(p("decoder_num_heads")), p("mlp_ratio"), rho,
                      meta["norm_mean"], meta["norm_std"]).eval()
+    if int8_engine:
+        torch.backends.quantized.engine = int8_engine
+        mae = torch.ao.quantization.quantize_dynamic(mae, {torch.nn.Linear}, dtype=torch.qint8)
     N, L = mae.N, mae.L
     masked = N - L
     passes = 1 if masked == 0 or meta["score_mode"] == "fixed" else math.ceil(N / masked)
@@ -142,7 +148,7 @@ TUNED_MALLOC = {"MALLOC_MMAP_THRESHOLD_": str(32 * 1024 * 1024), "MALLOC_TRIM_TH
 
 def python_ms_in_process(args, row):
     """A Python row in a fresh interpreter, so that glibc reads the environment it starts with."""
-    env = dict(os.environ, **TUNED_MALLOC)
+    env = dict(os.environ, GLOG_minloglevel="2", **TUNED_MALLOC)  # qnnpack warns at every call
     out = subprocess.run([sys.executable, os.path.abspath(__file__), "--model", args.model, "--preset", args.preset,
                           "--peer-only", row], check=True, capture_output=True, text=True, env=env).stdout
     ms, passes = out.split()
@@ -169,7 +175,9 @@ def main():
                    help="seconds between clips, for CPU s per audio s (0: the model's calibration_hop_seconds, "
                         "0.5 for older exports), as the Sentinel does")
     a.add_argument("--eval", action="append", default=[], help="NAME=DIR of a `skyear evaluate --snr-db` run")
-    a.add_argument("--peer-only", choices=["eager", "archive-fp32", "archive-bf16"], help=argparse.SUPPRESS)
+    a.add_argument("--int8", action="store_true",
+                   help="add the eager MAE under dynamic int8 quantisation, one row per quantised engine")
+    a.add_argument("--peer-only", help=argparse.SUPPRESS)  # eager | eager-int8-ENGINE | archive-fp32 | archive-bf16
     args = a.parse_args()
     torch.set_num_threads(1)
     files = {"skyear_meta.json": ""}
@@ -181,12 +189,18 @@ def main():
     if args.peer_only:
         if args.peer_only == "eager":
             print(*python_ms_per_clip(meta, preset))
+        elif args.peer_only.startswith("eager-int8-"):
+            print(*python_ms_per_clip(meta, preset, int8_engine=args.peer_only[len("eager-int8-"):]))
         else:
             print(archive_ms_per_clip(args.model, meta, args.peer_only == "archive-bf16"), 0)
         return
     precision = meta.get("score_numerics", "fp32")
     rows = {f"skyear ({precision} as calibrated, this CPU)": [], "skyear fp32 (SKYEAR_CPU_BF16=0)": [],
             "python archive fp32": [], "python archive bf16 autocast": [], "python eager fp32": []}
+    engines = [e for e in ("fbgemm", "x86", "onednn", "qnnpack") if e in torch.backends.quantized.supported_engines]
+    if args.int8:
+        for e in engines:
+            rows[f"python eager int8 dynamic ({e})"] = []
     names = list(rows)
     passes = 0
     for _ in range(args.repeats):
@@ -196,6 +210,8 @@ def main():
         rows[names[3]].append(python_ms_in_process(args, "archive-bf16")[0])
         ms, passes = python_ms_in_process(args, "eager")
         rows[names[4]].append(ms)
+        for e in engines if args.int8 else []:
+            rows[f"python eager int8 dynamic ({e})"].append(python_ms_in_process(args, "eager-int8-" + e)[0])
     med = {k: statistics.median(v) for k, v in rows.items()}
     ref = med[names[0]]
     print(f"sentinel per 0.96 s clip, 1 thread, frontend included; model {args.model} ({meta['scenario']}, "
