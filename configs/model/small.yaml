@@ -6,8 +6,8 @@ decoder_embed_dim: 96
 decoder_depth: 2
 decoder_num_heads: 4
 mlp_ratio: 4
-attention_time_window: 1   # a patch attends within +-1 time column (80 ms) per block: a change of background
-                           # is felt only beside it (docs/training.md; 0: the whole clip)
+attention_time_window: -1  # a patch attends only within its own time column (80 ms) in every block: a change of
+                           # background is felt in its own column only (docs/training.md; 1: +-1 column; 0: the whole clip)
 mask_ratio: 0        # no mask: with train.foreground a denoising autoencoder scored in one pass (the paper's 0.1: --mask-ratio 0.1)
 norm_pix_loss: false    # predict the log-Mel pixels, level included (docs/training.md: SNR90 8.8 -> 4.2 dB)
 top_k_percent: 10

@@ -475,7 +475,7 @@ TEST(MaeTest, AttentionScaleIsExactInAnyLocale) {
 
 // The presets users pick with --model: each loads, validates and scores finite numbers, the
 // sizes grow tiny < small < ref, and small (the default Sentinel) trains without a mask and
-// attends within one time column.
+// attends only within its own time column.
 TEST(MaeTest, ShippedPresetsLoadAndScore) {
   std::map<std::string, MaeOptions> presets;
   std::map<std::string, int64_t> parameters;
@@ -495,7 +495,7 @@ TEST(MaeTest, ShippedPresetsLoadAndScore) {
   EXPECT_EQ(presets["tiny"].mask_ratio, 0.1);
   EXPECT_EQ(presets["ref"].mask_ratio, 0.1);
   EXPECT_FALSE(presets["small"].norm_pix_loss);
-  EXPECT_EQ(presets["small"].attention_time_window, 1);
+  EXPECT_EQ(presets["small"].attention_time_window, -1);
   EXPECT_EQ(presets["tiny"].attention_time_window, 0);
   EXPECT_EQ(presets["ref"].attention_time_window, 0);
   EXPECT_LT(parameters["tiny"], parameters["small"]);
