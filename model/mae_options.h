@@ -24,7 +24,7 @@ struct MaeOptions {
   // as context predicts the louder half of a clip whose background steps up at the quieter
   // half's level (docs/results: "Why a change lifts the MAE's score"); a shorter reach bounds
   // how far such a step is felt. -1: a patch attends only within its own time column (a reach of
-  // 0 columns each side, the 80 ms of the dense-AE baseline's 5-frame context).
+  // 0 columns each side: 80 ms, near the dense-AE baseline's 5-frame context of 50 ms).
   int attention_time_window = 0;
   bool LocalAttention() const { return attention_time_window != 0; }
   // Columns each side a patch attends to per block when LocalAttention().
