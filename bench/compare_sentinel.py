@@ -197,10 +197,10 @@ def main():
     precision = meta.get("score_numerics", "fp32")
     rows = {f"skyear ({precision} as calibrated, this CPU)": [], "skyear fp32 (SKYEAR_CPU_BF16=0)": [],
             "python archive fp32": [], "python archive bf16 autocast": [], "python eager fp32": []}
-    engines = [e for e in ("fbgemm", "x86", "onednn", "qnnpack") if e in torch.backends.quantized.supported_engines]
-    if args.int8:
-        for e in engines:
-            rows[f"python eager int8 dynamic ({e})"] = []
+    int8_engines = [e for e in ("fbgemm", "x86", "onednn", "qnnpack")
+                    if args.int8 and e in torch.backends.quantized.supported_engines]
+    for e in int8_engines:
+        rows[f"python eager int8 dynamic ({e})"] = []
     names = list(rows)
     passes = 0
     for _ in range(args.repeats):
@@ -210,7 +210,7 @@ def main():
         rows[names[3]].append(python_ms_in_process(args, "archive-bf16")[0])
         ms, passes = python_ms_in_process(args, "eager")
         rows[names[4]].append(ms)
-        for e in engines if args.int8 else []:
+        for e in int8_engines:
             rows[f"python eager int8 dynamic ({e})"].append(python_ms_in_process(args, "eager-int8-" + e)[0])
     med = {k: statistics.median(v) for k, v in rows.items()}
     ref = med[names[0]]
