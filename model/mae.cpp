@@ -38,26 +38,67 @@ std::string ScriptFloat(double v) {
   return text;
 }
 
-// One pre-norm Transformer block: x + attn(norm1(x)); x + mlp(norm2(x)). With `masked`, the
-// attention logits get an additive bias [B or 1, 1, L, L] (0 where a token may attend, -1e9
-// where not: MaeOptions::attention_time_window).
-std::string BlockSource(int dim, int heads, bool masked) {
+// How a block's attention is restricted (MaeOptions::attention_time_window).
+enum class BlockAttention {
+  kWholeClip,  // every token attends to every token
+  kBiased,     // logits get an additive bias [B or 1, 1, L, L]: 0 where a token may attend, -1e9 where not
+  kOwnColumn,  // kBiased at a reach of 0 columns over the cls token and every patch in patch order; without
+               // autograd (scoring, validation) the attention runs within each column instead, the same
+               // numbers without the 12x as many logits that the bias zeroes. Training keeps the biased
+               // form: its big batched products are faster for training batches than 8 x 8 columns.
+};
+
+bool TakesBias(BlockAttention a) { return a != BlockAttention::kWholeClip; }
+
+// One pre-norm Transformer block: x + attn(norm1(x)); x + mlp(norm2(x)).
+std::string BlockSource(int dim, int heads, BlockAttention attention, const PatchGrid& g) {
   std::ostringstream s = SourceStream();
   const int head_dim = dim / heads;
-  s << (masked ? "def forward(self, x: Tensor, bias: Tensor) -> Tensor:\n" : "def forward(self, x: Tensor) -> Tensor:\n")
+  const std::string scale = ScriptFloat(1.0 / std::sqrt(head_dim));
+  const std::string whole_clip = std::string("torch.softmax(torch.matmul(qkv[0], qkv[1].transpose(-2, -1)) * ") + scale +
+                                 (TakesBias(attention) ? " + bias" : "") + ", -1)";
+  s << (TakesBias(attention) ? "def forward(self, x: Tensor, bias: Tensor) -> Tensor:\n"
+                             : "def forward(self, x: Tensor) -> Tensor:\n")
     << "    B = x.size(0)\n"
     << "    L = x.size(1)\n"
-    << "    h = torch.layer_norm(x, [" << dim << "], self.norm1_weight, self.norm1_bias, 1e-06, False)\n"
-    << "    qkv = torch.linear(h, self.qkv_weight, self.qkv_bias).reshape(B, L, 3, " << heads << ", " << head_dim
-    << ").permute(2, 0, 3, 1, 4)\n"
-    << "    attn = torch.softmax(torch.matmul(qkv[0], qkv[1].transpose(-2, -1)) * " << ScriptFloat(1.0 / std::sqrt(head_dim))
-    << (masked ? " + bias" : "") << ", -1)\n"
-    << "    h = torch.matmul(attn, qkv[2]).transpose(1, 2).reshape(B, L, " << dim << ")\n"
-    << "    x = x + torch.linear(h, self.proj_weight, self.proj_bias)\n"
+    << "    h = torch.layer_norm(x, [" << dim << "], self.norm1_weight, self.norm1_bias, 1e-06, False)\n";
+  if (attention == BlockAttention::kOwnColumn) {
+    const int Fp = g.freq_patches, Tp = g.time_patches;
+    s << "    qkv = torch.linear(h, self.qkv_weight, self.qkv_bias)\n"
+      << "    if torch.is_grad_enabled():\n"
+      << "        qkv = qkv.reshape(B, L, 3, " << heads << ", " << head_dim << ").permute(2, 0, 3, 1, 4)\n"
+      << "        h = torch.matmul(" << whole_clip << ", qkv[2]).transpose(1, 2).reshape(B, L, " << dim << ")\n"
+      << "    else:\n"
+      // Patches [B, Fp, Tp, 3, heads, head_dim]; logits [B, Fp (query), Fp (key), Tp, heads] of each column.
+      << "        p = qkv[:, 1:, :].reshape(B, " << Fp << ", " << Tp << ", 3, " << heads << ", " << head_dim << ")\n"
+      << "        attn = torch.softmax((p[:, :, :, 0].unsqueeze(2) * p[:, :, :, 1].unsqueeze(1)).sum(-1) * " << scale
+      << ", 2)\n"
+      << "        h = (attn.unsqueeze(-1) * p[:, :, :, 2].unsqueeze(1)).sum(2).reshape(B, L - 1, " << dim << ")\n"
+      // The cls token's attention over itself alone is its own value.
+      << "        h = torch.cat([qkv[:, :1, " << 2 * dim << ":], h], 1)\n";
+  } else {
+    s << "    qkv = torch.linear(h, self.qkv_weight, self.qkv_bias).reshape(B, L, 3, " << heads << ", " << head_dim
+      << ").permute(2, 0, 3, 1, 4)\n"
+      << "    h = torch.matmul(" << whole_clip << ", qkv[2]).transpose(1, 2).reshape(B, L, " << dim << ")\n";
+  }
+  s << "    x = x + torch.linear(h, self.proj_weight, self.proj_bias)\n"
     << "    h = torch.layer_norm(x, [" << dim << "], self.norm2_weight, self.norm2_bias, 1e-06, False)\n"
     << "    h = torch.linear(torch.gelu(torch.linear(h, self.fc1_weight, self.fc1_bias)), self.fc2_weight, self.fc2_bias)\n"
     << "    return x + h\n";
   return s.str();
+}
+
+// The attention of the encoder's and the decoder's blocks. Own-column blocks need every patch in
+// patch order: the decoder always has them; the encoder only when no patch is masked (rho 0),
+// and then it takes them unshuffled (attention restricted to columns, like layer norm and the
+// MLP, is blind to token order, so the result is the shuffled one's).
+BlockAttention EncoderAttention(const MaeOptions& o, const MaeSizes& s) {
+  if (!o.LocalAttention()) return BlockAttention::kWholeClip;
+  return o.OwnColumnAttention() && s.len_keep == s.num_patches ? BlockAttention::kOwnColumn : BlockAttention::kBiased;
+}
+BlockAttention DecoderAttention(const MaeOptions& o) {
+  if (!o.LocalAttention()) return BlockAttention::kWholeClip;
+  return o.OwnColumnAttention() ? BlockAttention::kOwnColumn : BlockAttention::kBiased;
 }
 
 struct Init {
@@ -75,7 +116,8 @@ void AddParam(torch::jit::Module& m, const std::string& name, torch::Tensor t) {
   m.register_parameter(name, t.contiguous().set_requires_grad(true), /*is_buffer=*/false);
 }
 
-torch::jit::Module MakeBlock(const std::string& class_name, int dim, int heads, int hidden, bool masked, Init& init) {
+torch::jit::Module MakeBlock(const std::string& class_name, int dim, int heads, int hidden, BlockAttention attention,
+                             const PatchGrid& grid, Init& init) {
   torch::jit::Module b(class_name);
   AddParam(b, "norm1_weight", torch::ones({dim}));
   AddParam(b, "norm1_bias", torch::zeros({dim}));
@@ -89,14 +131,17 @@ torch::jit::Module MakeBlock(const std::string& class_name, int dim, int heads, 
   AddParam(b, "fc1_bias", torch::zeros({hidden}));
   AddParam(b, "fc2_weight", init.Xavier(dim, hidden));
   AddParam(b, "fc2_bias", torch::zeros({dim}));
-  b.define(BlockSource(dim, heads, masked));
+  b.define(BlockSource(dim, heads, attention, grid));
   return b;
 }
 
 std::string MaeSource(const MaeOptions& o, const PatchGrid& g, const MaeSizes& s) {
   const int F = g.freq_patches * g.patch, T = g.time_patches * g.patch, P = g.patch;
   const int N = s.num_patches, PP = s.patch_dim, L = s.len_keep, D = o.embed_dim, Dd = o.decoder_embed_dim;
-  const bool local = o.LocalAttention();
+  const BlockAttention enc_attention = EncoderAttention(o, s), dec_attention = DecoderAttention(o);
+  const bool enc_biased = TakesBias(enc_attention), dec_biased = TakesBias(dec_attention);
+  // Own-column encoder blocks take the patches in patch order, so the decoder needs no unshuffle.
+  const bool patch_order = enc_attention == BlockAttention::kOwnColumn;
   std::ostringstream src = SourceStream();
   // [B, F, T] -> [B, N, P*P], patch n = fi * time_patches + ti, pixels row-major.
   src << "def patchify(self, imgs: Tensor) -> Tensor:\n"
@@ -115,7 +160,7 @@ std::string MaeSource(const MaeOptions& o, const PatchGrid& g, const MaeSizes& s
   // [B, 1, 1 + n, 1 + n], 0 where two patches lie at most AttentionReachColumns() time columns
   // apart (patch n sits in column n % time_patches), else -1e9. The cls token attends only to
   // itself and no patch to it: through it every patch would see the whole clip after two blocks.
-  if (local)
+  if (enc_biased || dec_biased)
     src << "def time_bias(self, positions: Tensor) -> Tensor:\n"
         << "    t = torch.remainder(positions, " << g.time_patches << ").float()\n"
         << "    near = ((t.unsqueeze(2) - t.unsqueeze(1)).abs() <= " << o.AttentionReachColumns() << ".0).float()\n"
@@ -124,23 +169,28 @@ std::string MaeSource(const MaeOptions& o, const PatchGrid& g, const MaeSizes& s
         << "    return ((near - 1.0) * 1.0e9).unsqueeze(1)\n\n";
   // Encoder on the visible patches plus the cls token: [B, N, D] -> [B, 1 + L, D].
   src << "def encode(self, x: Tensor, ids_keep: Tensor) -> Tensor:\n"
-      << "    B = x.size(0)\n"
-      << "    x = torch.gather(x, 1, ids_keep.unsqueeze(-1).expand(B, " << L << ", " << D << "))\n"
-      << "    cls = (self.cls_token + self.pos_embed[:, :1, :]).expand(B, 1, " << D << ")\n"
+      << "    B = x.size(0)\n";
+  if (!patch_order)
+    src << "    x = torch.gather(x, 1, ids_keep.unsqueeze(-1).expand(B, " << L << ", " << D << "))\n";
+  src << "    cls = (self.cls_token + self.pos_embed[:, :1, :]).expand(B, 1, " << D << ")\n"
       << "    x = torch.cat([cls, x], 1)\n";
-  if (local) src << "    bias = self.time_bias(ids_keep)\n";
-  for (int i = 0; i < o.depth; ++i) src << "    x = self.enc" << i << (local ? ".forward(x, bias)\n" : ".forward(x)\n");
+  if (enc_biased)
+    src << (patch_order ? "    bias = self.time_bias(torch.arange(" + std::to_string(N) + ", device=x.device).unsqueeze(0))\n"
+                        : std::string("    bias = self.time_bias(ids_keep)\n"));
+  for (int i = 0; i < o.depth; ++i) src << "    x = self.enc" << i << (enc_biased ? ".forward(x, bias)\n" : ".forward(x)\n");
   src << "    return torch.layer_norm(x, [" << D << "], self.norm_weight, self.norm_bias, 1e-06, False)\n\n";
   // Decoder: [bottleneck,] embed, append mask tokens, unshuffle, add position: [B, 1 + L, D] -> [B, N, P*P].
   src << "def decode(self, latent: Tensor, ids_restore: Tensor) -> Tensor:\n"
       << "    B = latent.size(0)\n"
       << (o.latent_dim > 0 ? "    latent = torch.linear(latent, self.latent_weight, self.latent_bias)\n" : "")
       << "    x = torch.linear(latent, self.decoder_embed_weight, self.decoder_embed_bias)\n"
-      << "    tokens = torch.cat([x[:, 1:, :], self.mask_token.expand(B, " << N - L << ", " << Dd << ")], 1)\n"
-      << "    tokens = torch.gather(tokens, 1, ids_restore.unsqueeze(-1).expand(B, " << N << ", " << Dd << "))\n"
-      << "    x = torch.cat([x[:, :1, :], tokens], 1) + self.decoder_pos_embed\n";
-  if (local) src << "    bias = self.time_bias(torch.arange(" << N << ").unsqueeze(0))\n";
-  for (int i = 0; i < o.decoder_depth; ++i) src << "    x = self.dec" << i << (local ? ".forward(x, bias)\n" : ".forward(x)\n");
+      << "    tokens = torch.cat([x[:, 1:, :], self.mask_token.expand(B, " << N - L << ", " << Dd << ")], 1)\n";
+  if (!patch_order)
+    src << "    tokens = torch.gather(tokens, 1, ids_restore.unsqueeze(-1).expand(B, " << N << ", " << Dd << "))\n";
+  src << "    x = torch.cat([x[:, :1, :], tokens], 1) + self.decoder_pos_embed\n";
+  if (dec_biased) src << "    bias = self.time_bias(torch.arange(" << N << ", device=x.device).unsqueeze(0))\n";
+  for (int i = 0; i < o.decoder_depth; ++i)
+    src << "    x = self.dec" << i << (dec_biased ? ".forward(x, bias)\n" : ".forward(x)\n");
   src << "    x = torch.layer_norm(x, [" << Dd << "], self.decoder_norm_weight, self.decoder_norm_bias, 1e-06, False)\n"
       << "    return torch.linear(x, self.decoder_pred_weight, self.decoder_pred_bias)[:, 1:, :]\n\n";
   // Per-patch MSE against the per-patch-normalised target (x - mean) / sqrt(var + 1e-6)
@@ -363,7 +413,6 @@ Mae::Mae(const MaeOptions& options, const PatchGrid& grid, double norm_mean, dou
   if (!(norm_std > 0)) throw ConfigError("model: input normalisation std must be > 0, got " + std::to_string(norm_std));
   Init init(init_seed);
   const int D = options_.embed_dim, Dd = options_.decoder_embed_dim, PP = sizes_.patch_dim;
-  const bool local = options_.LocalAttention();  // blocks take the time_bias of MaeSource
   // patch_embed is a linear map of P*P pixels (MAE: xavier on the conv weight viewed as 2-D).
   AddParam(module_, "patch_embed_weight", init.Xavier(D, PP));
   AddParam(module_, "patch_embed_bias", torch::zeros({D}));
@@ -372,7 +421,7 @@ Mae::Mae(const MaeOptions& options, const PatchGrid& grid, double norm_mean, dou
   for (int i = 0; i < options_.depth; ++i)
     module_.register_module("enc" + std::to_string(i),
                             MakeBlock("skyear.EncoderBlock" + std::to_string(i), D, options_.num_heads, sizes_.mlp_hidden,
-                                      local, init));
+                                      EncoderAttention(options_, sizes_), grid, init));
   AddParam(module_, "norm_weight", torch::ones({D}));
   AddParam(module_, "norm_bias", torch::zeros({D}));
   // The bottleneck (latent_dim > 0) is a linear map: with decoder_embed it is a rank-latent_dim map.
@@ -388,7 +437,7 @@ Mae::Mae(const MaeOptions& options, const PatchGrid& grid, double norm_mean, dou
   for (int i = 0; i < options_.decoder_depth; ++i)
     module_.register_module("dec" + std::to_string(i),
                             MakeBlock("skyear.DecoderBlock" + std::to_string(i), Dd, options_.decoder_num_heads,
-                                      sizes_.decoder_mlp_hidden, local, init));
+                                      sizes_.decoder_mlp_hidden, DecoderAttention(options_), grid, init));
   AddParam(module_, "decoder_norm_weight", torch::ones({Dd}));
   AddParam(module_, "decoder_norm_bias", torch::zeros({Dd}));
   AddParam(module_, "decoder_pred_weight", init.Xavier(PP, Dd));

@@ -15,6 +15,10 @@ docs state them (docs/training.md, ../shared/DESIGN.md "Sentinel"):
     (norm_pix_loss false) the normalised pixels themselves; then the errors are in input units
     and the "normalized" score space divides them by the target patch's variance + 1e-6;
   * rho = 0 is a plain autoencoder: the loss averages every patch;
+  * attention_time_window k (MaeOptions): 0 every token attends to every token; k >= 1 a patch
+    attends only to patches at most k time columns away, -1 only to its own time column; the cls
+    token then attends only to itself and no patch to it. Written as a mask on the logits of
+    whole-clip attention over the tokens' patch positions, the plain form of the rule;
   * deterministic score: for each given score mask, a pass of the MAE; each patch's error is
     the mean of its per-patch MSE over the passes that mask it (all patches when rho = 0,
     -1 if no pass masks it); D_re = mean of the top K% per-patch errors; the "input" score
@@ -72,11 +76,13 @@ class Attention(nn.Module):
         self.qkv = nn.Linear(dim, dim * 3, bias=True)
         self.proj = nn.Linear(dim, dim)
 
-    def forward(self, x):
+    def forward(self, x, allowed=None):
         B, N, C = x.shape
         qkv = self.qkv(x).reshape(B, N, 3, self.num_heads, C // self.num_heads).permute(2, 0, 3, 1, 4)
         q, k, v = qkv[0], qkv[1], qkv[2]
         attn = (q @ k.transpose(-2, -1)) * self.scale
+        if allowed is not None:  # [B, N, N]: may token i attend to token j
+            attn = attn.masked_fill(~allowed.unsqueeze(1), float("-inf"))
         attn = attn.softmax(dim=-1)
         x = (attn @ v).transpose(1, 2).reshape(B, N, C)
         return self.proj(x)
@@ -101,8 +107,8 @@ class Block(nn.Module):
         self.norm2 = nn.LayerNorm(dim, eps=1e-6)
         self.mlp = Mlp(dim, int(dim * mlp_ratio))
 
-    def forward(self, x):
-        x = x + self.attn(self.norm1(x))
+    def forward(self, x, allowed=None):
+        x = x + self.attn(self.norm1(x), allowed)
         x = x + self.mlp(self.norm2(x))
         return x
 
@@ -117,10 +123,13 @@ class MaskedAutoencoder(nn.Module):
         self.num_patches = self.grid_h * self.grid_w
         self.mask_ratio = cfg["mask_ratio"]
         self.norm_mean, self.norm_std = cfg["norm_mean"], cfg["norm_std"]
+        self.attention_time_window = cfg.get("attention_time_window", 0)
         D, Dd = cfg["embed_dim"], cfg["decoder_embed_dim"]
         # Deliberate faults for checking that a comparison against this reference can fail.
         fault = cfg.get("fault", "")
         scale = 1.0 if fault == "attention_scale" else None
+        if fault == "attention_time_window":  # whole-clip attention whatever the model's window
+            self.attention_time_window = 0
 
         # MAE encoder
         self.patch_embed = nn.Conv2d(1, D, kernel_size=p, stride=p)
@@ -175,14 +184,29 @@ class MaskedAutoencoder(nn.Module):
         mask = torch.gather(mask, dim=1, index=ids_restore)
         return x_masked, mask, ids_restore
 
+    def allowed(self, positions):
+        """positions [B, n] patch indices of the tokens after the cls token -> [B, 1 + n, 1 + n]
+        bool, or None for whole-clip attention."""
+        if self.attention_time_window == 0:
+            return None
+        reach = max(self.attention_time_window, 0)  # -1: the own column, a reach of 0
+        t = positions % self.grid_w  # patch n = freq_row * grid_w + time_col
+        near = (t.unsqueeze(2) - t.unsqueeze(1)).abs() <= reach
+        B, n = positions.shape
+        allowed = torch.zeros(B, 1 + n, 1 + n, dtype=torch.bool)
+        allowed[:, 1:, 1:] = near
+        allowed[:, 0, 0] = True
+        return allowed
+
     def forward_encoder(self, x, noise):
         x = self.patch_embed(x).flatten(2).transpose(1, 2)  # [B, L, D], patches row-major
         x = x + self.pos_embed[:, 1:, :]
         x, mask, ids_restore = self.random_masking(x, noise)
         cls_token = self.cls_token + self.pos_embed[:, :1, :]
         x = torch.cat((cls_token.expand(x.shape[0], -1, -1), x), dim=1)
+        allowed = self.allowed(torch.argsort(noise, dim=1)[:, :self.len_keep()])  # the kept patches' positions
         for blk in self.blocks:
-            x = blk(x)
+            x = blk(x, allowed)
         return self.norm(x), mask, ids_restore
 
     def forward_decoder(self, x, ids_restore):
@@ -192,8 +216,9 @@ class MaskedAutoencoder(nn.Module):
         x_ = torch.gather(x_, dim=1, index=ids_restore.unsqueeze(-1).repeat(1, 1, x.shape[2]))  # unshuffle
         x = torch.cat([x[:, :1, :], x_], dim=1)
         x = x + self.decoder_pos_embed
+        allowed = self.allowed(torch.arange(self.num_patches).unsqueeze(0).expand(x.shape[0], -1))
         for blk in self.decoder_blocks:
-            x = blk(x)
+            x = blk(x, allowed)
         x = self.decoder_norm(x)
         return self.decoder_pred(x)[:, 1:, :]
 

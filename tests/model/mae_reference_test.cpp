@@ -4,8 +4,10 @@
 // noise go to the reference through torch::pickle_save / torch.load, and the reference's
 // results come back through torch.save / torch::pickle_load. Loss, gradients, mask,
 // reconstruction, per-patch errors, both error maps and both D_re scores must agree within
-// 1e-5. A second test faults the reference (attention scale, positional embedding, norm-pix
-// target) and expects the comparison to fail, so it is known to be able to.
+// 1e-5, also with attention restricted in time (the reference masks whole-clip attention; the
+// model runs own-column attention block-diagonally). A second test faults the reference
+// (attention scale, positional embedding, norm-pix target, the attention's time window) and
+// expects the comparison to fail, so it is known to be able to.
 #include "model/mae.h"
 
 #include <gtest/gtest.h>
@@ -33,6 +35,7 @@ struct Case {
   double top_k_percent;
   int batch;
   bool norm_pix_loss = true;
+  int attention_time_window = 0;
 };
 
 // Non-square grids both ways, rho from 0 (plain autoencoder) to 0.75, both score modes, and a
@@ -44,6 +47,11 @@ const Case kCases[] = {
     {"grid5x3_rho0.75_wraparound", 4, 5, 3, 0.75, "complementary", 20.0, 3},
     {"grid4x6_rho0.5_fixed", 4, 4, 6, 0.5, "fixed", 25.0, 2},
     {"grid8x12_rho0.75_pixel_targets", 8, 8, 12, 0.75, "complementary", 10.0, 2, false},
+    // Attention restricted in time: the own column with every patch (block-diagonal attention over
+    // the columns in the encoder and the decoder), with masking (a biased encoder), and +-1 column.
+    {"grid8x12_rho0_own_column", 8, 8, 12, 0.0, "complementary", 10.0, 2, false, -1},
+    {"grid8x12_rho0.25_own_column", 8, 8, 12, 0.25, "complementary", 10.0, 2, true, -1},
+    {"grid5x3_rho0.5_window1", 4, 5, 3, 0.5, "complementary", 20.0, 2, true, 1},
 };
 
 void PrintTo(const Case& c, std::ostream* os) { *os << c.name; }
@@ -62,6 +70,7 @@ MaeOptions Small(const Case& c) {
   o.score_mode = c.score_mode;
   o.score_seed = 3;
   o.norm_pix_loss = c.norm_pix_loss;
+  o.attention_time_window = c.attention_time_window;
   return o;
 }
 
@@ -144,7 +153,8 @@ Parity RunParity(const Case& c, const std::string& python, const std::string& fa
         << ", \"mlp_ratio\": " << o.mlp_ratio << ", \"mask_ratio\": " << o.mask_ratio
         << ", \"top_k_percent\": " << o.top_k_percent << ", \"score_mode\": \"" << o.score_mode
         << "\", \"norm_mean\": " << norm_mean << ", \"norm_std\": " << norm_std << ", \"norm_pix_loss\": "
-        << (o.norm_pix_loss ? "true" : "false") << ", \"fault\": \"" << fault << "\"}\n";
+        << (o.norm_pix_loss ? "true" : "false") << ", \"attention_time_window\": " << o.attention_time_window
+        << ", \"fault\": \"" << fault << "\"}\n";
   }
   std::ostringstream cmd;
   cmd << python << " " << (test::SourceDir() / "tests" / "model" / "mae_reference.py") << " " << (dir / "config.json")
@@ -219,6 +229,12 @@ TEST(MaeReferenceFaultTest, AFaultedReferenceDisagrees) {
     std::cout << "[fault " << fault << "] " << d.Describe() << std::endl;
     EXPECT_FALSE(d.Agrees()) << fault << ": " << d.Describe();
   }
+  // A reference that ignores the own-column restriction disagrees with the own-column model.
+  const Case& own_column = kCases[6];
+  ASSERT_EQ(own_column.attention_time_window, -1);
+  const Parity d = RunParity(own_column, python, "attention_time_window");
+  std::cout << "[fault attention_time_window] " << d.Describe() << std::endl;
+  EXPECT_FALSE(d.Agrees()) << "attention_time_window: " << d.Describe();
 }
 
 }  // namespace

@@ -396,6 +396,18 @@ TEST(MaeTest, AttentionTimeWindowBoundsHowFarAChangeOfTheInputIsFelt) {
   const torch::Tensor inside = column_change(own);
   EXPECT_GT(inside[0].item<double>(), 1e-3);
   for (int t = 1; t < kGrid.time_patches; ++t) EXPECT_LE(inside[t].item<double>(), 1e-5) << "column " << t;
+  // Masked, the encoder's attention is biased to the kept patches' columns: the same bound.
+  own.mask_ratio = 0.25;
+  const torch::Tensor inside_masked = column_change(own);
+  EXPECT_GT(inside_masked[0].item<double>(), 1e-3);
+  for (int t = 1; t < kGrid.time_patches; ++t) EXPECT_LE(inside_masked[t].item<double>(), 1e-5) << "column " << t;
+  // Without autograd (scoring) own-column attention runs within each column, with autograd
+  // (training) as whole-clip attention under the column bias: the same map within float rounding.
+  own.mask_ratio = 0.0;
+  Mae mae_own(own, kGrid, -30.0, 6.0, 9);
+  ASSERT_TRUE(torch::GradMode::is_enabled());
+  const torch::Tensor biased = mae_own.module().get_method("error_map")({x}).toTensor();
+  EXPECT_LE((biased.detach() - mae_own.ErrorMap(x)).abs().max().item<double>(), 1e-5);
   local.attention_time_window = -2;
   test::ExpectThrowNaming<ConfigError>([&] { local.Validate(); }, "model.attention_time_window");
 }
@@ -416,8 +428,10 @@ TEST(MaeTest, InitialisationIsSeededAndSaveLoadRoundTrips) {
 // Every tensor the TorchScript methods create follows the input's device: a factory
 // (zeros, ones, full, ...) without a device makes a CPU tensor, which breaks on CUDA.
 TEST(MaeTest, TensorsCreatedInTheScriptFollowTheInputDevice) {
-  for (const double rho : {0.25, 0.0}) {
-    Mae mae(Tiny(rho), kGrid, -30.0, 6.0, 1);
+  for (const auto& [rho, window] : {std::pair<double, int>{0.25, 0}, {0.0, 0}, {0.25, 1}, {0.25, -1}, {0.0, -1}}) {
+    MaeOptions o = Tiny(rho);
+    o.attention_time_window = window;  // restricted attention builds its bias from positions
+    Mae mae(o, kGrid, -30.0, 6.0, 1);
     const std::set<std::string> factories = {"aten::zeros", "aten::ones",   "aten::full",  "aten::empty", "aten::rand",
                                              "aten::randn", "aten::arange", "aten::tensor", "aten::eye"};
     int found = 0;
