@@ -3,6 +3,7 @@
 
     /usr/bin/python3 bench/compare_sentinel.py --model models/desert_small_rho0.1.pt \
         [--bench build/bin/sentinel_bench] [--repeats 3] [--eval NAME=runs/eval_dir ...]
+        [--against NAME=models/old_export.pt ...]
 
 Every row scores one clip on one thread, frontend included, in its own process:
   skyear        Sky-Ear's C++ log-Mel + the frozen TorchScript archive (Google Benchmark
@@ -19,7 +20,9 @@ Every row scores one clip on one thread, frontend included, in its own process:
 Runs alternate; medians are reported with each row's ratio to Sky-Ear's default, and CPU
 seconds per audio second at the model's calibration hop (0.5 s by default; --hop). --eval NAME=DIR adds the
 window AUC per SNR of `skyear evaluate --snr-db` runs (DIR/summary.json) so the speed-up is
-read beside the accuracy of the same numerics.
+read beside the accuracy of the same numerics. --against NAME=ARCHIVE adds a Sky-Ear row for another
+archive (the same model exported by an older build, say) in the same alternation, so a change of
+the exported script is timed against the old one on the same machine state.
 
 Memory allocation matters on this machine type: with glibc's defaults every multi-megabyte
 activation is mmap-ed, faulted in and unmapped again. `skyear` tunes glibc at start-up
@@ -177,6 +180,8 @@ def main():
     a.add_argument("--eval", action="append", default=[], help="NAME=DIR of a `skyear evaluate --snr-db` run")
     a.add_argument("--int8", action="store_true",
                    help="add the eager MAE under dynamic int8 quantisation, one row per quantised engine")
+    a.add_argument("--against", action="append", default=[],
+                   help="NAME=ARCHIVE: a Sky-Ear row for another archive, timed in the same alternation")
     a.add_argument("--peer-only", help=argparse.SUPPRESS)  # eager | eager-int8-ENGINE | archive-fp32 | archive-bf16
     args = a.parse_args()
     torch.set_num_threads(1)
@@ -201,11 +206,20 @@ def main():
                     if args.int8 and e in torch.backends.quantized.supported_engines]
     for e in int8_engines:
         rows[f"python eager int8 dynamic ({e})"] = []
+    against = []
+    for spec in args.against:
+        name, sep, path = spec.partition("=")
+        if not sep or not name or not os.path.isfile(path):
+            raise SystemExit(f"--against {spec!r}: expected NAME=ARCHIVE with an existing archive file")
+        against.append((f"skyear, {name} ({path})", path))
+        rows[against[-1][0]] = []
     names = list(rows)
     passes = 0
     for _ in range(args.repeats):
         rows[names[0]].append(skyear_ms_per_clip(args.bench, args.model, fp32=False))
         rows[names[1]].append(skyear_ms_per_clip(args.bench, args.model, fp32=True))
+        for row, path in against:
+            rows[row].append(skyear_ms_per_clip(args.bench, path, fp32=False))
         rows[names[2]].append(python_ms_in_process(args, "archive-fp32")[0])
         rows[names[3]].append(python_ms_in_process(args, "archive-bf16")[0])
         ms, passes = python_ms_in_process(args, "eager")
