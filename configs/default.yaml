@@ -53,7 +53,10 @@ train:
   batch_size: 64
   samples_per_epoch: 2048
   validation_samples: 256
-  base_lr: 1.5e-4        # lr = base_lr * batch_size / 256 (MAE)
+  base_lr: 1.0e-3        # lr = base_lr * batch_size / 256 (MAE's rule). MAE's 1.5e-4 is for batches of 4096; at 64 it
+                         # gives 3.75e-5 and `small` is still far from done at 40 epochs: 1e-3 halves the validation loss
+                         # (0.225 -> 0.115) and lifts calibration balanced accuracy 0.935 / 0.932 -> 0.985 / 0.988
+                         # (desert seeds 0 / 1; docs/results: "A learning rate for batches of 64")
   warmup_epochs: 2
   weight_decay: 0.05
   clip_grad_norm: 1.0
