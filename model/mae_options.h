@@ -29,8 +29,9 @@ struct MaeOptions {
   bool LocalAttention() const { return attention_time_window != 0; }
   // Columns each side a patch attends to per block when LocalAttention().
   int AttentionReachColumns() const { return attention_time_window > 0 ? attention_time_window : 0; }
-  // Own-column attention is block-diagonal: the blocks then attend within each column's patches
-  // (a batch of columns) instead of over the clip under a bias that zeroes all but a column.
+  // Own-column attention is block-diagonal: without autograd (scoring) the blocks attend within
+  // each column's patches instead of over the clip under a bias that zeroes all but a column;
+  // training keeps the biased form (model/mae.cpp, BlockAttention).
   bool OwnColumnAttention() const { return attention_time_window == -1; }
   int decoder_depth = 2;
   int decoder_num_heads = 4;
